@@ -1,0 +1,56 @@
+# masslab: weak-form finite volumes, strong-form differences and SPH for rho_t + div(rho u) = 0.
+cmake_minimum_required(VERSION 3.25)
+project(masslab VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(MASSLAB_WERROR "Treat warnings as errors" OFF)
+option(MASSLAB_BUILD_TESTS "Build the Catch2 tests" ON)
+option(MASSLAB_NATIVE "Tune for the build machine (-march=native)" ON)
+
+add_library(masslab_warnings INTERFACE)
+# -Wno-maybe-uninitialized: GCC 12 false positives inside its own AVX-512 intrinsics headers when Eigen inlines them.
+target_compile_options(masslab_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-maybe-uninitialized $<$<BOOL:${MASSLAB_WERROR}>:-Werror>)
+add_library(masslab_tuning INTERFACE)
+if(MASSLAB_NATIVE)
+  target_compile_options(masslab_tuning INTERFACE $<$<CONFIG:Release>:-march=native>)
+endif()
+install(TARGETS masslab_warnings masslab_tuning EXPORT masslabTargets)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(SUNDIALS 6.4 REQUIRED CONFIG COMPONENTS arkode cvode nvecserial)
+find_package(GSL 2.7 REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(muparser REQUIRED CONFIG)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+
+set(MASSLAB_CASES_DIR "${PROJECT_SOURCE_DIR}/cases")
+
+add_subdirectory(core)
+add_subdirectory(fv)
+add_subdirectory(compare)
+
+if(MASSLAB_BUILD_TESTS)
+  find_package(Catch2 2.13 REQUIRED CONFIG)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+# Package config so another project can find_package(masslab).
+include(CMakePackageConfigHelpers)
+set(MASSLAB_CMAKE_DIR lib/cmake/masslab)
+install(EXPORT masslabTargets NAMESPACE masslab:: DESTINATION ${MASSLAB_CMAKE_DIR})
+configure_package_config_file(masslabConfig.cmake.in ${PROJECT_BINARY_DIR}/masslabConfig.cmake
+  INSTALL_DESTINATION ${MASSLAB_CMAKE_DIR})
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/masslabConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/masslabConfig.cmake ${PROJECT_BINARY_DIR}/masslabConfigVersion.cmake
+  DESTINATION ${MASSLAB_CMAKE_DIR})
+install(DIRECTORY cases/ DESTINATION share/masslab/cases FILES_MATCHING PATTERN "*.toml" PATTERN "*.md")

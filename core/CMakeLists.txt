@@ -1,0 +1,23 @@
+# masslab_core: the shared mesh-and-field interface, case files, exact solutions, quadrature, time integration.
+add_library(masslab_core
+  box.cpp
+  grid.cpp
+  params.cpp
+  expression.cpp
+  profile.cpp
+  velocity.cpp
+  exact_solution.cpp
+  quadrature.cpp
+  butcher_tableau.cpp
+  time_integrator.cpp
+)
+add_library(masslab::core ALIAS masslab_core)
+target_include_directories(masslab_core PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:include/masslab>)
+target_link_libraries(masslab_core
+  PUBLIC Eigen3::Eigen SUNDIALS::arkode SUNDIALS::cvode SUNDIALS::nvecserial GSL::gsl tomlplusplus::tomlplusplus
+  PRIVATE muparser::muparser masslab_warnings masslab_tuning)
+set_target_properties(masslab_core PROPERTIES EXPORT_NAME core)
+install(TARGETS masslab_core EXPORT masslabTargets ARCHIVE DESTINATION lib LIBRARY DESTINATION lib)
+install(DIRECTORY ./ DESTINATION include/masslab/core FILES_MATCHING PATTERN "*.hpp")

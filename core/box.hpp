@@ -1,0 +1,53 @@
+// The computational domain: an axis-aligned box with a boundary kind on each side of each axis.
+// wrap() maps a point into a periodic box; minimum_image() gives the shortest periodic separation.
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <string>
+
+#include "core/vec.hpp"
+
+namespace masslab::core {
+
+// inflow_outflow picks inflow or outflow per side from the sign of the boundary face velocity.
+enum class Boundary { kPeriodic, kInflow, kOutflow, kInflowOutflow, kWall };
+
+std::string to_string(Boundary b);
+
+template <int D>
+struct Box {
+  Vec<D> lo = Vec<D>::Zero();
+  Vec<D> hi = Vec<D>::Ones();
+  std::array<std::array<Boundary, 2>, D> boundary{};  // [axis][0 = lo side, 1 = hi side]
+
+  double length(int axis) const { return hi[axis] - lo[axis]; }
+  double volume() const { return (hi - lo).prod(); }
+  bool periodic(int axis) const { return boundary[axis][0] == Boundary::kPeriodic; }
+  bool all_periodic() const {
+    for (int a = 0; a < D; ++a)
+      if (!periodic(a)) return false;
+    return true;
+  }
+
+  Vec<D> wrap(Vec<D> x) const {
+    for (int a = 0; a < D; ++a) {
+      if (!periodic(a)) continue;
+      const double l = length(a);
+      x[a] = lo[a] + (x[a] - lo[a]) - l * std::floor((x[a] - lo[a]) / l);
+      if (x[a] >= hi[a]) x[a] -= l;  // floor can round up to hi
+    }
+    return x;
+  }
+
+  Vec<D> minimum_image(Vec<D> d) const {
+    for (int a = 0; a < D; ++a) {
+      if (!periodic(a)) continue;
+      const double l = length(a);
+      d[a] -= l * std::round(d[a] / l);
+    }
+    return d;
+  }
+};
+
+}  // namespace masslab::core

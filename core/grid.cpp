@@ -1,0 +1,40 @@
+// Grid<D> construction and sizes; explicitly instantiated for D = 1, 2, 3.
+#include "core/grid.hpp"
+
+#include <stdexcept>
+
+namespace masslab::core {
+
+template <int D>
+Grid<D>::Grid(const Vec<D>& lo, const Vec<D>& hi, const Index<D>& cells, int ghost)
+    : lo_(lo), hi_(hi), n_(cells), ghost_(ghost) {
+  if (ghost < 0) throw std::invalid_argument("Grid: negative ghost width");
+  std::ptrdiff_t s = 1;
+  for (int a = 0; a < D; ++a) {
+    if (n_[a] < 1) throw std::invalid_argument("Grid: fewer than one cell on an axis");
+    if (!(hi_[a] > lo_[a])) throw std::invalid_argument("Grid: empty extent on an axis");
+    dx_[a] = (hi_[a] - lo_[a]) / n_[a];
+    stride_[a] = s;
+    s *= n_[a] + 2 * ghost_;
+  }
+}
+
+template <int D>
+std::size_t Grid<D>::interior_size() const {
+  std::size_t s = 1;
+  for (int a = 0; a < D; ++a) s *= static_cast<std::size_t>(n_[a]);
+  return s;
+}
+
+template <int D>
+std::size_t Grid<D>::padded_size() const {
+  std::size_t s = 1;
+  for (int a = 0; a < D; ++a) s *= static_cast<std::size_t>(n_[a] + 2 * ghost_);
+  return s;
+}
+
+template class Grid<1>;
+template class Grid<2>;
+template class Grid<3>;
+
+}  // namespace masslab::core

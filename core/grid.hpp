@@ -1,0 +1,77 @@
+// Uniform Cartesian grid of D dimensions with a ghost layer: counts, spacing, centres, volumes, face areas.
+// It holds no data; storage is CellField<D>, laid out x fastest with `ghost` extra cells on every side.
+#pragma once
+
+#include <array>
+#include <cstddef>
+
+#include "core/box.hpp"
+#include "core/vec.hpp"
+
+namespace masslab::core {
+
+template <int D>
+class Grid {
+ public:
+  Grid(const Vec<D>& lo, const Vec<D>& hi, const Index<D>& cells, int ghost = 0);
+
+  const Vec<D>& lo() const { return lo_; }
+  const Vec<D>& hi() const { return hi_; }
+  const Vec<D>& dx() const { return dx_; }
+  int cells(int axis) const { return n_[axis]; }
+  const Index<D>& cells() const { return n_; }
+  int ghost() const { return ghost_; }
+  std::size_t interior_size() const;
+  std::size_t padded_size() const;
+  int padded(int axis) const { return n_[axis] + 2 * ghost_; }
+  // Distance in storage between neighbours along `axis`.
+  std::ptrdiff_t stride(int axis) const { return stride_[axis]; }
+  // Storage offset of cell i (interior cells are 0..n-1 on each axis; ghosts are -ghost..-1 and n..n+ghost-1).
+  std::ptrdiff_t offset(const Index<D>& i) const {
+    std::ptrdiff_t o = 0;
+    for (int a = 0; a < D; ++a) o += static_cast<std::ptrdiff_t>(i[a] + ghost_) * stride_[a];
+    return o;
+  }
+  Vec<D> center(const Index<D>& i) const {
+    Vec<D> x;
+    for (int a = 0; a < D; ++a) x[a] = lo_[a] + (i[a] + 0.5) * dx_[a];
+    return x;
+  }
+  Vec<D> cell_lo(const Index<D>& i) const {
+    Vec<D> x;
+    for (int a = 0; a < D; ++a) x[a] = lo_[a] + i[a] * dx_[a];
+    return x;
+  }
+  double volume() const { return dx_.prod(); }
+  double face_area(int axis) const { return volume() / dx_[axis]; }
+  double domain_volume() const { return (hi_ - lo_).prod(); }
+  // The same geometry with another ghost width.
+  Grid with_ghost(int ghost) const { return Grid(lo_, hi_, n_, ghost); }
+
+  // Calls f(Index<D>) for every interior cell, x fastest.
+  template <class F>
+  void for_each_cell(F&& f) const {
+    Index<D> i{};
+    for_each_rec<D - 1>(i, f);
+  }
+
+ private:
+  template <int A, class F>
+  void for_each_rec(Index<D>& i, F& f) const {
+    for (i[A] = 0; i[A] < n_[A]; ++i[A]) {
+      if constexpr (A == 0) f(static_cast<const Index<D>&>(i));
+      else for_each_rec<A - 1>(i, f);
+    }
+  }
+
+  Vec<D> lo_, hi_, dx_;
+  Index<D> n_;
+  int ghost_;
+  std::array<std::ptrdiff_t, D> stride_;
+};
+
+extern template class Grid<1>;
+extern template class Grid<2>;
+extern template class Grid<3>;
+
+}  // namespace masslab::core

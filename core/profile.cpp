@@ -1,0 +1,99 @@
+// Profile catalogue. Each entry reads its parameters from Params and rejects the rest.
+#include "core/profile.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+#include "core/errors.hpp"
+#include "core/expression.hpp"
+
+namespace masslab::core {
+namespace {
+
+template <int D>
+Vec<D> to_vec(const std::vector<double>& v) {
+  Vec<D> x;
+  for (int a = 0; a < D; ++a) x[a] = v[a];
+  return x;
+}
+
+// Jiang & Shu (1996) eq. (4.3)-(4.5): Gaussians, a square, a triangle and a half ellipse on [-1, 1].
+double jiang_shu(double x) {
+  constexpr double a = 0.5, z = -0.7, delta = 0.005, alpha = 10.0;
+  const double beta = std::log(2.0) / (36.0 * delta * delta);
+  auto g = [&](double c) { return std::exp(-beta * (x - c) * (x - c)); };
+  auto f = [&](double c) { return std::sqrt(std::max(1.0 - alpha * alpha * (x - c) * (x - c), 0.0)); };
+  if (x >= -0.8 && x <= -0.6) return (g(z - delta) + g(z + delta) + 4.0 * g(z)) / 6.0;
+  if (x >= -0.4 && x <= -0.2) return 1.0;
+  if (x >= 0.0 && x <= 0.2) return 1.0 - std::abs(10.0 * (x - 0.1));
+  if (x >= 0.4 && x <= 0.6) return (f(a - delta) + f(a + delta) + 4.0 * f(a)) / 6.0;
+  return 0.0;
+}
+
+}  // namespace
+
+std::vector<std::string> profile_names() { return {"sine", "gaussian", "square", "jiang_shu"}; }
+
+template <int D>
+Profile<D> make_profile(const std::string& name, Params& p, const std::string& where) {
+  Profile<D> out;
+  out.name = name;
+  if (name == "sine") {
+    // offset + amplitude * sin(pi * k . x)
+    const double offset = p.number("offset", 0.0), amplitude = p.number("amplitude", 1.0);
+    const Vec<D> k = to_vec<D>(p.numbers("wavenumber", D, std::vector<double>(D, 1.0)));
+    out.value = [=](const Vec<D>& x) { return offset + amplitude * std::sin(std::numbers::pi * k.dot(x)); };
+  } else if (name == "gaussian") {
+    // offset + amplitude * exp(-|x - c|^2 / (2 w^2))
+    const double offset = p.number("offset", 0.0), amplitude = p.number("amplitude", 1.0);
+    const double w = p.number("width");
+    if (!(w > 0)) p.fail("width", "must be > 0");
+    const Vec<D> c = to_vec<D>(p.numbers("center", D));
+    out.value = [=](const Vec<D>& x) { return offset + amplitude * std::exp(-(x - c).squaredNorm() / (2 * w * w)); };
+  } else if (name == "square") {
+    // inside where lo <= x < hi on every axis, else outside
+    const Vec<D> lo = to_vec<D>(p.numbers("lo", D)), hi = to_vec<D>(p.numbers("hi", D));
+    const double in = p.number("inside", 1.0), outside = p.number("outside", 0.0);
+    for (int a = 0; a < D; ++a)
+      if (!(hi[a] > lo[a])) p.fail("hi", "must exceed lo on every axis");
+    out.value = [=](const Vec<D>& x) {
+      for (int a = 0; a < D; ++a)
+        if (x[a] < lo[a] || x[a] >= hi[a]) return outside;
+      return in;
+    };
+    out.discontinuous = true;
+  } else if (name == "jiang_shu") {
+    if constexpr (D != 1) throw InputError(where, "initial.profile", name, "is one-dimensional (dim = 1 only)");
+    else out.value = [](const Vec<D>& x) { return jiang_shu(x[0]); };
+    out.discontinuous = true;
+  } else {
+    std::string names;
+    for (const auto& n : profile_names()) names += (names.empty() ? "" : ", ") + n;
+    throw InputError(where, "initial.profile", name, "unknown profile (known: " + names + ", or initial.expr)");
+  }
+  p.finish();
+  return out;
+}
+
+template <int D>
+Profile<D> make_expression_profile(const std::string& text, const std::string& where) {
+  Profile<D> out;
+  out.name = "expr";
+  try {
+    Expression e(text);
+    out.value = [e](const Vec<D>& x) { return e(component(x, 0), component(x, 1), component(x, 2), 0.0); };
+  } catch (const std::invalid_argument& err) {
+    throw InputError(where, "initial.expr", "\"" + text + "\"", std::string("malformed expression: ") + err.what());
+  }
+  return out;
+}
+
+template Profile<1> make_profile<1>(const std::string&, Params&, const std::string&);
+template Profile<2> make_profile<2>(const std::string&, Params&, const std::string&);
+template Profile<3> make_profile<3>(const std::string&, Params&, const std::string&);
+template Profile<1> make_expression_profile<1>(const std::string&, const std::string&);
+template Profile<2> make_expression_profile<2>(const std::string&, const std::string&);
+template Profile<3> make_expression_profile<3>(const std::string&, const std::string&);
+
+}  // namespace masslab::core

@@ -1,0 +1,47 @@
+// Time integration of the semi-discrete system dy/dt = f(t, y) (method of lines).
+// TimeIntegrator is the interface the solvers step with; ExplicitRungeKutta is the native integrator, driven by a
+// ButcherTableau (the same data the ARKODE adapter hands to SUNDIALS), with stage storage allocated once.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "core/butcher_tableau.hpp"
+
+namespace masslab::core {
+
+using RhsFunction = std::function<void(double t, std::span<const double> y, std::span<double> dydt)>;
+
+class TimeIntegrator {
+ public:
+  virtual ~TimeIntegrator() = default;
+  // One step of size dt from time t, in place.
+  virtual void step(std::span<double> y, double t, double dt) = 0;
+  // Adaptive integrators choose their own steps from t0 to t1 and return how many they took.
+  virtual bool adaptive() const { return false; }
+  virtual long evolve(std::span<double> y, double t0, double t1);
+  virtual std::string name() const = 0;
+  // Right-hand-side evaluations so far (the cost measure: one per stage).
+  virtual long rhs_evaluations() const = 0;
+};
+
+class ExplicitRungeKutta final : public TimeIntegrator {
+ public:
+  ExplicitRungeKutta(ButcherTableau tableau, RhsFunction rhs, std::size_t size);
+  void step(std::span<double> y, double t, double dt) override;
+  std::string name() const override { return tableau_.name; }
+  long rhs_evaluations() const override { return evaluations_; }
+  const ButcherTableau& tableau() const { return tableau_; }
+
+ private:
+  ButcherTableau tableau_;
+  RhsFunction rhs_;
+  std::vector<std::vector<double>> k_;
+  std::vector<double> stage_;
+  long evaluations_ = 0;
+};
+
+}  // namespace masslab::core

@@ -1,0 +1,149 @@
+// Velocity catalogue and the closed-form characteristics of its fields.
+//   uniform:  u = U;                       X = x - U t,                factor 1
+//   sine:     u = a + b sin(pi k x) (1D);  tau(X) = tau(x) - t,        factor u(X) / u(x)
+//   linear:   u_d = a_d (x_d - x0_d);      X = x0 + (x - x0) e^{-a t}, factor exp(-sum_d a_d t)
+#include "core/velocity.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <set>
+#include <stdexcept>
+
+#include "core/errors.hpp"
+#include "core/expression.hpp"
+
+namespace masslab::core {
+namespace {
+
+template <int D>
+Vec<D> to_vec(const std::vector<double>& v) {
+  Vec<D> x;
+  for (int a = 0; a < D; ++a) x[a] = v[a];
+  return x;
+}
+
+constexpr double kPi = std::numbers::pi;
+
+// tau for a > |b| >= 0: (2 / (kappa s)) (atan((a tan(theta) + b) / s) + n pi), kappa x / 2 = n pi + theta,
+// theta in [-pi/2, pi/2), s = sqrt(a^2 - b^2); continuous and increasing in x.
+double travel_time_positive(double a, double b, double kappa, double x) {
+  const double s = std::sqrt(a * a - b * b);
+  const double half = 0.5 * kappa * x;
+  const double n = std::floor(half / kPi + 0.5);
+  const double theta = half - n * kPi;
+  return 2.0 / (kappa * s) * (std::atan((a * std::tan(theta) + b) / s) + n * kPi);
+}
+
+double position_positive(double a, double b, double kappa, double tau) {
+  const double s = std::sqrt(a * a - b * b);
+  const double half = 0.5 * kappa * s * tau;
+  const double n = std::floor(half / kPi + 0.5);
+  const double psi = half - n * kPi;
+  const double theta = std::atan((s * std::tan(psi) - b) / a);
+  return 2.0 * (n * kPi + theta) / kappa;
+}
+
+}  // namespace
+
+double sine_velocity_travel_time(double a, double b, double kappa, double x) {
+  // For a < 0 the field is -(|a| - b sin): time runs the other way.
+  return a > 0 ? travel_time_positive(a, b, kappa, x) : -travel_time_positive(-a, -b, kappa, x);
+}
+
+double sine_velocity_position(double a, double b, double kappa, double tau) {
+  return a > 0 ? position_positive(a, b, kappa, tau) : position_positive(-a, -b, kappa, -tau);
+}
+
+std::vector<std::string> velocity_names() { return {"uniform", "sine", "linear"}; }
+
+template <int D>
+VelocityField<D> make_velocity(const std::string& name, Params& p, const std::string& where) {
+  VelocityField<D> v;
+  v.name = name;
+  if (name == "uniform") {
+    const Vec<D> U = to_vec<D>(p.numbers("u", D));
+    v.u = [U](const Vec<D>&, double) { return U; };
+    v.div = [](const Vec<D>&, double) { return 0.0; };
+    v.uniform = true;
+    v.characteristic = [U](const Vec<D>& x, double t) { return std::pair<Vec<D>, double>(x - U * t, 1.0); };
+  } else if (name == "sine") {
+    if constexpr (D != 1) {
+      throw InputError(where, "velocity.field", name, "is one-dimensional (dim = 1 only)");
+    } else {
+      const double a = p.number("a"), b = p.number("b", 0.0), k = p.number("wavenumber", 1.0);
+      const double kappa = kPi * k;
+      v.u = [=](const Vec<D>& x, double) { return Vec<D>(a + b * std::sin(kappa * x[0])); };
+      v.div = [=](const Vec<D>& x, double) { return b * kappa * std::cos(kappa * x[0]); };
+      if (std::abs(b) < std::abs(a)) {
+        v.characteristic = [=](const Vec<D>& x, double t) {
+          const double tau = sine_velocity_travel_time(a, b, kappa, x[0]);
+          const double foot = sine_velocity_position(a, b, kappa, tau - t);
+          const double factor = (a + b * std::sin(kappa * foot)) / (a + b * std::sin(kappa * x[0]));
+          return std::pair<Vec<D>, double>(Vec<D>(foot), factor);
+        };
+      }
+    }
+  } else if (name == "linear") {
+    const Vec<D> rate = to_vec<D>(p.numbers("a", D));
+    const Vec<D> x0 = to_vec<D>(p.numbers("x0", D, std::vector<double>(D, 0.0)));
+    const double trace = rate.sum();
+    v.u = [=](const Vec<D>& x, double) { return Vec<D>(rate.cwiseProduct(x - x0)); };
+    v.div = [=](const Vec<D>&, double) { return trace; };
+    v.characteristic = [=](const Vec<D>& x, double t) {
+      const Vec<D> shrink = (-rate * t).array().exp().matrix();
+      return std::pair<Vec<D>, double>(x0 + shrink.cwiseProduct(x - x0), std::exp(-trace * t));
+    };
+  } else {
+    std::string names;
+    for (const auto& n : velocity_names()) names += (names.empty() ? "" : ", ") + n;
+    throw InputError(where, "velocity.field", name, "unknown velocity field (known: " + names + ", or velocity.expr)");
+  }
+  p.finish();
+  return v;
+}
+
+template <int D>
+VelocityField<D> make_expression_velocity(const std::vector<std::string>& components, const std::string& where) {
+  if (components.size() != static_cast<std::size_t>(D))
+    throw InputError(where, "velocity.expr", std::to_string(components.size()) + " components",
+                     "needs one expression per axis (" + std::to_string(D) + ")");
+  std::vector<Expression> e;
+  bool uses_t = false, uses_x = false;
+  for (const auto& text : components) {
+    try {
+      e.emplace_back(text);
+    } catch (const std::invalid_argument& err) {
+      throw InputError(where, "velocity.expr", "\"" + text + "\"", std::string("malformed expression: ") + err.what());
+    }
+    // Cheap and honest dependency test: perturb each variable and look for a change.
+    const double base = e.back()(0.3141, 0.2718, 0.1618, 0.5772);
+    uses_t = uses_t || e.back()(0.3141, 0.2718, 0.1618, 0.9) != base;
+    uses_x = uses_x || e.back()(0.7, 0.2718, 0.1618, 0.5772) != base || e.back()(0.3141, 0.7, 0.1618, 0.5772) != base ||
+             e.back()(0.3141, 0.2718, 0.7, 0.5772) != base;
+  }
+  auto xyz = [](const Vec<D>& x, int a) { return component(x, a); };
+  VelocityField<D> v;
+  v.name = "expr";
+  v.steady = !uses_t;
+  v.uniform = !uses_x;
+  v.u = [=](const Vec<D>& x, double t) {
+    Vec<D> out;
+    for (int a = 0; a < D; ++a) out[a] = e[a](xyz(x, 0), xyz(x, 1), xyz(x, 2), t);
+    return out;
+  };
+  v.div = [=](const Vec<D>& x, double t) {
+    double d = 0;
+    for (int a = 0; a < D; ++a) d += e[a].derivative(a, xyz(x, 0), xyz(x, 1), xyz(x, 2), t);
+    return d;
+  };
+  return v;
+}
+
+template VelocityField<1> make_velocity<1>(const std::string&, Params&, const std::string&);
+template VelocityField<2> make_velocity<2>(const std::string&, Params&, const std::string&);
+template VelocityField<3> make_velocity<3>(const std::string&, Params&, const std::string&);
+template VelocityField<1> make_expression_velocity<1>(const std::vector<std::string>&, const std::string&);
+template VelocityField<2> make_expression_velocity<2>(const std::vector<std::string>&, const std::string&);
+template VelocityField<3> make_expression_velocity<3>(const std::vector<std::string>&, const std::string&);
+
+}  // namespace masslab::core

@@ -1,0 +1,42 @@
+// Prescribed velocity u(x,t): the catalogue (uniform, sine, linear, expression) with divergence and, where one
+// exists, the closed-form backward characteristic used by ExactSolution (DESIGN.md section 3).
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <utility>
+
+#include "core/params.hpp"
+#include "core/vec.hpp"
+
+namespace masslab::core {
+
+template <int D>
+struct VelocityField {
+  std::string name;
+  std::function<Vec<D>(const Vec<D>&, double)> u;
+  std::function<double(const Vec<D>&, double)> div;
+  bool steady = true;
+  bool uniform = false;  // the same vector everywhere (possibly time dependent if !steady)
+  // Closed form of the characteristic through (x, t): its foot X at time 0 and the density factor
+  // exp(-integral_0^t div u(X(s), s) ds), so that rho(x, t) = rho0(X) * factor. Empty when none is known.
+  std::function<std::pair<Vec<D>, double>(const Vec<D>&, double)> characteristic;
+};
+
+// Builds a catalogue field; unknown names or parameters are InputErrors naming `where`.
+template <int D>
+VelocityField<D> make_velocity(const std::string& name, Params& params, const std::string& where);
+
+// One muparser expression per component, in x, y, z, t; the divergence by numerical differentiation.
+template <int D>
+VelocityField<D> make_expression_velocity(const std::vector<std::string>& components, const std::string& where);
+
+std::vector<std::string> velocity_names();
+
+// Time for the 1D field a + b sin(pi k x), |b| < |a|, to carry a point from 0 to x (continuous in x);
+// the closed form through atan, integral of dx / (a + b sin(kappa x)).
+double sine_velocity_travel_time(double a, double b, double kappa, double x);
+double sine_velocity_position(double a, double b, double kappa, double travel_time);
+
+}  // namespace masslab::core
