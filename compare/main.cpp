@@ -1,0 +1,184 @@
+// masslab: the command line (DESIGN.md section 5). main() alone turns exceptions into messages and exit codes:
+// 0 success, 1 numerical failure, 2 bad input.
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include <fmt/format.h>
+
+#include "compare/fv_run.hpp"
+#include "compare/output.hpp"
+#include "core/case.hpp"
+#include "core/errors.hpp"
+
+#ifndef MASSLAB_CASES_DIR
+#define MASSLAB_CASES_DIR "cases"
+#endif
+
+namespace ml = masslab;
+
+namespace {
+
+struct Common {
+  std::string case_file;
+  std::vector<std::string> sets;
+  bool allow_unstable = false;
+  bool progress = false;
+  std::string solver = "fv";
+};
+
+// A progress line on stderr, at most twice a second; in place on a terminal, one line each otherwise.
+class ProgressLine {
+ public:
+  explicit ProgressLine(bool enabled) : enabled_(enabled), tty_(::isatty(2)) {}
+  ~ProgressLine() {
+    if (shown_ && tty_) std::fputs("\n", stderr);
+  }
+  ml::compare::ProgressFn callback() {
+    if (!enabled_) return {};
+    return [this](const std::string& label, double t, double t_end, long steps) {
+      const auto now = std::chrono::steady_clock::now();
+      if (shown_ && now - last_ < std::chrono::milliseconds(500)) return;
+      last_ = now;
+      shown_ = true;
+      std::fprintf(stderr, "%s[%s] t = %.4g / %.4g (%3.0f%%), %ld steps%s", tty_ ? "\r" : "", label.c_str(), t, t_end,
+                   100.0 * t / t_end, steps, tty_ ? "   " : "\n");
+      std::fflush(stderr);
+    };
+  }
+
+ private:
+  bool enabled_, tty_, shown_ = false;
+  std::chrono::steady_clock::time_point last_;
+};
+
+ml::core::AnyCase load(const Common& o) {
+  std::vector<std::string> sets = o.sets;
+  if (o.allow_unstable) sets.push_back("fv.allow_unstable=true");
+  return ml::core::load_case(o.case_file, sets);
+}
+
+void check_solver(const std::string& s) {
+  if (s != "fv")
+    throw ml::core::InputError("command line", "--solver", s, "not available yet (available: fv)");
+}
+
+int cmd_cases(const std::string& dir) {
+  std::vector<std::filesystem::path> files;
+  if (!std::filesystem::is_directory(dir)) throw ml::core::InputError(dir, "", "", "no such case directory");
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    if (e.path().extension() == ".toml") files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  for (const auto& f : files) {
+    const auto [name, description] = ml::core::case_summary(f.string());
+    fmt::print("{:<24} {}\n", name, description);
+  }
+  return 0;
+}
+
+int cmd_run(const Common& o, const std::string& out) {
+  check_solver(o.solver);
+  const auto any = load(o);
+  ProgressLine progress(o.progress || ::isatty(2));
+  return std::visit(
+      [&](const auto& c) {
+        const auto report = ml::compare::run_fv(c, true, std::nullopt, progress.callback());
+        const std::filesystem::path dir = out.empty() ? std::filesystem::path(c.output.dir) : std::filesystem::path(out);
+        const auto files = ml::compare::write_run_outputs(c, {report}, dir);
+        fmt::print("{}: {} on {} cells, t = {:g}\n", c.name, report.settings, report.cells, c.t_end);
+        fmt::print("  L1 {:.4e}  L2 {:.4e}  Linf {:.4e}  (relative L1 {:.3e})\n", report.norms.L1, report.norms.L2,
+                   report.norms.Linf, report.norms.rel_L1);
+        fmt::print("  mass drift {:.3e}  min {:.6g}  max {:.6g}\n", report.mass_drift, report.min, report.max);
+        fmt::print("  {} steps in {:.3f} s: {:.3e} cell-stage updates/s ({:.3e} cell updates/s, 1 thread)\n",
+                   report.steps, report.wall_s, report.cell_stage_updates_per_s, report.cell_updates_per_s);
+        fmt::print("  wrote {} files to {}\n", files.size(), dir.string());
+        return 0;
+      },
+      any);
+}
+
+int cmd_converge(const Common& o, const std::vector<int>& levels, std::optional<double> dt_power,
+                 const std::string& format) {
+  check_solver(o.solver);
+  const auto any = load(o);
+  ProgressLine progress(o.progress || ::isatty(2));
+  return std::visit(
+      [&](const auto& c) {
+        const auto table = ml::compare::converge_fv(c, levels, dt_power, progress.callback());
+        const std::string text = ml::compare::format_table(table, format);
+        fmt::print("{}", text);
+        return 0;
+      },
+      any);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"masslab: conservation of mass three ways (weak-form FV, strong form, SPH) on verification cases"};
+  app.require_subcommand(1);
+  Common common;
+  auto add_common = [&](CLI::App* sub) {
+    sub->add_option("case", common.case_file, "case file (TOML)")->required();
+    sub->add_option("--set", common.sets, "override a case key, e.g. --set fv.scheme=ppm (repeatable)");
+    sub->add_option("--solver", common.solver, "solver: fv");
+    sub->add_flag("--allow-unstable", common.allow_unstable, "run above the linear stability limit of the CFL number");
+    sub->add_flag("--progress", common.progress, "progress lines on stderr even when it is not a terminal");
+  };
+
+  std::string cases_dir = MASSLAB_CASES_DIR;
+  auto* cases = app.add_subcommand("cases", "list the case catalogue with one-line descriptions");
+  cases->add_option("--dir", cases_dir, "case directory");
+
+  std::string out;
+  auto* run = app.add_subcommand("run", "run a case, write summary.json, mass.csv, fields and report.md");
+  add_common(run);
+  run->add_option("--out", out, "output directory (default: the case's output.dir)");
+
+  std::vector<int> levels;
+  std::optional<double> dt_power;
+  std::string format = "md";
+  auto* converge = app.add_subcommand("converge", "convergence table over resolutions, with observed orders");
+  add_common(converge);
+  converge->add_option("--levels", levels, "cells per axis at each level, e.g. 40,80,160")->delimiter(',')->required();
+  converge->add_option("--dt-power", dt_power, "dt = dt_coarsest (dx/dx_coarsest)^P; without it every level runs at the CFL number");
+  converge->add_option("--format", format, "md, csv, tex or json")->check(CLI::IsMember({"md", "csv", "tex", "json"}));
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "masslab: error: command line: " << e.what() << "\n";
+    return 2;
+  }
+
+  try {
+    if (*cases) return cmd_cases(cases_dir);
+    if (*run) return cmd_run(common, out);
+    if (*converge) {
+      for (int n : levels)
+        if (n < 1) throw ml::core::InputError("command line", "--levels", std::to_string(n), "levels must be >= 1");
+      if (dt_power && !(*dt_power > 0))
+        throw ml::core::InputError("command line", "--dt-power", fmt::format("{}", *dt_power), "must be > 0");
+      return cmd_converge(common, levels, dt_power, format);
+    }
+  } catch (const ml::core::InputError& e) {
+    std::cerr << "masslab: error: " << e.what() << "\n";
+    return 2;
+  } catch (const ml::core::NumericalError& e) {
+    std::cerr << "masslab: numerical failure: " << e.what() << "\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "masslab: failure: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,86 @@
+// A verification case: everything a run needs (DESIGN.md section 4): domain and boundaries, rho0, u, t_end, the
+// exact solution, and per-solver settings, each setting remembering where it was written so a later check
+// (a scheme name, a CFL limit) can still name the file, line, key and value.
+#pragma once
+
+#include <map>
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "core/box.hpp"
+#include "core/errors.hpp"
+#include "core/exact_solution.hpp"
+#include "core/profile.hpp"
+#include "core/quadrature.hpp"
+#include "core/velocity.hpp"
+
+namespace masslab::core {
+
+struct SourceLocation {
+  std::string where;  // "file:line" or "command line (--set key=value)"
+  std::string text;   // the value as written
+};
+
+struct FvSettings {
+  std::vector<int> cells;
+  std::string scheme = "weno5z";
+  std::string integrator = "ssprk3";
+  double cfl = 0.4;
+  double rtol = 1e-6, atol = 1e-10;  // integrator = "arkode" only
+  std::string arkode_table = "bogacki-shampine";
+  bool allow_unstable = false;  // run above the linear stability limit of scheme and integrator
+  bool check_finite = true;     // look for NaN / Inf after every step
+};
+
+struct OutputSettings {
+  std::string dir;
+  std::vector<double> snapshots;
+};
+
+class CaseSource {
+ public:
+  void record(const std::string& key, SourceLocation loc) { map_[key] = std::move(loc); }
+  SourceLocation at(const std::string& key) const {
+    auto it = map_.find(key);
+    return it == map_.end() ? SourceLocation{file_, ""} : it->second;
+  }
+  void set_file(std::string f) { file_ = std::move(f); }
+  const std::string& file() const { return file_; }
+  // An InputError about a setting, at the place it was written.
+  [[noreturn]] void fail(const std::string& key, const std::string& why) const {
+    const auto loc = at(key);
+    throw InputError(loc.where, key, loc.text, why);
+  }
+
+ private:
+  std::string file_;
+  std::map<std::string, SourceLocation> map_;
+};
+
+template <int D>
+struct Case {
+  std::string name, description;
+  double t_end = 1.0;
+  Box<D> box;
+  Profile<D> rho0;
+  VelocityField<D> velocity;
+  ExactSolution<D> exact;
+  QuadratureSpec quadrature;            // for exact cell averages
+  std::optional<double> inflow_value;   // inflow ghost value; exact cell averages when absent
+  FvSettings fv;
+  OutputSettings output;
+  CaseSource source;
+};
+
+using AnyCase = std::variant<Case<1>, Case<2>, Case<3>>;
+
+// Reads and validates a case file; `overrides` are "key=value" strings (--set), the value in TOML syntax or a bare
+// string. Every unknown key, wrong type or out-of-range value throws InputError naming file, line, key and value.
+AnyCase load_case(const std::string& path, const std::vector<std::string>& overrides = {});
+
+// Name and description of a case file, for `masslab cases`, without building the case.
+std::pair<std::string, std::string> case_summary(const std::string& path);
+
+}  // namespace masslab::core

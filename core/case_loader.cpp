@@ -1,0 +1,378 @@
+// Case files: toml++ parsing with strict validation (every key read or rejected) and --set overrides.
+#include <toml++/toml.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "core/case.hpp"
+
+namespace masslab::core {
+namespace {
+
+std::string node_text(const toml::node& n) {
+  std::ostringstream os;
+  n.visit([&](auto&& v) { os << v; });
+  return os.str();
+}
+
+struct Context {
+  std::string file;
+  std::map<std::string, std::string> overridden;  // dotted key -> "command line (--set ...)"
+  CaseSource* source;
+};
+
+// Reads one table; remembers which keys were read so finish() can reject the rest.
+class Reader {
+ public:
+  Reader(const toml::table& t, std::string prefix, Context& ctx) : t_(t), prefix_(std::move(prefix)), ctx_(ctx) {}
+
+  std::string key(const std::string& k) const { return prefix_.empty() ? k : prefix_ + "." + k; }
+  std::string where(const std::string& k, const toml::node* n) const {
+    auto it = ctx_.overridden.find(key(k));
+    if (it != ctx_.overridden.end()) return it->second;
+    if (n && n->source().begin.line > 0) return ctx_.file + ":" + std::to_string(n->source().begin.line);
+    return ctx_.file;
+  }
+  [[noreturn]] void fail(const std::string& k, const std::string& why) const {
+    const toml::node* n = t_.get(k);
+    throw InputError(where(k, n), key(k), n ? node_text(*n) : "", why);
+  }
+  const toml::node* get(const std::string& k) {
+    const toml::node* n = t_.get(k);
+    if (!n) return nullptr;
+    used_.insert(k);
+    ctx_.source->record(key(k), {where(k, n), node_text(*n)});
+    return n;
+  }
+  bool has(const std::string& k) const { return t_.get(k) != nullptr; }
+
+  std::optional<double> number(const std::string& k) {
+    const toml::node* n = get(k);
+    if (!n) return std::nullopt;
+    if (!n->is_number()) fail(k, "expected a number");
+    const double v = *n->value<double>();
+    if (!std::isfinite(v)) fail(k, "must be finite");
+    return v;
+  }
+  double number(const std::string& k, double fallback) { return number(k).value_or(fallback); }
+  double required_number(const std::string& k) {
+    auto v = number(k);
+    if (!v) fail(k, "required key is missing");
+    return *v;
+  }
+  std::optional<long> integer(const std::string& k) {
+    const toml::node* n = get(k);
+    if (!n) return std::nullopt;
+    if (!n->is_integer()) fail(k, "expected an integer");
+    return *n->value<int64_t>();
+  }
+  std::optional<std::string> text(const std::string& k) {
+    const toml::node* n = get(k);
+    if (!n) return std::nullopt;
+    if (!n->is_string()) fail(k, "expected a string");
+    return *n->value<std::string>();
+  }
+  std::string text(const std::string& k, const std::string& fallback) { return text(k).value_or(fallback); }
+  std::optional<bool> boolean(const std::string& k) {
+    const toml::node* n = get(k);
+    if (!n) return std::nullopt;
+    if (!n->is_boolean()) fail(k, "expected true or false");
+    return *n->value<bool>();
+  }
+  // A list of numbers, or one number broadcast to `size` entries.
+  std::optional<std::vector<double>> numbers(const std::string& k, std::size_t size) {
+    const toml::node* n = get(k);
+    if (!n) return std::nullopt;
+    if (n->is_number()) return std::vector<double>(size, *n->value<double>());
+    const toml::array* a = n->as_array();
+    if (!a) fail(k, "expected a number or a list of numbers");
+    if (size && a->size() != size) fail(k, "expected " + std::to_string(size) + " values (one per axis)");
+    std::vector<double> out;
+    for (const auto& e : *a) {
+      if (!e.is_number()) fail(k, "expected a list of numbers");
+      out.push_back(*e.value<double>());
+    }
+    return out;
+  }
+  std::optional<Reader> table(const std::string& k) {
+    const toml::node* n = get(k);
+    if (!n) return std::nullopt;
+    if (!n->is_table()) fail(k, "expected a table");
+    return Reader(*n->as_table(), key(k), ctx_);
+  }
+  const toml::table& raw() const { return t_; }
+
+  void finish() const {
+    for (auto&& [k, v] : t_) {
+      const std::string name(k.str());
+      if (!used_.count(name)) throw InputError(where(name, &v), key(name), node_text(v), "unknown key");
+    }
+  }
+
+ private:
+  const toml::table& t_;
+  std::string prefix_;
+  Context& ctx_;
+  std::set<std::string> used_;
+};
+
+Params to_params(Reader& parent, const std::string& k) {
+  Params p(parent.key(k) + ".", "");
+  auto r = parent.table(k);
+  if (!r) return Params(parent.key(k) + ".", parent.where(k, nullptr));
+  for (auto&& [key, v] : r->raw()) {
+    const std::string name(key.str());
+    const toml::node* n = r->get(name);
+    Params::Entry e{0.0, r->where(name, n), node_text(v)};
+    if (v.is_number()) e.value = *v.value<double>();
+    else if (v.is_string()) e.value = *v.value<std::string>();
+    else if (const toml::array* a = v.as_array()) {
+      std::vector<double> xs;
+      for (const auto& x : *a) {
+        if (!x.is_number()) throw InputError(e.where, r->key(name), e.text, "expected a list of numbers");
+        xs.push_back(*x.value<double>());
+      }
+      e.value = xs;
+    } else {
+      throw InputError(e.where, r->key(name), e.text, "expected a number, a list of numbers or a string");
+    }
+    p.set(name, e);
+  }
+  return p;
+}
+
+Boundary parse_boundary(Reader& r, const std::string& k, const std::string& s) {
+  if (s == "periodic") return Boundary::kPeriodic;
+  if (s == "inflow") return Boundary::kInflow;
+  if (s == "outflow") return Boundary::kOutflow;
+  if (s == "inflow-outflow") return Boundary::kInflowOutflow;
+  if (s == "wall") return Boundary::kWall;
+  r.fail(k, "unknown boundary '" + s + "' (known: periodic, inflow, outflow, inflow-outflow, wall)");
+}
+
+template <int D>
+std::array<std::array<Boundary, 2>, D> read_boundaries(Reader& r) {
+  std::array<std::array<Boundary, 2>, D> b;
+  const toml::node* n = r.get("boundary");
+  if (!n) r.fail("boundary", "required key is missing");
+  auto one = [&](const toml::node& e, int axis) {
+    if (e.is_string()) {
+      const Boundary kind = parse_boundary(r, "boundary", *e.value<std::string>());
+      b[axis] = {kind, kind};
+    } else if (const toml::array* pair = e.as_array(); pair && pair->size() == 2 && (*pair)[0].is_string() &&
+                                                       (*pair)[1].is_string()) {
+      b[axis] = {parse_boundary(r, "boundary", *(*pair)[0].value<std::string>()),
+                 parse_boundary(r, "boundary", *(*pair)[1].value<std::string>())};
+    } else {
+      r.fail("boundary", "expected a boundary name, or per axis a name or [lo-side, hi-side]");
+    }
+  };
+  if (n->is_string()) {
+    for (int a = 0; a < D; ++a) one(*n, a);
+  } else if (const toml::array* arr = n->as_array()) {
+    if (arr->size() != static_cast<std::size_t>(D)) r.fail("boundary", "expected one entry per axis");
+    for (int a = 0; a < D; ++a) one((*arr)[a], a);
+  } else {
+    r.fail("boundary", "expected a string or a list per axis");
+  }
+  for (int a = 0; a < D; ++a)
+    if ((b[a][0] == Boundary::kPeriodic) != (b[a][1] == Boundary::kPeriodic))
+      r.fail("boundary", "periodic must be set on both sides of an axis");
+  return b;
+}
+
+template <int D>
+Case<D> build_case(Reader& top, Context& ctx, const std::string& name, const std::string& description,
+                   double t_end) {
+  Case<D> c{name, description, t_end, {}, {}, {}, ExactSolution<D>({}, {}, {}), {}, {}, {}, {}, {}};
+  c.source = *ctx.source;
+
+  // [domain]
+  auto dom = top.table("domain");
+  if (!dom) top.fail("domain", "required table is missing");
+  const auto lo = dom->numbers("lo", D), hi = dom->numbers("hi", D);
+  if (!lo) dom->fail("lo", "required key is missing");
+  if (!hi) dom->fail("hi", "required key is missing");
+  for (int a = 0; a < D; ++a) {
+    c.box.lo[a] = (*lo)[a];
+    c.box.hi[a] = (*hi)[a];
+    if (!(c.box.hi[a] > c.box.lo[a])) dom->fail("hi", "must exceed domain.lo on every axis");
+  }
+  c.box.boundary = read_boundaries<D>(*dom);
+  c.inflow_value = dom->number("inflow_value");
+  dom->finish();
+
+  // [initial]
+  auto ini = top.table("initial");
+  if (!ini) top.fail("initial", "required table is missing");
+  const std::string where_ini = ini->where("profile", ini->raw().get("profile"));
+  if (ini->has("profile") == ini->has("expr")) ini->fail("profile", "give exactly one of initial.profile and initial.expr");
+  if (auto expr = ini->text("expr")) {
+    c.rho0 = make_expression_profile<D>(*expr, ini->where("expr", ini->raw().get("expr")));
+  } else {
+    const std::string pname = *ini->text("profile");
+    Params params = to_params(*ini, "params");
+    c.rho0 = make_profile<D>(pname, params, where_ini);
+  }
+  ini->finish();
+
+  // [velocity]
+  auto vel = top.table("velocity");
+  if (!vel) top.fail("velocity", "required table is missing");
+  if (vel->has("field") == vel->has("expr")) vel->fail("field", "give exactly one of velocity.field and velocity.expr");
+  if (vel->has("expr")) {
+    const toml::node* n = vel->get("expr");
+    const std::string where = vel->where("expr", n);
+    std::vector<std::string> comps;
+    if (n->is_string()) comps.push_back(*n->value<std::string>());
+    else if (const toml::array* a = n->as_array()) {
+      for (const auto& e : *a) {
+        if (!e.is_string()) vel->fail("expr", "expected a list of strings, one per axis");
+        comps.push_back(*e.value<std::string>());
+      }
+    } else {
+      vel->fail("expr", "expected a string or a list of strings");
+    }
+    c.velocity = make_expression_velocity<D>(comps, where);
+  } else {
+    const std::string vname = *vel->text("field");
+    Params params = to_params(*vel, "params");
+    c.velocity = make_velocity<D>(vname, params, vel->where("field", vel->raw().get("field")));
+  }
+  vel->finish();
+
+  // [exact]
+  auto method = ExactSolution<D>::Path::kClosedFormIfKnown;
+  c.quadrature.adaptive = (D == 1) && c.rho0.discontinuous;
+  c.quadrature.points = c.rho0.discontinuous ? 16 : 8;
+  if (auto ex = top.table("exact")) {
+    const std::string m = ex->text("method", "auto");
+    if (m == "characteristics") method = ExactSolution<D>::Path::kCharacteristics;
+    else if (m != "auto") ex->fail("method", "expected \"auto\" (closed form where known) or \"characteristics\"");
+    if (auto q = ex->integer("quadrature")) {
+      if (*q < 1 || *q > 64) ex->fail("quadrature", "Gauss-Legendre points per axis must be in 1..64");
+      c.quadrature.points = static_cast<int>(*q);
+    }
+    if (auto ad = ex->boolean("adaptive")) {
+      if (*ad && D != 1) ex->fail("adaptive", "adaptive quadrature is one-dimensional only");
+      c.quadrature.adaptive = *ad;
+    }
+    ex->finish();
+  }
+  c.exact = ExactSolution<D>(c.box, c.rho0, c.velocity, method);
+
+  // [fv]
+  if (auto fv = top.table("fv")) {
+    if (const toml::node* n = fv->get("cells")) {
+      auto bad = [&] { fv->fail("cells", "expected a positive integer or one per axis"); };
+      if (n->is_integer()) c.fv.cells.assign(D, static_cast<int>(*n->value<int64_t>()));
+      else if (const toml::array* a = n->as_array()) {
+        if (a->size() != static_cast<std::size_t>(D)) fv->fail("cells", "expected one count per axis");
+        for (const auto& e : *a) {
+          if (!e.is_integer()) bad();
+          c.fv.cells.push_back(static_cast<int>(*e.value<int64_t>()));
+        }
+      } else {
+        bad();
+      }
+      for (int n_a : c.fv.cells)
+        if (n_a < 1 || n_a > (1 << 24)) fv->fail("cells", "each count must be in 1..16777216");
+    }
+    c.fv.scheme = fv->text("scheme", c.fv.scheme);
+    c.fv.integrator = fv->text("integrator", c.fv.integrator);
+    c.fv.cfl = fv->number("cfl", c.fv.cfl);
+    if (!(c.fv.cfl > 0)) fv->fail("cfl", "the CFL number must be > 0");
+    c.fv.rtol = fv->number("rtol", c.fv.rtol);
+    if (!(c.fv.rtol > 0 && c.fv.rtol < 1)) fv->fail("rtol", "must be in (0, 1)");
+    c.fv.atol = fv->number("atol", c.fv.atol);
+    if (!(c.fv.atol > 0)) fv->fail("atol", "must be > 0");
+    c.fv.arkode_table = fv->text("arkode_table", c.fv.arkode_table);
+    c.fv.allow_unstable = fv->boolean("allow_unstable").value_or(false);
+    c.fv.check_finite = fv->boolean("check_finite").value_or(true);
+    fv->finish();
+  }
+  if (c.fv.cells.empty()) c.fv.cells.assign(D, 100);
+
+  // [output]
+  c.output.dir = "results/" + name;
+  c.output.snapshots = {0.0, t_end};
+  if (auto out = top.table("output")) {
+    c.output.dir = out->text("dir", c.output.dir);
+    if (auto s = out->numbers("snapshots", 0)) {
+      for (double t : *s)
+        if (t < 0 || t > t_end) out->fail("snapshots", "every snapshot time must lie in [0, t_end]");
+      c.output.snapshots = *s;
+    }
+    out->finish();
+  }
+  top.finish();
+  c.source = *ctx.source;
+  return c;
+}
+
+void apply_override(toml::table& root, const std::string& item, Context& ctx) {
+  const auto eq = item.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw InputError("command line", "--set", item, "expected key=value, e.g. --set fv.scheme=ppm");
+  const std::string key = item.substr(0, eq), value = item.substr(eq + 1);
+  toml::table parsed;
+  try {
+    parsed = toml::parse("v = " + value);
+  } catch (const toml::parse_error&) {
+    parsed.insert_or_assign("v", value);  // a bare word is a string
+  }
+  toml::table* t = &root;
+  std::size_t start = 0;
+  for (std::size_t dot; (dot = key.find('.', start)) != std::string::npos; start = dot + 1) {
+    const std::string part = key.substr(start, dot - start);
+    if (!t->contains(part)) t->insert_or_assign(part, toml::table{});
+    t = (*t)[part].as_table();
+    if (!t) throw InputError("command line (--set " + item + ")", key, value, "'" + part + "' is not a table");
+  }
+  t->insert_or_assign(key.substr(start), *parsed.get("v"));
+  ctx.overridden[key] = "command line (--set " + item + ")";
+}
+
+toml::table parse_file(const std::string& path) {
+  if (!std::filesystem::is_regular_file(path)) throw InputError(path, "", "", "cannot open case file (no such file)");
+  try {
+    return toml::parse_file(path);
+  } catch (const toml::parse_error& e) {
+    throw InputError(path + ":" + std::to_string(e.source().begin.line), "", "",
+                     "malformed TOML: " + std::string(e.description()));
+  }
+}
+
+}  // namespace
+
+AnyCase load_case(const std::string& path, const std::vector<std::string>& overrides) {
+  toml::table root = parse_file(path);
+  CaseSource source;
+  source.set_file(path);
+  Context ctx{path, {}, &source};
+  for (const auto& o : overrides) apply_override(root, o, ctx);
+  Reader top(root, "", ctx);
+  const auto name = top.text("name");
+  if (!name) top.fail("name", "required key is missing");
+  const std::string description = top.text("description", "");
+  const auto dim = top.integer("dim");
+  if (!dim) top.fail("dim", "required key is missing");
+  if (*dim < 1 || *dim > 3) top.fail("dim", "must be 1, 2 or 3");
+  const double t_end = top.required_number("t_end");
+  if (!(t_end > 0)) top.fail("t_end", "must be > 0");
+  switch (*dim) {
+    case 1: return build_case<1>(top, ctx, *name, description, t_end);
+    case 2: return build_case<2>(top, ctx, *name, description, t_end);
+    default: return build_case<3>(top, ctx, *name, description, t_end);
+  }
+}
+
+std::pair<std::string, std::string> case_summary(const std::string& path) {
+  const toml::table root = parse_file(path);
+  return {root["name"].value_or(std::string()), root["description"].value_or(std::string())};
+}
+
+}  // namespace masslab::core

@@ -1,0 +1,182 @@
+// FvSolver: setting validation, initial exact cell averages, time stepping with CFL control and NaN detection.
+#include "fv/fv_solver.hpp"
+
+#include <cmath>
+#include <limits>
+#include <fmt/format.h>
+#include <stdexcept>
+
+#include "core/make_time_integrator.hpp"
+#include "core/quadrature.hpp"
+#include "core/summation.hpp"
+#include "fv/stability_limit.hpp"
+
+namespace masslab::fv {
+
+using core::Index;
+using core::Vec;
+
+namespace {
+
+template <int D>
+core::Grid<D> make_grid(const core::Case<D>& c) {
+  Index<D> n;
+  for (int a = 0; a < D; ++a) n[a] = c.fv.cells[a];
+  return core::Grid<D>(c.box.lo, c.box.hi, n);
+}
+
+}  // namespace
+
+template <int D>
+FvSolver<D>::FvSolver(const core::Case<D>& c, FvRunOptions options)
+    : grid_(make_grid(c)), options_(std::move(options)), cfl_(c.fv.cfl), steady_(c.velocity.steady),
+      check_finite_(c.fv.check_finite) {
+  const SchemeInfo* scheme = nullptr;
+  try {
+    scheme = &scheme_info(c.fv.scheme);
+  } catch (const std::invalid_argument& e) {
+    c.source.fail("fv.scheme", e.what());
+  }
+  for (int a = 0; a < D; ++a)
+    if (c.fv.cells[a] < scheme->min_cells())
+      c.source.fail("fv.cells", fmt::format("{} needs at least {} cells per axis (stencil of {} cells)", scheme->name,
+                                            scheme->min_cells(), scheme->min_cells()));
+  const bool adaptive = c.fv.integrator == "arkode";
+  if (!adaptive) {
+    try {
+      const auto& tableau = core::butcher_tableau(c.fv.integrator);
+      stability_limit_ = max_stable_cfl(scheme->name, tableau);
+    } catch (const std::out_of_range&) {
+      c.source.fail("fv.integrator", "unknown integrator (known: euler, ssprk2, ssprk3, rk4, arkode)");
+    }
+    if (cfl_ > stability_limit_ && !c.fv.allow_unstable && !options_.fixed_dt)
+      c.source.fail("fv.cfl", fmt::format("above the linear stability limit {:.4g} of {} with {} (set "
+                                          "fv.allow_unstable = true, or --allow-unstable, to run anyway)",
+                                          stability_limit_, scheme->name, c.fv.integrator));
+  }
+
+  // Inflow ghosts: a given value, or exact cell averages of the solution at the stage time.
+  typename FluxDivergence<D>::InflowData inflow;
+  if (c.inflow_value) {
+    const double v = *c.inflow_value;
+    inflow = [v](const Vec<D>&, const Vec<D>&, double) { return v; };
+  } else {
+    const core::GaussLegendre rule(c.quadrature.points);
+    inflow = [exact = c.exact, rule](const Vec<D>& lo, const Vec<D>& hi, double t) {
+      return core::cell_average<D>([&](const Vec<D>& x) { return exact(x, t); }, lo, hi, rule);
+    };
+  }
+  rhs_ = std::make_unique<FluxDivergence<D>>(grid_, c.box, c.velocity, *scheme, std::move(inflow));
+
+  y_ = core::cell_averages<D>(grid_, c.rho0.value, c.quadrature);
+  core::IntegratorOptions io;
+  io.rtol = c.fv.rtol;
+  io.atol = c.fv.atol;
+  io.arkode_table = c.fv.arkode_table;
+  auto f = [rhs = rhs_.get()](double t, std::span<const double> y, std::span<double> dydt) { (*rhs)(t, y, dydt); };
+  try {
+    integrator_ = core::make_time_integrator(c.fv.integrator, f, y_.size(), io);
+  } catch (const std::invalid_argument& e) {
+    c.source.fail(adaptive ? "fv.arkode_table" : "fv.integrator", e.what());
+  }
+}
+
+template <int D>
+FvSolver<D>::~FvSolver() = default;
+
+template <int D>
+long FvSolver<D>::stage_evaluations() const {
+  return integrator_->rhs_evaluations();
+}
+
+template <int D>
+void FvSolver<D>::advance_to(double t_end) {
+  if (t_end < t_) throw std::invalid_argument("FvSolver::advance_to: time runs forward only");
+  if (t_end == t_) return;
+  if (integrator_->adaptive()) {
+    steps_ += integrator_->evolve(y_, t_, t_end);
+    t_ = t_end;
+    check_finite();
+    return;
+  }
+  auto cfl_dt = [&](double t) {
+    const double rate = rhs_->signal_rate(t);
+    return rate > 0 ? cfl_ / rate : t_end - t;
+  };
+  // Steady fields: equal steps that land on t_end; otherwise clip the last step.
+  long planned = 0;
+  double dt_equal = 0;
+  if (options_.fixed_dt || steady_) {
+    const double dt = options_.fixed_dt ? *options_.fixed_dt : cfl_dt(t_);
+    planned = std::max(1L, static_cast<long>(std::ceil((t_end - t_) / dt * (1 - 1e-12))));
+    dt_equal = (t_end - t_) / planned;
+  }
+  const double t_start = t_;
+  for (long k = 0;; ++k) {
+    double dt;
+    bool last;
+    if (planned) {
+      dt = dt_equal;
+      last = k + 1 == planned;
+    } else {
+      dt = cfl_dt(t_);
+      last = t_ + dt >= t_end - 1e-12 * std::max(1.0, std::abs(t_end));
+      if (last) dt = t_end - t_;
+    }
+    cfl_used_ = std::max(cfl_used_, dt * rhs_->signal_rate(t_));
+    integrator_->step(y_, t_, dt);
+    ++steps_;
+    t_ = last ? t_end : (planned ? t_start + (k + 1) * dt_equal : t_ + dt);
+    if (check_finite_) check_finite();
+    if (options_.progress && steps_ % options_.progress_every == 0) options_.progress(t_, steps_);
+    if (last) break;
+  }
+}
+
+template <int D>
+double FvSolver<D>::cfl_time_step() const {
+  const double rate = rhs_->signal_rate(t_);
+  return rate > 0 ? cfl_ / rate : std::numeric_limits<double>::infinity();
+}
+
+template <int D>
+void FvSolver<D>::check_finite() const {
+  double s = 0.0;
+  for (double v : y_) s += v;
+  if (std::isfinite(s)) return;
+  std::size_t k = 0;
+  while (k < y_.size() && std::isfinite(y_[k])) ++k;
+  const auto pos = samples().positions.at(std::min(k, y_.size() - 1));
+  std::string where = "cell " + std::to_string(k) + " at x = (";
+  for (int a = 0; a < D; ++a) where += fmt::format("{}{:.6g}", a ? ", " : "", pos[a]);
+  throw core::NumericalError(steps_, t_, where + ")", "non-finite density");
+}
+
+template <int D>
+double FvSolver<D>::mass() const {
+  return core::neumaier_sum(y_, grid_.volume());
+}
+
+template <int D>
+core::Samples<D> FvSolver<D>::samples() const {
+  core::Samples<D> s;
+  s.positions.reserve(y_.size());
+  grid_.for_each_cell([&](const Index<D>& i) { s.positions.push_back(grid_.center(i)); });
+  s.values = y_;
+  s.volumes.assign(y_.size(), grid_.volume());
+  return s;
+}
+
+template <int D>
+std::vector<double> FvSolver<D>::cell_averages(const core::Grid<D>& grid) const {
+  for (int a = 0; a < D; ++a)
+    if (grid.cells(a) != grid_.cells(a) || grid.lo()[a] != grid_.lo()[a] || grid.hi()[a] != grid_.hi()[a])
+      throw std::invalid_argument("FvSolver::cell_averages: only the solver's own grid is supported");
+  return y_;
+}
+
+template class FvSolver<1>;
+template class FvSolver<2>;
+template class FvSolver<3>;
+
+}  // namespace masslab::fv

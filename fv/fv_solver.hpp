@@ -1,0 +1,69 @@
+// The weak-form finite-volume solver for rho_t + div(rho u) = 0: cell averages advanced by the method of lines,
+// d(rho_bar)/dt = -div_h F (FluxDivergence), with a native Runge-Kutta or ARKODE integrator (DESIGN.md section 8).
+// dt = cfl / sum_axes(max |u . n| / dx) from the face velocities at the step's start, or a fixed dt.
+// The solver surface of DESIGN.md section 3: advance_to, time, mass, samples, cell_averages.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "core/case.hpp"
+#include "core/grid.hpp"
+#include "core/samples.hpp"
+#include "core/time_integrator.hpp"
+#include "fv/flux_divergence.hpp"
+
+namespace masslab::fv {
+
+struct FvRunOptions {
+  std::optional<double> fixed_dt;          // overrides the CFL step (convergence studies with --dt-power)
+  std::function<void(double t, long steps)> progress;  // called about every progress_every steps
+  long progress_every = 1000;
+};
+
+template <int D>
+class FvSolver {
+ public:
+  // Validates the case's fv settings (scheme, integrator, cells, CFL against the stability limit) and throws
+  // InputError naming the file, key and value of the offending setting.
+  FvSolver(const core::Case<D>& c, FvRunOptions options = {});
+  ~FvSolver();
+
+  void advance_to(double t);
+  double time() const { return t_; }
+  long steps() const { return steps_; }
+  long stage_evaluations() const;
+  // Cell-stage updates so far: cells times right-hand-side evaluations.
+  double cell_stage_updates() const { return static_cast<double>(grid_.interior_size()) * stage_evaluations(); }
+  double mass() const;  // Neumaier sum of rho_bar_i V_i
+  // The step the CFL number gives at the current time.
+  double cfl_time_step() const;
+  double cfl_used() const { return cfl_used_; }  // largest CFL number of any step taken
+  double stability_limit() const { return stability_limit_; }
+
+  const core::Grid<D>& grid() const { return grid_; }
+  std::span<const double> density() const { return y_; }
+  core::Samples<D> samples() const;
+  // The solution averaged over the cells of `grid`; the solver's own grid only (exact copy).
+  std::vector<double> cell_averages(const core::Grid<D>& grid) const;
+
+ private:
+  void check_finite() const;
+  core::Grid<D> grid_;
+  FvRunOptions options_;
+  std::unique_ptr<FluxDivergence<D>> rhs_;
+  std::unique_ptr<core::TimeIntegrator> integrator_;
+  std::vector<double> y_;
+  double t_ = 0.0, cfl_ = 0.4, cfl_used_ = 0.0, stability_limit_ = 0.0;
+  long steps_ = 0;
+  bool steady_ = true, check_finite_ = true;
+};
+
+extern template class FvSolver<1>;
+extern template class FvSolver<2>;
+extern template class FvSolver<3>;
+
+}  // namespace masslab::fv

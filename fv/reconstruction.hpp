@@ -1,0 +1,131 @@
+// Face values of cell averages: each reconstruction is a stateless functor whose face() takes the five cell
+// averages q_{i-2..i+2} and returns the value at face i+1/2 seen from cell i (the upwind state for u > 0).
+// The state from the other side is the same function on the mirrored stencil, so every scheme is written once.
+//   Donor cell (Godunov 1959); PLM slopes with minmod, MC (van Leer 1977), van Leer (1974), superbee (Roe 1985)
+//   and Fromm's unlimited slope; PPM with the Colella & Sekora 2008 (JCP 227:7069) extremum-preserving limiter,
+//   eqs. 17-20 as restated by McCorquodale & Colella 2011; WENO5-JS (Jiang & Shu 1996, JCP 126:202, eqs. 2.10-2.17)
+//   and WENO5-Z (Borges, Carmona, Costa & Don 2008, JCP 227:3191, eqs. 9-11, q = 1).
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+
+namespace masslab::fv {
+
+struct Donor {
+  static constexpr int kRadius = 0;  // cells on each side of i that face() reads
+  static double face(double, double, double q0, double, double) { return q0; }
+};
+
+// Limited slopes; dm = q_i - q_{i-1}, dp = q_{i+1} - q_i.
+struct Minmod {
+  static double slope(double dm, double dp) {
+    return dm * dp <= 0 ? 0.0 : (dm > 0 ? std::min(dm, dp) : std::max(dm, dp));
+  }
+};
+struct MonotonizedCentral {
+  static double slope(double dm, double dp) {
+    if (dm * dp <= 0) return 0.0;
+    const double m = std::min({2 * std::abs(dm), 2 * std::abs(dp), 0.5 * std::abs(dm + dp)});
+    return dm > 0 ? m : -m;
+  }
+};
+struct VanLeer {
+  static double slope(double dm, double dp) { return dm * dp <= 0 ? 0.0 : 2 * dm * dp / (dm + dp); }
+};
+struct Superbee {
+  static double slope(double dm, double dp) {
+    if (dm * dp <= 0) return 0.0;
+    const double a = std::abs(dm), b = std::abs(dp);
+    const double m = std::max(std::min(2 * a, b), std::min(a, 2 * b));
+    return dm > 0 ? m : -m;
+  }
+};
+struct Unlimited {
+  static double slope(double dm, double dp) { return 0.5 * (dm + dp); }
+};
+
+template <class Limiter>
+struct Plm {
+  static constexpr int kRadius = 1;
+  static double face(double, double qm1, double q0, double qp1, double) {
+    return q0 + 0.5 * Limiter::slope(q0 - qm1, qp1 - q0);
+  }
+};
+
+struct Ppm {
+  static constexpr int kRadius = 2;
+  static constexpr double kC = 1.25;  // Colella & Sekora's C
+
+  // sign(a) min(C|b|, C|c|, |a|) when a, b, c share a sign, else 0.
+  static double limited_curvature(double a, double b, double c, double d) {
+    if (!((a > 0 && b > 0 && c > 0 && d > 0) || (a < 0 && b < 0 && c < 0 && d < 0))) return 0.0;
+    const double m = std::min({kC * std::abs(b), kC * std::abs(c), kC * std::abs(d), std::abs(a)});
+    return a > 0 ? m : -m;
+  }
+  // Fourth-order interface value between q0 and qp1, limited at extrema (CS08 eqs. 17-18).
+  static double interface(double qm1, double q0, double qp1, double qp2) {
+    double a = 7.0 / 12.0 * (q0 + qp1) - 1.0 / 12.0 * (qm1 + qp2);
+    if ((a - q0) * (qp1 - a) < 0) {
+      const double d2 = 3 * (q0 - 2 * a + qp1), d2l = qm1 - 2 * q0 + qp1, d2r = q0 - 2 * qp1 + qp2;
+      a = 0.5 * (q0 + qp1) - limited_curvature(d2, d2l, d2r, d2r) / 3.0;
+    }
+    return a;
+  }
+  static double face(double qm2, double qm1, double q0, double qp1, double qp2) {
+    double al = interface(qm2, qm1, q0, qp1), ar = interface(qm1, q0, qp1, qp2);
+    if ((ar - q0) * (q0 - al) <= 0 || (qp1 - q0) * (q0 - qm1) <= 0) {
+      // Local extremum: scale the parabola's curvature by the limited one (CS08 eqs. 19-20).
+      const double d2 = 6 * (al + ar - 2 * q0), d2c = qm1 - 2 * q0 + qp1;
+      const double d2l = qm2 - 2 * qm1 + q0, d2r = q0 - 2 * qp1 + qp2;
+      const double lim = limited_curvature(d2, d2c, d2l, d2r);
+      ar = d2 != 0 ? q0 + (ar - q0) * (lim / d2) : q0;  // 0 <= lim / d2 <= 1
+    } else if (std::abs(ar - q0) >= 2 * std::abs(al - q0)) {
+      ar = q0 - 2 * (al - q0);  // the parabola would overshoot inside the cell (Colella & Woodward 1984)
+    }
+    return ar;
+  }
+};
+
+// The three third-order candidate face values and smoothness indicators of WENO5 (Jiang & Shu 1996).
+struct Weno5Stencils {
+  double p0, p1, p2, b0, b1, b2;
+  Weno5Stencils(double qm2, double qm1, double q0, double qp1, double qp2) {
+    p0 = (2 * qm2 - 7 * qm1 + 11 * q0) / 6;
+    p1 = (-qm1 + 5 * q0 + 2 * qp1) / 6;
+    p2 = (2 * q0 + 5 * qp1 - qp2) / 6;
+    const double c0 = qm2 - 2 * qm1 + q0, c1 = qm1 - 2 * q0 + qp1, c2 = q0 - 2 * qp1 + qp2;
+    const double s0 = qm2 - 4 * qm1 + 3 * q0, s1 = qm1 - qp1, s2 = 3 * q0 - 4 * qp1 + qp2;
+    b0 = 13.0 / 12 * c0 * c0 + 0.25 * s0 * s0;
+    b1 = 13.0 / 12 * c1 * c1 + 0.25 * s1 * s1;
+    b2 = 13.0 / 12 * c2 * c2 + 0.25 * s2 * s2;
+  }
+  double blend(double a0, double a1, double a2) const { return (a0 * p0 + a1 * p1 + a2 * p2) / (a0 + a1 + a2); }
+};
+
+struct Weno5JS {
+  static constexpr int kRadius = 2;
+  static constexpr double kEps = 1e-6;
+  static double face(double qm2, double qm1, double q0, double qp1, double qp2) {
+    const Weno5Stencils s(qm2, qm1, q0, qp1, qp2);
+    const double a0 = 0.1 / ((kEps + s.b0) * (kEps + s.b0));
+    const double a1 = 0.6 / ((kEps + s.b1) * (kEps + s.b1));
+    const double a2 = 0.3 / ((kEps + s.b2) * (kEps + s.b2));
+    return s.blend(a0, a1, a2);
+  }
+};
+
+struct Weno5Z {
+  static constexpr int kRadius = 2;
+  static constexpr double kEps = 1e-40;
+  static double face(double qm2, double qm1, double q0, double qp1, double qp2) {
+    const Weno5Stencils s(qm2, qm1, q0, qp1, qp2);
+    const double tau5 = std::abs(s.b0 - s.b2);
+    const double a0 = 0.1 * (1 + tau5 / (s.b0 + kEps));
+    const double a1 = 0.6 * (1 + tau5 / (s.b1 + kEps));
+    const double a2 = 0.3 * (1 + tau5 / (s.b2 + kEps));
+    return s.blend(a0, a1, a2);
+  }
+};
+
+}  // namespace masslab::fv

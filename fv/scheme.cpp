@@ -1,0 +1,47 @@
+// Scheme registry: names to instantiated pencil flux functions.
+#include "fv/scheme.hpp"
+
+#include <stdexcept>
+
+#include "fv/reconstruction.hpp"
+
+namespace masslab::fv {
+namespace {
+
+template <class R>
+SchemeInfo entry(const char* name) {
+  return SchemeInfo{name, R::kRadius, &pencil_fluxes<R>};
+}
+
+const std::vector<SchemeInfo>& schemes() {
+  static const std::vector<SchemeInfo> list = {  // immutable table
+      entry<Donor>("donor"),
+      entry<Plm<Unlimited>>("plm-fromm"),
+      entry<Plm<Minmod>>("plm-minmod"),
+      entry<Plm<MonotonizedCentral>>("plm-mc"),
+      entry<Plm<VanLeer>>("plm-vanleer"),
+      entry<Plm<Superbee>>("plm-superbee"),
+      entry<Ppm>("ppm"),
+      entry<Weno5JS>("weno5js"),
+      entry<Weno5Z>("weno5z"),
+  };
+  return list;
+}
+
+}  // namespace
+
+const SchemeInfo& scheme_info(const std::string& name) {
+  for (const auto& s : schemes())
+    if (s.name == name) return s;
+  std::string known;
+  for (const auto& s : schemes()) known += (known.empty() ? "" : ", ") + s.name;
+  throw std::invalid_argument("unknown scheme (known: " + known + ")");
+}
+
+std::vector<std::string> scheme_names() {
+  std::vector<std::string> out;
+  for (const auto& s : schemes()) out.push_back(s.name);
+  return out;
+}
+
+}  // namespace masslab::fv
