@@ -10,13 +10,16 @@ add_library(masslab_core
   quadrature.cpp
   butcher_tableau.cpp
   time_integrator.cpp
+  arkode_integrator.cpp
+  make_time_integrator.cpp
+  case_loader.cpp
 )
 add_library(masslab::core ALIAS masslab_core)
 target_include_directories(masslab_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:include/masslab>)
 target_link_libraries(masslab_core
-  PUBLIC Eigen3::Eigen SUNDIALS::arkode SUNDIALS::cvode SUNDIALS::nvecserial GSL::gsl tomlplusplus::tomlplusplus
+  PUBLIC Eigen3::Eigen SUNDIALS::arkode SUNDIALS::cvode SUNDIALS::nvecserial GSL::gsl tomlplusplus::tomlplusplus fmt::fmt
   PRIVATE muparser::muparser masslab_warnings masslab_tuning)
 set_target_properties(masslab_core PROPERTIES EXPORT_NAME core)
 install(TARGETS masslab_core EXPORT masslabTargets ARCHIVE DESTINATION lib LIBRARY DESTINATION lib)

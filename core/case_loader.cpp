@@ -1,4 +1,5 @@
 // Case files: toml++ parsing with strict validation (every key read or rejected) and --set overrides.
+#include <fmt/format.h>
 #include <toml++/toml.h>
 
 #include <cmath>
@@ -12,7 +13,20 @@
 namespace masslab::core {
 namespace {
 
+// The value as a user would write it: strings quoted, floats in their shortest round-trip form.
 std::string node_text(const toml::node& n) {
+  if (n.is_string()) {
+    std::string s(1, '"');
+    s.append(*n.value<std::string>());
+    s.push_back('"');
+    return s;
+  }
+  if (n.is_floating_point()) return fmt::format("{}", *n.value<double>());
+  if (const toml::array* a = n.as_array()) {
+    std::string s = "[";
+    for (std::size_t i = 0; i < a->size(); ++i) s += (i ? ", " : "") + node_text((*a)[i]);
+    return s + "]";
+  }
   std::ostringstream os;
   n.visit([&](auto&& v) { os << v; });
   return os.str();
@@ -333,7 +347,7 @@ void apply_override(toml::table& root, const std::string& item, Context& ctx) {
     if (!t) throw InputError("command line (--set " + item + ")", key, value, "'" + part + "' is not a table");
   }
   t->insert_or_assign(key.substr(start), *parsed.get("v"));
-  ctx.overridden[key] = "command line (--set " + item + ")";
+  ctx.overridden[key] = ctx.file + " (command line: --set " + item + ")";
 }
 
 toml::table parse_file(const std::string& path) {

@@ -1,1 +1,15 @@
-# tests
+# Catch2 tests, discovered by CTest and labelled: unit (seconds), verification (orders, reference tables,
+# conservation; minutes), stress (bad input, NaN, long runs). The README's test command runs all three.
+include(Catch)
+
+function(masslab_test_executable target label)
+  add_executable(${target} ${ARGN})
+  target_link_libraries(${target} PRIVATE masslab_compare Catch2::Catch2WithMain masslab_warnings masslab_tuning)
+  target_compile_definitions(${target} PRIVATE MASSLAB_CASES_DIR="${MASSLAB_CASES_DIR}"
+                                               MASSLAB_EXECUTABLE="$<TARGET_FILE:masslab>")
+  catch_discover_tests(${target} PROPERTIES LABELS ${label})
+endfunction()
+
+add_subdirectory(unit)
+add_subdirectory(verification)
+add_subdirectory(stress)

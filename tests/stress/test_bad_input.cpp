@@ -1,0 +1,124 @@
+// Bad input through the real command line (issue 2, acceptance 7): each case exits 2 with exactly one line that
+// names the file, the key and the value; a numerical failure exits 1; a failed run leaves no file behind.
+#include <catch2/catch.hpp>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "tests/case_path.hpp"
+
+#ifndef MASSLAB_EXECUTABLE
+#error "MASSLAB_EXECUTABLE must be defined by the build"
+#endif
+
+namespace {
+
+struct Result {
+  int code;
+  std::string output;  // stderr only
+};
+
+Result run(const std::string& args) {
+  const std::string cmd = std::string(MASSLAB_EXECUTABLE) + " " + args + " 2>&1 >/dev/null";
+  FILE* p = ::popen(cmd.c_str(), "r");
+  REQUIRE(p);
+  std::string out;
+  std::array<char, 512> buf;
+  while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
+  const int status = ::pclose(p);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+int lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
+
+std::filesystem::path scratch() {
+  const auto dir = std::filesystem::temp_directory_path() / ("masslab_stress_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+// A copy of sine_1d.toml with `from` replaced by `to`.
+std::string variant(const std::string& name, const std::string& from, const std::string& to) {
+  std::ifstream in(masslab::tests::case_path("sine_1d"));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str();
+  const auto at = text.find(from);
+  REQUIRE(at != std::string::npos);
+  text.replace(at, from.size(), to);
+  const auto path = scratch() / name;
+  std::ofstream(path) << text;
+  return path.string();
+}
+
+void expect_one_line_error(const Result& r, std::initializer_list<std::string> parts) {
+  INFO(r.output);
+  CHECK(r.code == 2);
+  CHECK(lines(r.output) == 1);
+  for (const auto& p : parts) CHECK_THAT(r.output, Catch::Contains(p));
+}
+
+}  // namespace
+
+TEST_CASE("An unknown key exits 2 naming file, line, key and value", "[stress][input]") {
+  const auto f = variant("unknown.toml", "[fv]", "[fv]\nschemee = \"ppm\"");
+  expect_one_line_error(run("run " + f + " --out " + (scratch() / "o1").string()),
+                        {"unknown.toml:20", "fv.schemee", "\"ppm\"", "unknown key"});
+}
+
+TEST_CASE("A wrong type exits 2 naming the key and value", "[stress][input]") {
+  const auto path = masslab::tests::case_path("sine_1d");
+  expect_one_line_error(run("run " + path + " --set fv.cfl=\\\"fast\\\""), {"fv.cfl", "fast", "expected a number"});
+}
+
+TEST_CASE("CFL <= 0 exits 2", "[stress][input]") {
+  const auto f = variant("cfl_negative.toml", "cfl = 0.4", "cfl = -0.5");
+  expect_one_line_error(run("run " + masslab::tests::case_path("sine_1d") + " --set fv.cfl=0"),
+                        {"sine_1d.toml", "fv.cfl = 0", "must be > 0"});
+  expect_one_line_error(run("run " + f), {"cfl_negative.toml:23", "fv.cfl = -0.5", "must be > 0"});
+}
+
+TEST_CASE("CFL above the linear stability limit exits 2 unless --allow-unstable", "[stress][input]") {
+  const auto path = masslab::tests::case_path("sine_1d");
+  expect_one_line_error(run("run " + path + " --set fv.cfl=1.9 --out " + (scratch() / "o2").string()),
+                        {"sine_1d.toml", "fv.cfl = 1.9", "stability limit", "weno5z", "ssprk3"});
+  const auto ok = run("run " + path + " --set fv.cfl=1.45 --set t_end=0.05 --set output.snapshots=[0.0] --allow-unstable --out " +
+                      (scratch() / "o3").string());
+  CHECK(ok.code == 0);
+}
+
+TEST_CASE("Fewer cells than the stencil exits 2", "[stress][input]") {
+  expect_one_line_error(run("run " + masslab::tests::case_path("sine_1d") + " --set fv.cells=[5]"),
+                        {"fv.cells = [5]", "at least 7 cells"});
+}
+
+TEST_CASE("A malformed expression exits 2 naming the expression", "[stress][input]") {
+  const auto f = variant("bad_expr.toml", "profile = \"sine\"\nparams = { amplitude = 1.0, wavenumber = 1.0 }",
+                         "expr = \"1 + sin(2*_pi*x\"");
+  expect_one_line_error(run("run " + f), {"bad_expr.toml:12", "initial.expr", "1 + sin(2*_pi*x", "malformed expression"});
+}
+
+TEST_CASE("A missing case file exits 2 naming it", "[stress][input]") {
+  expect_one_line_error(run("run /nonexistent/nowhere.toml"), {"/nonexistent/nowhere.toml", "no such file"});
+}
+
+TEST_CASE("A run that blows up exits 1 naming step, time and cell, and leaves no output file", "[stress][nan]") {
+  const auto out = scratch() / "blowup";
+  std::filesystem::remove_all(out);
+  const auto r = run("run " + masslab::tests::case_path("sine_1d") +
+                     " --set fv.integrator=euler --set fv.cfl=3 --set fv.scheme=weno5z --set t_end=100 --set output.snapshots=[0.0]"
+                     " --allow-unstable --out " +
+                     out.string());
+  INFO(r.output);
+  CHECK(r.code == 1);
+  CHECK(lines(r.output) == 1);
+  CHECK_THAT(r.output, Catch::Contains("non-finite density") && Catch::Contains("step") && Catch::Contains("cell"));
+  CHECK_FALSE(std::filesystem::exists(out / "summary.json"));
+}

@@ -1,0 +1,10 @@
+# Unit tests (seconds each), label "unit".
+masslab_test_executable(masslab_unit_tests unit
+  test_arkode.cpp
+  test_core.cpp
+  test_exact_solution.cpp
+  test_case_loader.cpp
+  test_reconstruction.cpp
+  test_flux_divergence.cpp
+  test_stability_limit.cpp
+)

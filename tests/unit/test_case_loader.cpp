@@ -1,0 +1,83 @@
+// Case files: every catalogue case loads; --set overrides apply with their own source; bad input is an
+// InputError naming file, line, key and value.
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <fstream>
+
+#include "core/case.hpp"
+#include "tests/case_path.hpp"
+
+using namespace masslab;
+
+namespace {
+
+std::string write_case(const std::string& text) {
+  static int counter = 0;  // unique names within this test process
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("masslab_case_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".toml");
+  std::ofstream(path) << text;
+  return path.string();
+}
+
+const char* kMinimal = R"(name = "t"
+dim = 1
+t_end = 1.0
+[domain]
+lo = [0.0]
+hi = [1.0]
+boundary = "periodic"
+[initial]
+profile = "sine"
+[velocity]
+field = "uniform"
+params = { u = [1.0] }
+)";
+
+std::string error_of(const std::string& text, const std::vector<std::string>& sets = {}) {
+  try {
+    core::load_case(write_case(text), sets);
+  } catch (const core::InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST_CASE("Every catalogue case loads and describes itself", "[unit][case]") {
+  int count = 0;
+  for (const auto& e : std::filesystem::directory_iterator(MASSLAB_CASES_DIR)) {
+    if (e.path().extension() != ".toml") continue;
+    INFO(e.path());
+    const auto any = core::load_case(e.path().string());
+    std::visit([&](const auto& c) {
+      CHECK(c.name == e.path().stem().string());
+      CHECK_FALSE(c.description.empty());
+    }, any);
+    ++count;
+  }
+  CHECK(count >= 7);
+}
+
+TEST_CASE("A command-line override (--set) replaces a key and is named as the source of its errors", "[unit][case]") {
+  const auto c = std::get<core::Case<1>>(core::load_case(write_case(kMinimal), {"fv.scheme=ppm", "fv.cfl=0.25"}));
+  CHECK(c.fv.scheme == "ppm");
+  CHECK(c.fv.cfl == 0.25);
+  const std::string e = error_of(kMinimal, {"fv.cfl=-1"});
+  CHECK_THAT(e, Catch::Contains("--set fv.cfl=-1") && Catch::Contains("fv.cfl = -1"));
+}
+
+TEST_CASE("Bad case input names file, line, key and value", "[unit][case]") {
+  const std::string extra = std::string(kMinimal) + "[fv]\ncfl = 0.4\nschem = \"weno5z\"\n";
+  CHECK_THAT(error_of(extra), Catch::Contains(".toml:15") && Catch::Contains("fv.schem") &&
+                                  Catch::Contains("\"weno5z\"") && Catch::Contains("unknown key"));
+  const std::string wrong_type = std::string(kMinimal) + "[fv]\ncells = \"many\"\n";
+  CHECK_THAT(error_of(wrong_type), Catch::Contains("fv.cells") && Catch::Contains("many"));
+  const std::string bad_param = std::string(kMinimal) + "";
+  CHECK_THAT(error_of(std::string(kMinimal), {"initial.params.amplitud=2"}),
+             Catch::Contains("initial.params.amplitud") && Catch::Contains("unknown parameter"));
+  CHECK_THAT(error_of(std::string(kMinimal), {"velocity.params.u=[1.0, 2.0]"}), Catch::Contains("1 components"));
+  CHECK_THAT(error_of("name = \"x\"\ndim = 4\nt_end = 1.0\n"), Catch::Contains("dim = 4"));
+  CHECK_THAT(error_of("name = \"x\"\ndim = [1\n"), Catch::Contains("malformed TOML"));
+}

@@ -1,0 +1,79 @@
+// Core types: grid geometry and storage offsets, periodic wrap, compensated sums, quadrature exactness.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "core/box.hpp"
+#include "core/cell_field.hpp"
+#include "core/grid.hpp"
+#include "core/quadrature.hpp"
+#include "core/summation.hpp"
+
+using namespace masslab::core;
+
+TEMPLATE_TEST_CASE_SIG("Grid geometry and ghost-aware offsets in every dimension", "[unit][grid]", ((int D), D), 1, 2,
+                       3) {
+  Index<D> n;
+  for (int a = 0; a < D; ++a) n[a] = 4 + a;
+  const Grid<D> g(Vec<D>::Zero(), Vec<D>::Ones(), n, 2);
+  std::size_t cells = 1;
+  for (int a = 0; a < D; ++a) cells *= n[a];
+  CHECK(g.interior_size() == cells);
+  CHECK(g.volume() * cells == Approx(1.0).epsilon(1e-15));
+  // Every interior cell has a distinct offset, inside the padded storage, x fastest.
+  std::vector<int> seen(g.padded_size(), 0);
+  std::ptrdiff_t previous = -1;
+  bool increasing = true;
+  g.for_each_cell([&](const Index<D>& i) {
+    const auto o = g.offset(i);
+    REQUIRE(o >= 0);
+    REQUIRE(static_cast<std::size_t>(o) < g.padded_size());
+    ++seen[o];
+    increasing = increasing && o > previous;
+    previous = o;
+  });
+  CHECK(increasing);
+  CHECK(std::count(seen.begin(), seen.end(), 1) == static_cast<long>(cells));
+  CellField<D> f(g, 0.0);
+  std::vector<double> values(cells);
+  for (std::size_t k = 0; k < cells; ++k) values[k] = static_cast<double>(k);
+  f.set_interior(values);
+  CHECK(f.interior() == values);
+}
+
+TEST_CASE("Periodic wrap and minimum image", "[unit][box]") {
+  Box<2> b;
+  b.lo = Vec<2>(-1, 0);
+  b.hi = Vec<2>(1, 1);
+  b.boundary = {{{Boundary::kPeriodic, Boundary::kPeriodic}, {Boundary::kOutflow, Boundary::kOutflow}}};
+  const Vec<2> w = b.wrap(Vec<2>(3.25, 5.0));
+  CHECK(w[0] == Approx(-0.75));
+  CHECK(w[1] == 5.0);  // not periodic: untouched
+  CHECK(b.minimum_image(Vec<2>(1.5, 0.5))[0] == Approx(-0.5));
+}
+
+TEST_CASE("Neumaier summation recovers what naive summation loses", "[unit][summation]") {
+  const std::vector<double> xs{1.0, 1e100, 1.0, -1e100};
+  double naive = 0;
+  for (double x : xs) naive += x;
+  CHECK(naive == 0.0);
+  CHECK(neumaier_sum(xs) == 2.0);
+}
+
+TEST_CASE("Gauss-Legendre with n points integrates degree 2n-1 exactly; adaptive quadrature handles a jump",
+          "[unit][quadrature]") {
+  for (int n : {1, 2, 4, 8}) {
+    const GaussLegendre rule(n);
+    const int degree = 2 * n - 1;
+    auto f = [degree](const Vec<1>& x) { return std::pow(x[0], degree) + 1.0; };
+    // Average over [0, 1] of x^p + 1 is 1/(p+1) + 1.
+    CHECK(cell_average<1>(f, Vec<1>(0.0), Vec<1>(1.0), rule) == Approx(1.0 / (degree + 1) + 1).epsilon(1e-14));
+  }
+  auto g = [](const Vec<3>& x) { return x[0] * x[0] * x[1] * x[2] * x[2] * x[2]; };
+  CHECK(cell_average<3>(g, Vec<3>::Zero(), Vec<3>::Ones(), GaussLegendre(3)) == Approx(1.0 / 24).epsilon(1e-14));
+  // A step at x = 1/3: the average over [0, 1] of H(x - 1/3) is 2/3.
+  const double a = adaptive_average_1d([](double x) { return x < 1.0 / 3 ? 0.0 : 1.0; }, 0.0, 1.0, 1e-13);
+  CHECK(a == Approx(2.0 / 3).margin(1e-12));
+}

@@ -1,0 +1,99 @@
+// The weak-form operator: fluxes telescope (sum of dq/dt V is zero on a periodic grid), a constant density stays
+// constant under uniform flow, and a profile advected along x, y or z sees the same operator.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <numeric>
+
+#include "core/quadrature.hpp"
+#include "core/summation.hpp"
+#include "core/velocity.hpp"
+#include "fv/flux_divergence.hpp"
+#include "fv/scheme.hpp"
+
+using namespace masslab;
+using core::Vec;
+
+namespace {
+
+template <int D>
+core::Box<D> periodic_box() {
+  core::Box<D> b;
+  for (int a = 0; a < D; ++a) b.boundary[a] = {core::Boundary::kPeriodic, core::Boundary::kPeriodic};
+  return b;
+}
+
+template <int D>
+core::VelocityField<D> compressible_x() {
+  core::VelocityField<D> v;
+  v.u = [](const Vec<D>& x, double t) {
+    Vec<D> u = Vec<D>::Zero();
+    u[0] = 2 + std::sin(2 * M_PI * x[0]) * (1 + t);
+    return u;
+  };
+  v.div = [](const Vec<D>&, double) { return 0.0; };
+  v.steady = false;
+  return v;
+}
+
+}  // namespace
+
+TEMPLATE_TEST_CASE_SIG("Fluxes telescope: the total of dq/dt vanishes on a periodic grid for every scheme",
+                       "[unit][flux]", ((int D), D), 1, 2, 3) {
+  core::Index<D> n;
+  n.fill(8);
+  n[0] = 16;
+  const core::Grid<D> g(Vec<D>::Zero(), Vec<D>::Ones(), n);
+  std::vector<double> q(g.interior_size()), d(q.size());
+  for (std::size_t k = 0; k < q.size(); ++k) q[k] = 1 + std::sin(0.37 * k) * std::cos(0.11 * k * k);
+  for (const auto& name : fv::scheme_names()) {
+    INFO(name);
+    fv::FluxDivergence<D> op(g, periodic_box<D>(), compressible_x<D>(), fv::scheme_info(name), {});
+    op(0.25, q, d);
+    double scale = 0;
+    for (double v : d) scale += std::abs(v);
+    CHECK(std::abs(core::neumaier_sum(d)) <= 1e-14 * scale);
+  }
+}
+
+TEST_CASE("Uniform flow keeps a constant density constant to the last bit", "[unit][flux]") {
+  const core::Grid<1> g(Vec<1>(0.0), Vec<1>(1.0), {32});
+  core::VelocityField<1> v;
+  v.u = [](const Vec<1>&, double) { return Vec<1>(-0.7); };
+  v.div = [](const Vec<1>&, double) { return 0.0; };
+  v.uniform = true;
+  std::vector<double> q(32, 0.3), d(32);
+  for (const auto& name : fv::scheme_names()) {
+    fv::FluxDivergence<1> op(g, periodic_box<1>(), v, fv::scheme_info(name), {});
+    op(0.0, q, d);
+    for (double x : d) CHECK(x == 0.0);
+  }
+}
+
+TEST_CASE("A 1D profile advected along x, y or z sees bit-identical operators", "[unit][flux]") {
+  const int n = 24;
+  std::vector<double> line(n);
+  for (int i = 0; i < n; ++i) line[i] = std::exp(-std::pow((i + 0.5) / n - 0.4, 2) / 0.02);
+  std::vector<double> reference;
+  for (int axis = 0; axis < 3; ++axis) {
+    core::Index<3> cells{3, 3, 3};
+    cells[axis] = n;
+    const core::Grid<3> g(Vec<3>::Zero(), Vec<3>::Ones(), cells);
+    core::VelocityField<3> v;
+    v.u = [axis](const Vec<3>& x, double) {
+      Vec<3> u = Vec<3>::Zero();
+      u[axis] = 1.5 + 0.5 * std::sin(2 * M_PI * x[axis]);
+      return u;
+    };
+    v.div = [](const Vec<3>&, double) { return 0.0; };
+    std::vector<double> q(g.interior_size()), d(q.size());
+    g.for_each_cell([&](const core::Index<3>& i) { q[g.offset(i)] = line[i[axis]]; });  // ghost 0: offset = index
+    fv::FluxDivergence<3> op(g, periodic_box<3>(), v, fv::scheme_info("weno5z"), {});
+    op(0.0, q, d);
+    std::vector<double> along;
+    core::Index<3> i{1, 1, 1};
+    for (i[axis] = 0; i[axis] < n; ++i[axis]) along.push_back(d[g.offset(i)]);
+    if (axis == 0) reference = along;
+    else CHECK(along == reference);
+  }
+}

@@ -1,0 +1,78 @@
+// Reconstructions: exactness on the polynomials of their degree, the orders of their face values on smooth data,
+// mirror symmetry, and boundedness of the limited ones.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <random>
+
+#include "fv/reconstruction.hpp"
+
+using namespace masslab::fv;
+
+namespace {
+
+// Cell averages of f over cells [i - 1/2, i + 1/2] h around x0, for i = -2..2, by the exact antiderivative F.
+template <class F>
+std::array<double, 5> averages(F antiderivative, double x0, double h) {
+  std::array<double, 5> q;
+  for (int i = -2; i <= 2; ++i)
+    q[i + 2] = (antiderivative(x0 + (i + 0.5) * h) - antiderivative(x0 + (i - 0.5) * h)) / h;
+  return q;
+}
+
+template <class R>
+double face(const std::array<double, 5>& q) {
+  return R::face(q[0], q[1], q[2], q[3], q[4]);
+}
+
+// Observed order of the face value error for sin(x) near x0 (no extremum near x0 = 0.3).
+template <class R>
+double face_order(double x0) {
+  auto F = [](double x) { return -std::cos(x); };
+  double e[2];
+  const double hs[2] = {0.02, 0.01};
+  for (int k = 0; k < 2; ++k) e[k] = std::abs(face<R>(averages(F, x0, hs[k])) - std::sin(x0 + 0.5 * hs[k]));
+  return std::log(e[0] / e[1]) / std::log(2.0);
+}
+
+}  // namespace
+
+TEST_CASE("Donor and the PLM limiters reproduce linear data; Fromm exactly", "[unit][reconstruction]") {
+  auto F = [](double x) { return 0.5 * 3 * x * x + 2 * x; };  // f = 3x + 2
+  const auto q = averages(F, 0.0, 0.1);
+  const double exact = 3 * 0.05 + 2;
+  CHECK(face<Plm<Unlimited>>(q) == Approx(exact).epsilon(1e-14));
+  CHECK(face<Plm<Minmod>>(q) == Approx(exact).epsilon(1e-14));
+  CHECK(face<Plm<MonotonizedCentral>>(q) == Approx(exact).epsilon(1e-14));
+  CHECK(face<Plm<VanLeer>>(q) == Approx(exact).epsilon(1e-14));
+  CHECK(face<Plm<Superbee>>(q) == Approx(exact).epsilon(1e-14));
+  CHECK(face<Donor>(q) == q[2]);
+}
+
+TEST_CASE("Face values converge at the schemes' design orders on smooth monotone data", "[unit][reconstruction]") {
+  CHECK(face_order<Donor>(0.3) == Approx(1.0).margin(0.05));
+  CHECK(face_order<Plm<Unlimited>>(0.3) == Approx(2.0).margin(0.1));
+  CHECK(face_order<Plm<MonotonizedCentral>>(0.3) == Approx(2.0).margin(0.1));
+  CHECK(face_order<Ppm>(0.3) == Approx(4.0).margin(0.15));  // the fourth-order interface value, unlimited here
+  CHECK(face_order<Weno5JS>(0.3) == Approx(5.0).margin(0.2));
+  CHECK(face_order<Weno5Z>(0.3) == Approx(5.0).margin(0.2));
+}
+
+TEST_CASE("Limited reconstructions stay within their neighbours and are mirror symmetric", "[unit][reconstruction]") {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int k = 0; k < 2000; ++k) {
+    std::array<double, 5> q;
+    for (auto& v : q) v = u(rng);
+    const double lo = std::min(q[2], q[3]), hi = std::max(q[2], q[3]);
+    for (double f : {face<Plm<Minmod>>(q), face<Plm<MonotonizedCentral>>(q), face<Plm<VanLeer>>(q),
+                     face<Plm<Superbee>>(q)}) {
+      CHECK(f >= lo - 1e-15);
+      CHECK(f <= hi + 1e-15);
+    }
+    // Reflecting the data x -> -x and negating the values negates every face value.
+    const std::array<double, 5> m{-q[0], -q[1], -q[2], -q[3], -q[4]};
+    CHECK(face<Weno5Z>(m) == Approx(-face<Weno5Z>(q)).margin(1e-14));
+    CHECK(face<Ppm>(m) == Approx(-face<Ppm>(q)).margin(1e-14));
+  }
+}

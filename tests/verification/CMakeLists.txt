@@ -1,0 +1,6 @@
+# Verification tests (orders of accuracy, reference tables, conservation), label "verification".
+masslab_test_executable(masslab_verification_tests verification
+  test_fv_orders_1d.cpp
+  test_conservation.cpp
+  test_arkode_fv.cpp
+)

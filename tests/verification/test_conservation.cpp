@@ -1,0 +1,67 @@
+// The weak form conserves mass to round-off whatever the scheme and integrator: |drift| <= C * steps * eps on every
+// periodic case (issue 2, acceptance 5), and below 1e-11 on the compressible case (acceptance 4).
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <limits>
+
+#include "compare/fv_run.hpp"
+#include "fv/scheme.hpp"
+#include "tests/case_path.hpp"
+#include "tests/thresholds.hpp"
+
+using namespace masslab;
+
+namespace {
+
+std::vector<std::string> periodic_cases() {
+  std::vector<std::string> names;
+  for (const auto& e : std::filesystem::directory_iterator(MASSLAB_CASES_DIR)) {
+    if (e.path().extension() != ".toml") continue;
+    const auto any = core::load_case(e.path().string());
+    const bool periodic = std::visit([](const auto& c) { return c.box.all_periodic(); }, any);
+    const bool one_d = any.index() == 0;
+    if (periodic && one_d) names.push_back(e.path().stem().string());
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+}  // namespace
+
+TEST_CASE("Every scheme and integrator conserves mass within 100 steps eps on every periodic case",
+          "[verification][conservation]") {
+  const auto cases = periodic_cases();
+  REQUIRE(cases.size() >= 6);
+  const double eps = std::numeric_limits<double>::epsilon();
+  for (const auto& name : cases) {
+    for (const auto& scheme : fv::scheme_names()) {
+      for (const std::string integrator : {"euler", "ssprk2", "ssprk3", "rk4", "arkode"}) {
+        INFO(name << " " << scheme << " " << integrator);
+        // Short runs on 64 cells at CFL 0.2: euler with high-order schemes is linearly unstable, and conservation
+        // must hold regardless, so the stability check is waived.
+        auto c = tests::load(name, {"fv.cells=64", "fv.scheme=" + scheme, "fv.integrator=" + integrator,
+                                    "fv.cfl=0.2", "fv.allow_unstable=true"});
+        c.t_end = std::min(c.t_end, 0.5);
+        const auto r = compare::run_fv(c, false);
+        const double bound = tests::kConservationC * static_cast<double>(std::max(r.steps, 1L)) * eps;
+        CHECK(std::abs(r.mass_drift) <= bound);
+        if (name == "compressible_sine_1d") CHECK(std::abs(r.mass_drift) < tests::kCompressibleMassDrift);
+      }
+    }
+  }
+}
+
+TEST_CASE("Mass drift stays below 1e-11 on the compressible case at full time for every scheme and integrator",
+          "[verification][conservation][compressible]") {
+  for (const auto& scheme : fv::scheme_names()) {
+    for (const std::string integrator : {"euler", "ssprk2", "ssprk3", "rk4", "arkode"}) {
+      INFO(scheme << " " << integrator);
+      const auto c = tests::load("compressible_sine_1d", {"fv.cells=256", "fv.scheme=" + scheme,
+                                                          "fv.integrator=" + integrator, "fv.cfl=0.3",
+                                                          "fv.allow_unstable=true", "fv.check_finite=false"});
+      const auto r = compare::run_fv(c, false);
+      CHECK(std::abs(r.mass_drift) < tests::kCompressibleMassDrift);
+    }
+  }
+}
