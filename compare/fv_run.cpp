@@ -63,6 +63,9 @@ SolverReport run_fv(const core::Case<D>& c, bool keep_snapshots, std::optional<d
   r.norms = error_norms(solver.density(), exact, grid.volume(), grid.domain_volume());
   r.mass = solver.mass();
   r.mass_drift = mass_drift(r.mass, r.mass0, scale);
+  r.outflow = solver.outflow();
+  r.mass_balance = (r.mass + r.outflow - r.mass0) / scale;
+  r.open_domain = !c.box.all_periodic();
   const auto [lo, hi] = std::minmax_element(solver.density().begin(), solver.density().end());
   r.min = *lo;
   r.max = *hi;

@@ -29,6 +29,10 @@ struct SolverReport {
   std::string solver, settings;
   ErrorNorms norms;
   double mass0 = 0, mass = 0, mass_drift = 0, min = 0, max = 0;
+  // Open domains: mass that left through the boundary, and (M(t) + outflow - M(0)) / scale, the conservation
+  // statement that still holds to round-off when mass_drift does not.
+  double outflow = 0, mass_balance = 0;
+  bool open_domain = false;
   long steps = 0, stage_evaluations = 0, cells = 0;
   double wall_s = 0, cell_updates_per_s = 0, cell_stage_updates_per_s = 0, cfl_used = 0, stability_limit = 0;
   std::vector<MassSample> mass_series;

@@ -94,6 +94,9 @@ int cmd_run(const Common& o, const std::string& out) {
         fmt::print("  L1 {:.4e}  L2 {:.4e}  Linf {:.4e}  (relative L1 {:.3e})\n", report.norms.L1, report.norms.L2,
                    report.norms.Linf, report.norms.rel_L1);
         fmt::print("  mass drift {:.3e}  min {:.6g}  max {:.6g}\n", report.mass_drift, report.min, report.max);
+        if (report.open_domain)
+          fmt::print("  open boundary: outflow {:.6g}, mass balance (M + outflow - M0) / M0 {:.3e}\n", report.outflow,
+                     report.mass_balance);
         fmt::print("  {} steps in {:.3f} s: {:.3e} cell-stage updates/s ({:.3e} cell updates/s, 1 thread)\n",
                    report.steps, report.wall_s, report.cell_stage_updates_per_s, report.cell_updates_per_s);
         fmt::print("  wrote {} files to {}\n", files.size(), dir.string());

@@ -41,6 +41,8 @@ std::string summary_json(const std::string& case_name, const std::vector<SolverR
         .field("rel_L2", r.norms.rel_L2)
         .field("rel_Linf", r.norms.rel_Linf)
         .field("mass_drift", r.mass_drift)
+        .field("outflow", r.outflow)
+        .field("mass_balance", r.mass_balance)
         .field("min", r.min)
         .field("max", r.max)
         .field("steps", r.steps)

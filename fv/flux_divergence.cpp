@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include "core/summation.hpp"
+
 namespace masslab::fv {
 
 using core::Boundary;
@@ -28,6 +30,18 @@ FluxDivergence<D>::FluxDivergence(const core::Grid<D>& grid, const core::Box<D>&
     const bool wall = box_.boundary[a][0] == Boundary::kWall || box_.boundary[a][1] == Boundary::kWall;
     uniform_axis_[a] = velocity_.uniform && !wall;
     if (!uniform_axis_[a]) face_u_[a].resize(static_cast<std::size_t>(pencils_[a]) * (grid_.cells(a) + 1));
+  }
+  const int degree = scheme.radius == 0 ? 0 : (scheme.radius == 1 ? 1 : 4);
+  for (int k = 1; k <= grid_.ghost(); ++k) {
+    // Lagrange weights in the cell index: interior cell j (0 = next to the boundary) sits at s = j, ghost k at -k.
+    std::vector<double> w(degree + 1);
+    for (int j = 0; j <= degree; ++j) {
+      double l = 1.0;
+      for (int m = 0; m <= degree; ++m)
+        if (m != j) l *= static_cast<double>(-k - m) / (j - m);
+      w[j] = l;
+    }
+    outflow_weights_.push_back(std::move(w));
   }
   q_.assign(grid_.padded_size(), 0.0);
   pencil_.assign(longest + 2 * grid_.ghost(), 0.0);
@@ -116,7 +130,14 @@ void FluxDivergence<D>::fill_ghosts(int a, double t) {
         double& v = q[ghost * s];
         switch (kind) {
           case Boundary::kPeriodic: v = q[(side == 0 ? n - k : k - 1) * s]; break;
-          case Boundary::kOutflow: v = q[(side == 0 ? 0 : n - 1) * s]; break;  // zero gradient
+          case Boundary::kOutflow: {
+            const auto& w = outflow_weights_[k - 1];
+            double sum = 0.0;
+            for (std::size_t j = 0; j < w.size(); ++j)
+              sum += w[j] * q[(side == 0 ? static_cast<int>(j) : n - 1 - static_cast<int>(j)) * s];
+            v = sum;
+            break;
+          }
           case Boundary::kWall: v = q[(side == 0 ? k - 1 : n - k) * s]; break;  // mirror
           case Boundary::kInflow: {
             Index<D> cell = first;
@@ -140,6 +161,8 @@ void FluxDivergence<D>::operator()(double t, std::span<const double> y, std::spa
   });
   update_face_velocities(t);
   std::fill(dydt.begin(), dydt.end(), 0.0);
+  const bool track_outflow = dydt.size() > grid_.interior_size();
+  core::NeumaierSum outflow;
   const int g = grid_.ghost();
   for (int a = 0; a < D; ++a) {
     if (!active_[a]) continue;
@@ -155,6 +178,7 @@ void FluxDivergence<D>::operator()(double t, std::span<const double> y, std::spa
       }
       const double* uf = uniform_axis_[a] ? nullptr : &face_u_[a][static_cast<std::size_t>(p) * (n + 1)];
       scheme_.fluxes(q, n, uf, uniform_u_[a], flux_.data());
+      if (track_outflow && !box_.periodic(a)) outflow.add((flux_[n] - flux_[0]) * grid_.face_area(a));
       double* d = dydt.data() + interior_offset(first);
       const double* F = flux_.data();
       if (is == 1) {
@@ -164,6 +188,7 @@ void FluxDivergence<D>::operator()(double t, std::span<const double> y, std::spa
       }
     });
   }
+  if (track_outflow) dydt[grid_.interior_size()] = outflow.value();
 }
 
 template class FluxDivergence<1>;

@@ -69,6 +69,7 @@ FvSolver<D>::FvSolver(const core::Case<D>& c, FvRunOptions options)
   rhs_ = std::make_unique<FluxDivergence<D>>(grid_, c.box, c.velocity, *scheme, std::move(inflow));
 
   y_ = core::cell_averages<D>(grid_, c.rho0.value, c.quadrature);
+  y_.push_back(0.0);  // accumulated outflow
   core::IntegratorOptions io;
   io.rtol = c.fv.rtol;
   io.atol = c.fv.atol;
@@ -142,11 +143,12 @@ double FvSolver<D>::cfl_time_step() const {
 template <int D>
 void FvSolver<D>::check_finite() const {
   double s = 0.0;
-  for (double v : y_) s += v;
+  const auto rho = density();
+  for (double v : rho) s += v;
   if (std::isfinite(s)) return;
   std::size_t k = 0;
-  while (k < y_.size() && std::isfinite(y_[k])) ++k;
-  const auto pos = samples().positions.at(std::min(k, y_.size() - 1));
+  while (k < rho.size() && std::isfinite(rho[k])) ++k;
+  const auto pos = samples().positions.at(std::min(k, rho.size() - 1));
   std::string where = "cell " + std::to_string(k) + " at x = (";
   for (int a = 0; a < D; ++a) where += fmt::format("{}{:.6g}", a ? ", " : "", pos[a]);
   throw core::NumericalError(steps_, t_, where + ")", "non-finite density");
@@ -154,16 +156,16 @@ void FvSolver<D>::check_finite() const {
 
 template <int D>
 double FvSolver<D>::mass() const {
-  return core::neumaier_sum(y_, grid_.volume());
+  return core::neumaier_sum(density(), grid_.volume());
 }
 
 template <int D>
 core::Samples<D> FvSolver<D>::samples() const {
   core::Samples<D> s;
-  s.positions.reserve(y_.size());
+  s.positions.reserve(grid_.interior_size());
   grid_.for_each_cell([&](const Index<D>& i) { s.positions.push_back(grid_.center(i)); });
-  s.values = y_;
-  s.volumes.assign(y_.size(), grid_.volume());
+  s.values.assign(density().begin(), density().end());
+  s.volumes.assign(s.values.size(), grid_.volume());
   return s;
 }
 
@@ -172,7 +174,7 @@ std::vector<double> FvSolver<D>::cell_averages(const core::Grid<D>& grid) const 
   for (int a = 0; a < D; ++a)
     if (grid.cells(a) != grid_.cells(a) || grid.lo()[a] != grid_.lo()[a] || grid.hi()[a] != grid_.hi()[a])
       throw std::invalid_argument("FvSolver::cell_averages: only the solver's own grid is supported");
-  return y_;
+  return std::vector<double>(density().begin(), density().end());
 }
 
 template class FvSolver<1>;

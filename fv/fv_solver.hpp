@@ -39,13 +39,16 @@ class FvSolver {
   // Cell-stage updates so far: cells times right-hand-side evaluations.
   double cell_stage_updates() const { return static_cast<double>(grid_.interior_size()) * stage_evaluations(); }
   double mass() const;  // Neumaier sum of rho_bar_i V_i
+  // Mass that has left through the domain boundary so far (net, time-integrated with the same Runge-Kutta
+  // weights as the cells): mass() + outflow() is conserved to round-off on open domains too.
+  double outflow() const { return y_.back(); }
   // The step the CFL number gives at the current time.
   double cfl_time_step() const;
   double cfl_used() const { return cfl_used_; }  // largest CFL number of any step taken
   double stability_limit() const { return stability_limit_; }
 
   const core::Grid<D>& grid() const { return grid_; }
-  std::span<const double> density() const { return y_; }
+  std::span<const double> density() const { return std::span<const double>(y_).first(y_.size() - 1); }
   core::Samples<D> samples() const;
   // The solution averaged over the cells of `grid`; the solver's own grid only (exact copy).
   std::vector<double> cell_averages(const core::Grid<D>& grid) const;
@@ -56,7 +59,7 @@ class FvSolver {
   FvRunOptions options_;
   std::unique_ptr<FluxDivergence<D>> rhs_;
   std::unique_ptr<core::TimeIntegrator> integrator_;
-  std::vector<double> y_;
+  std::vector<double> y_;  // cell averages, then the accumulated outflow
   double t_ = 0.0, cfl_ = 0.4, cfl_used_ = 0.0, stability_limit_ = 0.0;
   long steps_ = 0;
   bool steady_ = true, check_finite_ = true;

@@ -65,3 +65,19 @@ TEST_CASE("Mass drift stays below 1e-11 on the compressible case at full time fo
     }
   }
 }
+
+TEST_CASE("On an open domain mass plus outflow is conserved within 100 steps eps for every scheme and integrator",
+          "[verification][conservation][open]") {
+  const double eps = std::numeric_limits<double>::epsilon();
+  for (const auto& scheme : fv::scheme_names()) {
+    for (const std::string integrator : {"euler", "ssprk2", "ssprk3", "rk4", "arkode"}) {
+      INFO(scheme << " " << integrator);
+      const auto c = tests::load("expansion_1d", {"fv.cells=64", "fv.scheme=" + scheme, "fv.integrator=" + integrator,
+                                                  "fv.cfl=0.2", "fv.allow_unstable=true"});
+      const auto r = compare::run_fv(c, false);
+      CHECK(r.open_domain);
+      CHECK(r.outflow > 0.1);  // a real test: a sizeable part of the mass leaves
+      CHECK(std::abs(r.mass_balance) <= tests::kConservationC * static_cast<double>(r.steps) * eps);
+    }
+  }
+}

@@ -73,3 +73,13 @@ TEST_CASE("Compressible sine flow: weak-form orders of reference table D", "[ver
   for (const auto* t : {&donor, &mc, &weno})
     for (const auto& l : t->levels) CHECK(std::abs(l.mass_drift) < tests::kCompressibleMassDrift);
 }
+
+TEST_CASE("Exact inflow and extrapolated outflow keep WENO5-Z fifth order and PLM-MC second order in L1",
+          "[verification][boundary]") {
+  // Design orders of the schemes (no published table for this case): the boundaries must not cost order.
+  const auto weno = converge("expansion_1d", {"fv.scheme=weno5z", "fv.cfl=0.2"}, {100, 200, 400}, 1.6667);
+  CHECK(*last(weno).order_L1 >= 4.8);
+  CHECK(*last(weno).order_Linf >= 4.8);
+  const auto mc = converge("expansion_1d", {"fv.scheme=plm-mc"}, {200, 400, 800});
+  CHECK(*last(mc).order_L1 >= 1.9);
+}
