@@ -41,7 +41,9 @@ SolverReport run_fv(const core::Case<D>& c, bool keep_snapshots, std::optional<d
   r.mass0 = solver.mass();
   const double scale = mass_scale(rho0, grid.volume());
 
-  std::set<double> times(c.output.snapshots.begin(), c.output.snapshots.end());
+  std::set<double> times;
+  for (double t : c.output.snapshots)
+    if (t <= c.t_end) times.insert(t);
   times.insert(c.t_end);
   double wall = 0;
   for (double t : times) {
