@@ -1,4 +1,4 @@
-// A minimal JSON writer for summaries and tables: numbers at full precision (17 significant digits, non-finite
+// A minimal JSON writer for summaries and tables: numbers in their shortest round-trip form (non-finite
 // values as null) and escaped strings. Nothing in our dependency list writes JSON.
 #pragma once
 
@@ -23,7 +23,7 @@ class JsonWriter {
     after_key_ = true;
     return *this;
   }
-  JsonWriter& value(double v) { return raw(std::isfinite(v) ? fmt::format("{:.17g}", v) : "null"); }
+  JsonWriter& value(double v) { return raw(std::isfinite(v) ? fmt::format("{}", v) : "null"); }
   JsonWriter& value(long v) { return raw(std::to_string(v)); }
   JsonWriter& value(int v) { return raw(std::to_string(v)); }
   JsonWriter& value(bool v) { return raw(v ? "true" : "false"); }

@@ -3,6 +3,7 @@
 
 #include <unistd.h>
 
+#include <cstdlib>
 #include <fstream>
 #include <stdexcept>
 
@@ -83,6 +84,7 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c, con
                           r.wall_s, r.cell_stage_updates_per_s);
   if constexpr (D == 1) {
     report += "\nProfiles (cell averages against exact cell averages):\n\n";
+    std::string plots;  // gnuplot commands, one curve pair per snapshot
     for (const auto& r : reports)
       for (const auto& s : r.snapshots) {
         std::string csv = "x,rho,rho_exact\n";
@@ -91,7 +93,24 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c, con
         const std::string name = fmt::format("{}_t{:.6f}.csv", r.solver, s.t);
         put(name, csv);
         report += fmt::format("- t = {:g}: [{}]({})\n", s.t, name, name);
+        plots += fmt::format("{}'{}' using 1:2 with linespoints pt 7 ps 0.4 title '{} t={:g}', '{}' using 1:3 with lines "
+                             "dt 2 lw 2 title 'exact t={:g}'",
+                             plots.empty() ? "" : ", ", name, r.solver, s.t, name, s.t);
       }
+    if (!plots.empty() && std::system("command -v gnuplot >/dev/null 2>&1") == 0) {
+      const std::string png = fmt::format("profiles.png.tmp{}", static_cast<long>(::getpid()));
+      const std::string script = fmt::format(
+          "set terminal pngcairo size 1000,600 noenhanced\nset output '{}'\nset datafile separator ','\nset key outside\n"
+          "set xlabel 'x'\nset ylabel 'rho'\nset title '{}'\nplot {}\n",
+          png, c.name, plots);
+      put("profiles.gp", script);
+      const std::string cmd = "cd '" + dir.string() + "' && gnuplot profiles.gp >/dev/null 2>&1";
+      if (std::system(cmd.c_str()) == 0 && std::filesystem::exists(dir / png)) {
+        std::filesystem::rename(dir / png, dir / "profiles.png");
+        written.push_back(dir / "profiles.png");
+        report += "\n![profiles](profiles.png)\n";
+      }
+    }
   } else {
     report += "\nField files for 2D/3D runs (VTK ImageData) are not written yet.\n";
   }
