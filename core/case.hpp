@@ -34,6 +34,24 @@ struct FvSettings {
   bool check_finite = true;     // look for NaN / Inf after every step
 };
 
+struct SphSettings {
+  std::vector<int> particles;              // lattice particles per axis (default: the fv cells)
+  std::string kernel = "cubic";            // cubic, quintic, wendland-c2, wendland-c4, wendland-c6, gaussian
+  double h_over_dx = 2.0;                  // smoothing length over lattice spacing
+  std::string density = "summation";      // summation, continuity, continuity-corrected
+  std::string integrator = "rk4";          // rk4 or arkode (positions and continuity densities)
+  double cfl = 0.4;                        // dt = cfl * dx / max |u|
+  double rtol = 1e-8, atol = 1e-12;        // integrator = "arkode" only
+  bool shepard = false;                    // Shepard-filter the density at output times
+  bool dehnen_aly = false;                 // Dehnen & Aly 2012 self-contribution correction (Wendland, 3D)
+  bool variable_h = false;                 // h = eta (m / rho)^(1/D), iterated
+  double eta = 0.0;                        // 0: eta = h_over_dx (so that h = h_over_dx dx on the lattice)
+  double h_tolerance = 1e-10;              // relative tolerance of the variable-h iteration
+  double jitter = 0.0;                     // random lattice displacement, in lattice spacings, in [0, 0.5)
+  long seed = 1;                           // jitter seed
+  std::vector<int> grid;                   // projection grid for mass drift and cell averages (default: particles)
+};
+
 struct OutputSettings {
   std::string dir;
   std::vector<double> snapshots;
@@ -70,6 +88,7 @@ struct Case {
   QuadratureSpec quadrature;            // for exact cell averages
   std::optional<double> inflow_value;   // inflow ghost value; exact cell averages when absent
   FvSettings fv;
+  SphSettings sph;
   OutputSettings output;
   CaseSource source;
 };

@@ -2,6 +2,7 @@
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -29,7 +30,9 @@ std::string node_text(const toml::node& n) {
   }
   std::ostringstream os;
   n.visit([&](auto&& v) { os << v; });
-  return os.str();
+  std::string s = os.str();
+  std::replace(s.begin(), s.end(), '\n', ' ');  // messages stay on one line
+  return s;
 }
 
 struct Context {
@@ -201,7 +204,7 @@ std::array<std::array<Boundary, 2>, D> read_boundaries(Reader& r) {
 template <int D>
 Case<D> build_case(Reader& top, Context& ctx, const std::string& name, const std::string& description,
                    double t_end) {
-  Case<D> c{name, description, t_end, {}, {}, {}, ExactSolution<D>({}, {}, {}), {}, {}, {}, {}, {}};
+  Case<D> c{name, description, t_end, {}, {}, {}, ExactSolution<D>({}, {}, {}), {}, {}, {}, {}, {}, {}};
   c.source = *ctx.source;
 
   // [domain]
@@ -309,6 +312,52 @@ Case<D> build_case(Reader& top, Context& ctx, const std::string& name, const std
     fv->finish();
   }
   if (c.fv.cells.empty()) c.fv.cells.assign(D, 100);
+
+  // [sph]: names are checked by the SPH solver, ranges here.
+  auto counts = [&](Reader& r, const std::string& key, std::vector<int>& out) {
+    const toml::node* n = r.get(key);
+    if (!n) return;
+    out.clear();
+    if (n->is_integer()) out.assign(D, static_cast<int>(*n->value<int64_t>()));
+    else if (const toml::array* a = n->as_array(); a && a->size() == static_cast<std::size_t>(D)) {
+      for (const auto& e : *a) {
+        if (!e.is_integer()) r.fail(key, "expected a positive integer or one per axis");
+        out.push_back(static_cast<int>(*e.value<int64_t>()));
+      }
+    } else {
+      r.fail(key, "expected a positive integer or one per axis");
+    }
+    for (int v : out)
+      if (v < 1 || v > (1 << 24)) r.fail(key, "each count must be in 1..16777216");
+  };
+  if (auto sph = top.table("sph")) {
+    counts(*sph, "particles", c.sph.particles);
+    counts(*sph, "grid", c.sph.grid);
+    c.sph.kernel = sph->text("kernel", c.sph.kernel);
+    c.sph.h_over_dx = sph->number("h_over_dx", c.sph.h_over_dx);
+    if (!(c.sph.h_over_dx > 0 && c.sph.h_over_dx <= 10)) sph->fail("h_over_dx", "must be in (0, 10]");
+    c.sph.density = sph->text("density", c.sph.density);
+    c.sph.integrator = sph->text("integrator", c.sph.integrator);
+    c.sph.cfl = sph->number("cfl", c.sph.cfl);
+    if (!(c.sph.cfl > 0)) sph->fail("cfl", "the CFL number must be > 0");
+    c.sph.rtol = sph->number("rtol", c.sph.rtol);
+    if (!(c.sph.rtol > 0 && c.sph.rtol < 1)) sph->fail("rtol", "must be in (0, 1)");
+    c.sph.atol = sph->number("atol", c.sph.atol);
+    if (!(c.sph.atol > 0)) sph->fail("atol", "must be > 0");
+    c.sph.shepard = sph->boolean("shepard").value_or(false);
+    c.sph.dehnen_aly = sph->boolean("dehnen_aly").value_or(false);
+    c.sph.variable_h = sph->boolean("variable_h").value_or(false);
+    c.sph.eta = sph->number("eta", c.sph.eta);
+    if (c.sph.eta < 0) sph->fail("eta", "must be >= 0 (0: eta = h_over_dx)");
+    c.sph.h_tolerance = sph->number("h_tolerance", c.sph.h_tolerance);
+    if (!(c.sph.h_tolerance > 0 && c.sph.h_tolerance < 0.1)) sph->fail("h_tolerance", "must be in (0, 0.1)");
+    c.sph.jitter = sph->number("jitter", c.sph.jitter);
+    if (!(c.sph.jitter >= 0 && c.sph.jitter < 0.5)) sph->fail("jitter", "must be in [0, 0.5) lattice spacings");
+    c.sph.seed = sph->integer("seed").value_or(c.sph.seed);
+    sph->finish();
+  }
+  if (c.sph.particles.empty()) c.sph.particles = c.fv.cells;
+  if (c.sph.grid.empty()) c.sph.grid = c.sph.particles;
 
   // [output]
   c.output.dir = "results/" + name;
