@@ -33,6 +33,13 @@ struct SolverReport {
   // statement that still holds to round-off when mass_drift does not.
   double outflow = 0, mass_balance = 0;
   bool open_domain = false;
+  // SPH only (DESIGN.md section 7): sum m_j is exact by construction, so mass_drift is measured on the grid
+  // projection; particle norms compare rho_j with the exact density at x_j; volume consistency is
+  // sum_j m_j / rho_j - |Omega| (relative to |Omega|), and the mass sum's own drift is reported too.
+  std::optional<ErrorNorms> particle_norms;
+  std::optional<double> volume_consistency, particle_mass_drift;
+  long particles = 0;
+  double pair_interactions_per_s = 0;
   long steps = 0, stage_evaluations = 0, cells = 0;
   double wall_s = 0, cell_updates_per_s = 0, cell_stage_updates_per_s = 0, cfl_used = 0, stability_limit = 0;
   std::vector<MassSample> mass_series;

@@ -54,6 +54,15 @@ std::string summary_json(const std::string& case_name, const std::vector<SolverR
         .field("cell_stage_updates_per_s", r.cell_stage_updates_per_s)
         .field("cfl_used", r.cfl_used)
         .field("cfl_stability_limit", r.stability_limit);
+    if (r.particle_norms) {
+      w.key("particle").begin_object();
+      w.field("L1", r.particle_norms->L1).field("L2", r.particle_norms->L2).field("Linf", r.particle_norms->Linf);
+      w.field("rel_L1", r.particle_norms->rel_L1).field("rel_L2", r.particle_norms->rel_L2);
+      w.field("rel_Linf", r.particle_norms->rel_Linf).end_object();
+      w.field("particles", r.particles).field("pair_interactions_per_s", r.pair_interactions_per_s);
+    }
+    if (r.volume_consistency) w.field("volume_consistency", *r.volume_consistency);
+    if (r.particle_mass_drift) w.field("particle_mass_drift", *r.particle_mass_drift);
     w.end_object();
   }
   w.end_object().end_object();
