@@ -4,6 +4,7 @@ add_library(masslab_compare
   convergence.cpp
   fv_run.cpp
   output.cpp
+  vtk_writer.cpp
 )
 add_library(masslab::compare ALIAS masslab_compare)
 target_link_libraries(masslab_compare PUBLIC masslab_fv masslab_core fmt::fmt GSL::gsl PRIVATE masslab_warnings masslab_tuning)

@@ -1,5 +1,8 @@
 # Stress tests (bad input through the real command line, blow-ups), label "stress".
 masslab_test_executable(masslab_stress_tests stress
   test_bad_input.cpp
+  test_vtk_output.cpp
 )
 add_dependencies(masslab_stress_tests masslab)
+# test_vtk_output.cpp runs read_vtk.py from the source tree.
+target_compile_definitions(masslab_stress_tests PRIVATE MASSLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

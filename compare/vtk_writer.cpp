@@ -1,0 +1,220 @@
+// VTK XML ImageData / PolyData / Collection documents, inline DataArrays in base64 binary or 17-digit ASCII.
+// Binary layout per array: base64( UInt64 byte count | raw values ), one stream, as vtkXMLWriter writes it.
+#include "compare/vtk_writer.hpp"
+
+#include <bit>
+#include <cstdint>
+#include <cstring>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+namespace masslab::compare {
+namespace {
+
+constexpr const char* kByteOrder = std::endian::native == std::endian::little ? "LittleEndian" : "BigEndian";
+
+std::string xml_escape(const std::string& s) {
+  std::string out;
+  out.reserve(s.size());
+  for (char c : s) {
+    switch (c) {
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&apos;";
+        break;
+      default:
+        out += c;
+    }
+  }
+  return out;
+}
+
+std::string base64(const std::vector<unsigned char>& bytes) {
+  static constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((bytes.size() + 2) / 3 * 4);
+  std::size_t i = 0;
+  for (; i + 3 <= bytes.size(); i += 3) {
+    const std::uint32_t v =
+        (std::uint32_t{bytes[i]} << 16) | (std::uint32_t{bytes[i + 1]} << 8) | bytes[i + 2];
+    out += kAlphabet[(v >> 18) & 63];
+    out += kAlphabet[(v >> 12) & 63];
+    out += kAlphabet[(v >> 6) & 63];
+    out += kAlphabet[v & 63];
+  }
+  const std::size_t rest = bytes.size() - i;
+  if (rest > 0) {
+    std::uint32_t v = std::uint32_t{bytes[i]} << 16;
+    if (rest == 2) v |= std::uint32_t{bytes[i + 1]} << 8;
+    out += kAlphabet[(v >> 18) & 63];
+    out += kAlphabet[(v >> 12) & 63];
+    out += rest == 2 ? kAlphabet[(v >> 6) & 63] : '=';
+    out += '=';
+  }
+  return out;
+}
+
+template <class T>
+void append_raw(std::vector<unsigned char>& bytes, const T& v) {
+  unsigned char b[sizeof(T)];
+  std::memcpy(b, &v, sizeof(T));
+  bytes.insert(bytes.end(), b, b + sizeof(T));
+}
+
+std::string format_value(double v) {
+  return fmt::format("{:.17g}", v);
+}
+std::string format_value(std::int64_t v) {
+  return fmt::format("{}", v);
+}
+
+// One inline <DataArray> element; `values` are tuples of `components` laid out contiguously.
+template <class T>
+std::string data_array(const char* type, const std::string& name, int components,
+                       const std::vector<T>& values, VtkEncoding encoding, const std::string& indent,
+                       bool number_of_tuples = false) {
+  std::string head = fmt::format("{}<DataArray type=\"{}\" Name=\"{}\"", indent, type, xml_escape(name));
+  if (components != 1) head += fmt::format(" NumberOfComponents=\"{}\"", components);
+  if (number_of_tuples) head += fmt::format(" NumberOfTuples=\"{}\"", values.size() / components);
+  std::string body;
+  if (encoding == VtkEncoding::kBinary) {
+    head += " format=\"binary\">\n";
+    std::vector<unsigned char> bytes;
+    bytes.reserve(sizeof(std::uint64_t) + values.size() * sizeof(T));
+    append_raw(bytes, static_cast<std::uint64_t>(values.size() * sizeof(T)));
+    for (const T& v : values) append_raw(bytes, v);
+    body = indent + "  " + base64(bytes) + "\n";
+  } else {
+    head += " format=\"ascii\">\n";
+    // Six values a line keeps the file readable and lines short.
+    for (std::size_t i = 0; i < values.size(); ++i) {
+      body += (i % 6 == 0) ? indent + "  " : " ";
+      body += format_value(values[i]);
+      if (i % 6 == 5 || i + 1 == values.size()) body += '\n';
+    }
+  }
+  return head + body + indent + "</DataArray>\n";
+}
+
+std::string file_head(const char* type) {
+  return fmt::format(
+      "<?xml version=\"1.0\"?>\n<VTKFile type=\"{}\" version=\"1.0\" byte_order=\"{}\" "
+      "header_type=\"UInt64\">\n",
+      type, kByteOrder);
+}
+
+std::string time_field(double time, VtkEncoding encoding) {
+  return "    <FieldData>\n" +
+         data_array("Float64", "TimeValue", 1, std::vector<double>{time}, encoding, "      ", true) +
+         "    </FieldData>\n";
+}
+
+void check_sizes(const std::vector<NamedField>& fields, std::size_t expected, const char* what) {
+  for (const auto& [name, values] : fields)
+    if (values.size() != expected)
+      throw std::invalid_argument(
+          fmt::format("VTK output: field '{}' has {} values, expected {} (one per {})", name, values.size(),
+                      expected, what));
+}
+
+}  // namespace
+
+template <int D>
+std::string vti_document(const core::Grid<D>& grid, const std::vector<NamedField>& cell_fields, double time,
+                         VtkEncoding encoding) {
+  check_sizes(cell_fields, grid.interior_size(), "cell");
+  std::string extent, origin, spacing;
+  for (int a = 0; a < 3; ++a) {
+    const char* sep = a == 0 ? "" : " ";
+    extent += fmt::format("{}0 {}", sep, a < D ? grid.cells(a) : 0);
+    origin += fmt::format("{}{}", sep, format_value(a < D ? grid.lo()[a] : 0.0));
+    spacing += fmt::format("{}{}", sep, format_value(a < D ? grid.dx()[a] : 1.0));
+  }
+  std::string doc = file_head("ImageData");
+  doc +=
+      fmt::format("  <ImageData WholeExtent=\"{}\" Origin=\"{}\" Spacing=\"{}\">\n", extent, origin, spacing);
+  doc += time_field(time, encoding);
+  doc += fmt::format("    <Piece Extent=\"{}\">\n", extent);
+  doc += "      <PointData>\n      </PointData>\n";
+  doc += cell_fields.empty()
+             ? "      <CellData>\n"
+             : fmt::format("      <CellData Scalars=\"{}\">\n", xml_escape(cell_fields.front().first));
+  for (const auto& [name, values] : cell_fields)
+    doc += data_array("Float64", name, 1, values, encoding, "        ");
+  doc += "      </CellData>\n    </Piece>\n  </ImageData>\n</VTKFile>\n";
+  return doc;
+}
+
+template <int D>
+std::string vtp_document(const std::vector<core::Vec<D>>& points, const std::vector<NamedField>& point_fields,
+                         double time, VtkEncoding encoding) {
+  const std::size_t n = points.size();
+  check_sizes(point_fields, n, "point");
+  std::vector<double> xyz;
+  xyz.reserve(3 * n);
+  for (const auto& p : points)
+    for (int a = 0; a < 3; ++a) xyz.push_back(a < D ? p[a] : 0.0);
+  std::vector<std::int64_t> connectivity(n), offsets(n);
+  for (std::size_t j = 0; j < n; ++j) {
+    connectivity[j] = static_cast<std::int64_t>(j);
+    offsets[j] = static_cast<std::int64_t>(j + 1);
+  }
+  std::string doc = file_head("PolyData");
+  doc += "  <PolyData>\n";
+  doc += time_field(time, encoding);
+  doc += fmt::format(
+      "    <Piece NumberOfPoints=\"{}\" NumberOfVerts=\"{}\" NumberOfLines=\"0\" NumberOfStrips=\"0\" "
+      "NumberOfPolys=\"0\">\n",
+      n, n);
+  doc += point_fields.empty()
+             ? "      <PointData>\n"
+             : fmt::format("      <PointData Scalars=\"{}\">\n", xml_escape(point_fields.front().first));
+  for (const auto& [name, values] : point_fields)
+    doc += data_array("Float64", name, 1, values, encoding, "        ");
+  doc += "      </PointData>\n      <CellData>\n      </CellData>\n";
+  doc += "      <Points>\n" + data_array("Float64", "Points", 3, xyz, encoding, "        ") +
+         "      </Points>\n";
+  doc += "      <Verts>\n" + data_array("Int64", "connectivity", 1, connectivity, encoding, "        ") +
+         data_array("Int64", "offsets", 1, offsets, encoding, "        ") + "      </Verts>\n";
+  doc += "    </Piece>\n  </PolyData>\n</VTKFile>\n";
+  return doc;
+}
+
+std::string pvd_document(const std::vector<std::pair<double, std::string>>& entries) {
+  std::string doc = fmt::format(
+      "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"{}\">\n",
+      kByteOrder);
+  doc += "  <Collection>\n";
+  for (const auto& [t, file] : entries)
+    doc += fmt::format("    <DataSet timestep=\"{}\" group=\"\" part=\"0\" file=\"{}\"/>\n", format_value(t),
+                       xml_escape(file));
+  doc += "  </Collection>\n</VTKFile>\n";
+  return doc;
+}
+
+template std::string vti_document<1>(const core::Grid<1>&, const std::vector<NamedField>&, double,
+                                     VtkEncoding);
+template std::string vti_document<2>(const core::Grid<2>&, const std::vector<NamedField>&, double,
+                                     VtkEncoding);
+template std::string vti_document<3>(const core::Grid<3>&, const std::vector<NamedField>&, double,
+                                     VtkEncoding);
+template std::string vtp_document<1>(const std::vector<core::Vec<1>>&, const std::vector<NamedField>&, double,
+                                     VtkEncoding);
+template std::string vtp_document<2>(const std::vector<core::Vec<2>>&, const std::vector<NamedField>&, double,
+                                     VtkEncoding);
+template std::string vtp_document<3>(const std::vector<core::Vec<3>>&, const std::vector<NamedField>&, double,
+                                     VtkEncoding);
+
+}  // namespace masslab::compare

@@ -1,0 +1,44 @@
+// VTK XML documents for ParaView (DESIGN.md section 6): ImageData (.vti) for 2D/3D cell fields, PolyData
+// (.vtp) for particles, Collection (.pvd) for a time series; each dataset carries its time in a FieldData
+// array `TimeValue`. Format reference: "VTK File Formats" (docs.vtk.org), XML File Formats: ImageData,
+// PolyData, Collection (PVD).
+#pragma once
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "core/grid.hpp"
+#include "core/vec.hpp"
+
+namespace masslab::compare {
+
+// Inline DataArray encoding. kBinary (the default) is base64 of a UInt64 byte count followed by the raw
+// doubles in host byte order (declared in byte_order), encoded as one stream as vtkXMLWriter does: every
+// double (NaN, infinities and subnormals included) comes back bit for bit. kAscii prints {:.17g}: readable by
+// eye and exact for every finite double (subnormals included), but VTK 9.1 reads "-inf" back as +inf and
+// drops NaN signs and payloads, so non-finite values need kBinary.
+enum class VtkEncoding { kBinary, kAscii };
+
+// A named array with one value per cell (or per point).
+using NamedField = std::pair<std::string, std::vector<double>>;
+
+// ImageData over the interior cells of `grid`: WholeExtent in point indices 0..n per axis (axes past D have
+// extent 0 0, origin 0 and spacing 1), Origin = lo, Spacing = dx, one Float64 CellData array per field in
+// x-fastest order (Grid::for_each_cell). Throws std::invalid_argument when a field does not hold
+// grid.interior_size() values.
+template <int D>
+std::string vti_document(const core::Grid<D>& grid, const std::vector<NamedField>& cell_fields, double time,
+                         VtkEncoding encoding = VtkEncoding::kBinary);
+
+// PolyData with one vertex cell per point (so ParaView draws them), Points zero-padded to 3 components, and
+// one Float64 PointData array per field. Throws std::invalid_argument when a field does not hold one value
+// per point.
+template <int D>
+std::string vtp_document(const std::vector<core::Vec<D>>& points, const std::vector<NamedField>& point_fields,
+                         double time, VtkEncoding encoding = VtkEncoding::kBinary);
+
+// Collection (.pvd): one DataSet per (time, file name relative to the .pvd) entry, in the order given.
+std::string pvd_document(const std::vector<std::pair<double, std::string>>& entries);
+
+}  // namespace masslab::compare
