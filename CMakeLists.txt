@@ -19,8 +19,11 @@ add_library(masslab_warnings INTERFACE)
 target_compile_options(masslab_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-maybe-uninitialized $<$<BOOL:${MASSLAB_WERROR}>:-Werror>)
 add_library(masslab_tuning INTERFACE)
 if(MASSLAB_NATIVE)
-  target_compile_options(masslab_tuning INTERFACE $<$<CONFIG:Release>:-march=native>)
+  target_compile_options(masslab_tuning INTERFACE -march=native)
 endif()
+# No fused multiply-add contraction: vectorised and scalar paths of one loop, and sweeps along x, y and z, must
+# round identically so that results are bit-reproducible (sparse vs dense, axis vs axis, any thread count).
+target_compile_options(masslab_tuning INTERFACE -ffp-contract=off)
 install(TARGETS masslab_warnings masslab_tuning EXPORT masslabTargets)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -36,6 +39,7 @@ set(MASSLAB_CASES_DIR "${PROJECT_SOURCE_DIR}/cases")
 
 add_subdirectory(core)
 add_subdirectory(fv)
+add_subdirectory(sph)
 add_subdirectory(compare)
 
 if(MASSLAB_BUILD_TESTS)

@@ -20,7 +20,10 @@ target_include_directories(masslab_core PUBLIC
   $<INSTALL_INTERFACE:include/masslab>)
 target_link_libraries(masslab_core
   PUBLIC Eigen3::Eigen SUNDIALS::arkode SUNDIALS::cvode SUNDIALS::nvecserial GSL::gsl tomlplusplus::tomlplusplus fmt::fmt
-  PRIVATE muparser::muparser masslab_warnings masslab_tuning)
+  PRIVATE muparser::muparser masslab_warnings)
+# The tuning flags (-march=native) are PUBLIC: Eigen's alignment, and so the layout of our types, depends on them,
+# so everything linking masslab must be compiled the same way.
+target_link_libraries(masslab_core PUBLIC masslab_tuning)
 set_target_properties(masslab_core PROPERTIES EXPORT_NAME core)
 install(TARGETS masslab_core EXPORT masslabTargets ARCHIVE DESTINATION lib LIBRARY DESTINATION lib)
 install(DIRECTORY ./ DESTINATION include/masslab/core FILES_MATCHING PATTERN "*.hpp")

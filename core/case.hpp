@@ -32,6 +32,7 @@ struct FvSettings {
   std::string arkode_table = "bogacki-shampine";
   bool allow_unstable = false;  // run above the linear stability limit of scheme and integrator
   bool check_finite = true;     // look for NaN / Inf after every step
+  bool sparse = true;           // skip rows of cells whose stencils are exactly zero (bit-identical results)
 };
 
 struct SphSettings {

@@ -309,6 +309,7 @@ Case<D> build_case(Reader& top, Context& ctx, const std::string& name, const std
     c.fv.arkode_table = fv->text("arkode_table", c.fv.arkode_table);
     c.fv.allow_unstable = fv->boolean("allow_unstable").value_or(false);
     c.fv.check_finite = fv->boolean("check_finite").value_or(true);
+    c.fv.sparse = fv->boolean("sparse").value_or(true);
     fv->finish();
   }
   if (c.fv.cells.empty()) c.fv.cells.assign(D, 100);

@@ -18,7 +18,9 @@ ExactSolution<D>::ExactSolution(Box<D> box, Profile<D> rho0, VelocityField<D> u,
 template <int D>
 std::pair<Vec<D>, double> ExactSolution<D>::characteristic(const Vec<D>& x, double t) const {
   if (t == 0.0) return {x, 1.0};
-  return use_closed_form_ ? u_.characteristic(x, t) : integrate_backwards(x, t);
+  if (use_closed_form_)
+    if (auto closed = u_.characteristic(x, t)) return *closed;
+  return integrate_backwards(x, t);
 }
 
 template <int D>

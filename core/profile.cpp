@@ -33,7 +33,9 @@ double jiang_shu(double x) {
 
 }  // namespace
 
-std::vector<std::string> profile_names() { return {"sine", "gaussian", "square", "jiang_shu"}; }
+std::vector<std::string> profile_names() {
+  return {"sine", "gaussian", "square", "jiang_shu", "cosine_bell", "sphere", "zalesak"};
+}
 
 template <int D>
 Profile<D> make_profile(const std::string& name, Params& p, const std::string& where) {
@@ -61,6 +63,37 @@ Profile<D> make_profile(const std::string& name, Params& p, const std::string& w
       for (int a = 0; a < D; ++a)
         if (x[a] < lo[a] || x[a] >= hi[a]) return outside;
       return in;
+    };
+    out.discontinuous = true;
+  } else if (name == "cosine_bell") {
+    // offset + amplitude (1 + cos(pi r / R)) / 2 for r = |x - c| < R (LeVeque 1996)
+    const double offset = p.number("offset", 0.0), amplitude = p.number("amplitude", 1.0);
+    const double radius = p.number("radius");
+    if (!(radius > 0)) p.fail("radius", "must be > 0");
+    const Vec<D> c = to_vec<D>(p.numbers("center", D));
+    out.value = [=](const Vec<D>& x) {
+      const double r = (x - c).norm();
+      return r < radius ? offset + amplitude * 0.5 * (1 + std::cos(std::numbers::pi * r / radius)) : offset;
+    };
+  } else if (name == "sphere") {
+    // inside for |x - c| < R (a disk in 2D), else outside
+    const double radius = p.number("radius");
+    if (!(radius > 0)) p.fail("radius", "must be > 0");
+    const Vec<D> c = to_vec<D>(p.numbers("center", D));
+    const double in = p.number("inside", 1.0), outside = p.number("outside", 0.0);
+    out.value = [=](const Vec<D>& x) { return (x - c).squaredNorm() < radius * radius ? in : outside; };
+    out.discontinuous = true;
+  } else if (name == "zalesak") {
+    // Zalesak 1979 slotted disk: disk of radius R at c minus the slot |x - c_x| < w/2, y < c_y - R + length.
+    if constexpr (D != 2) throw InputError(where, "initial.profile", name, "is two-dimensional (dim = 2 only)");
+    const Vec<D> c = to_vec<D>(p.numbers("center", D, std::vector<double>{0.5, 0.75}));
+    const double radius = p.number("radius", 0.15), width = p.number("slot_width", 0.05);
+    const double length = p.number("slot_length", 0.25);
+    const double in = p.number("inside", 1.0), outside = p.number("outside", 0.0);
+    out.value = [=](const Vec<D>& x) {
+      if ((x - c).squaredNorm() >= radius * radius) return outside;
+      const bool slot = std::abs(x[0] - c[0]) < 0.5 * width && x[D > 1 ? 1 : 0] < c[D > 1 ? 1 : 0] - radius + length;
+      return slot ? outside : in;
     };
     out.discontinuous = true;
   } else if (name == "jiang_shu") {

@@ -4,6 +4,7 @@
 //   linear:   u_d = a_d (x_d - x0_d);      X = x0 + (x - x0) e^{-a t}, factor exp(-sum_d a_d t)
 #include "core/velocity.hpp"
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <numbers>
 #include <set>
@@ -54,7 +55,33 @@ double sine_velocity_position(double a, double b, double kappa, double tau) {
   return a > 0 ? position_positive(a, b, kappa, tau) : position_positive(-a, -b, kappa, -tau);
 }
 
-std::vector<std::string> velocity_names() { return {"uniform", "sine", "linear"}; }
+std::vector<std::string> velocity_names() { return {"uniform", "sine", "linear", "rotation", "swirl", "deformation"}; }
+
+namespace {
+
+// Rotation of v by angle theta about the unit vector k (Rodrigues' formula); in 2D about the normal.
+template <int D>
+Vec<D> rotate(const Vec<D>& v, double theta, const Vec<D>& k) {
+  if constexpr (D == 2) {
+    const double c = std::cos(theta), s = std::sin(theta);
+    return Vec<D>(c * v[0] - s * v[1], s * v[0] + c * v[1]);
+  } else {
+    const double c = std::cos(theta), s = std::sin(theta);
+    return v * c + k.cross(v) * s + k * k.dot(v) * (1 - c);
+  }
+}
+
+// The fields of LeVeque 1996 (SIAM J. Numer. Anal. 33:627) reverse at t = T/2 and return every point at t = T.
+template <int D>
+void reversing_characteristic(VelocityField<D>& v, double period) {
+  v.characteristic = [period](const Vec<D>& x, double t) -> std::optional<std::pair<Vec<D>, double>> {
+    const double turns = t / period;
+    if (std::abs(turns - std::round(turns)) > 1e-14) return std::nullopt;
+    return std::pair<Vec<D>, double>(x, 1.0);
+  };
+}
+
+}  // namespace
 
 template <int D>
 VelocityField<D> make_velocity(const std::string& name, Params& p, const std::string& where) {
@@ -93,6 +120,80 @@ VelocityField<D> make_velocity(const std::string& name, Params& p, const std::st
       const Vec<D> shrink = (-rate * t).array().exp().matrix();
       return std::pair<Vec<D>, double>(x0 + shrink.cwiseProduct(x - x0), std::exp(-trace * t));
     };
+  } else if (name == "rotation") {
+    // Solid-body rotation u = omega k x (x - c); stream function / potential -omega |x - c|_perp^2 / 2.
+    if constexpr (D == 1) {
+      throw InputError(where, "velocity.field", name, "needs dim = 2 or 3");
+    } else {
+      const double omega = p.number("omega", 2 * kPi);
+      const Vec<D> c = to_vec<D>(p.numbers("center", D, std::vector<double>(D, 0.5)));
+      Vec<D> k = Vec<D>::Zero();
+      if constexpr (D == 3) {
+        k = to_vec<D>(p.numbers("axis", D, std::vector<double>{0, 0, 1}));
+        if (k.norm() == 0) p.fail("axis", "must be a non-zero vector");
+        k.normalize();
+      }
+      v.u = [=](const Vec<D>& x, double) -> Vec<D> {
+        const Vec<D> r = x - c;
+        if constexpr (D == 2) return Vec<D>(-omega * r[1], omega * r[0]);
+        else return omega * k.cross(r);
+      };
+      v.div = [](const Vec<D>&, double) { return 0.0; };
+      v.characteristic = [=](const Vec<D>& x, double t) {
+        return std::pair<Vec<D>, double>(c + rotate<D>(x - c, -omega * t, k), 1.0);
+      };
+      if constexpr (D == 2) {
+        v.stream_function = [=](const Vec<D>& x, double) { return -0.5 * omega * (x - c).squaredNorm(); };
+      } else {
+        // A = -omega/2 |r_perp|^2 k gives curl A = omega k x r.
+        v.vector_potential = [=](const Vec<D>& x, double) -> Vec<D> {
+          const Vec<D> r = x - c;
+          return -0.5 * omega * (r - k * k.dot(r)).squaredNorm() * k;
+        };
+      }
+    }
+  } else if (name == "swirl") {
+    // u = sin^2(pi x) sin(2 pi y) g, v = -sin^2(pi y) sin(2 pi x) g, g = cos(pi t / T); psi = sin^2 sin^2 g / pi.
+    if constexpr (D != 2) {
+      throw InputError(where, "velocity.field", name, "is two-dimensional (dim = 2 only)");
+    } else {
+      const double T = p.number("period", 1.0);
+      if (!(T > 0)) p.fail("period", "must be > 0");
+      auto s2 = [](double x) { return std::sin(kPi * x) * std::sin(kPi * x); };
+      v.time_factor = [T](double t) { return std::cos(kPi * t / T); };
+      v.u = [=](const Vec<D>& x, double t) {
+        const double g = std::cos(kPi * t / T);
+        return Vec<D>(s2(x[0]) * std::sin(2 * kPi * x[1]) * g, -s2(x[1]) * std::sin(2 * kPi * x[0]) * g);
+      };
+      v.div = [](const Vec<D>&, double) { return 0.0; };
+      v.stream_function = [=](const Vec<D>& x, double t) { return s2(x[0]) * s2(x[1]) * std::cos(kPi * t / T) / kPi; };
+      v.steady = false;
+      reversing_characteristic(v, T);
+    }
+  } else if (name == "deformation") {
+    // u = 2 S(x) s(y) s(z) g, v = -s(x) S(y) s(z) g, w = -s(x) s(y) S(z) g, S = sin^2(pi .), s = sin(2 pi .);
+    // A = (0, -S(x) s(y) S(z), S(x) S(y) s(z)) g / pi.
+    if constexpr (D != 3) {
+      throw InputError(where, "velocity.field", name, "is three-dimensional (dim = 3 only)");
+    } else {
+      const double T = p.number("period", 3.0);
+      if (!(T > 0)) p.fail("period", "must be > 0");
+      auto S = [](double x) { return std::sin(kPi * x) * std::sin(kPi * x); };
+      auto s = [](double x) { return std::sin(2 * kPi * x); };
+      v.time_factor = [T](double t) { return std::cos(kPi * t / T); };
+      v.u = [=](const Vec<D>& x, double t) {
+        const double g = std::cos(kPi * t / T);
+        return Vec<D>(2 * S(x[0]) * s(x[1]) * s(x[2]) * g, -s(x[0]) * S(x[1]) * s(x[2]) * g,
+                      -s(x[0]) * s(x[1]) * S(x[2]) * g);
+      };
+      v.div = [](const Vec<D>&, double) { return 0.0; };
+      v.vector_potential = [=](const Vec<D>& x, double t) {
+        const double g = std::cos(kPi * t / T) / kPi;
+        return Vec<D>(0.0, -S(x[0]) * s(x[1]) * S(x[2]) * g, S(x[0]) * S(x[1]) * s(x[2]) * g);
+      };
+      v.steady = false;
+      reversing_characteristic(v, T);
+    }
   } else {
     std::string names;
     for (const auto& n : velocity_names()) names += (names.empty() ? "" : ", ") + n;

@@ -20,11 +20,20 @@ struct VelocityField {
   bool steady = true;
   bool uniform = false;  // the same vector everywhere (possibly time dependent if !steady)
   // Closed form of the characteristic through (x, t): its foot X at time 0 and the density factor
-  // exp(-integral_0^t div u(X(s), s) ds), so that rho(x, t) = rho0(X) * factor. Empty when none is known.
-  std::function<std::pair<Vec<D>, double>(const Vec<D>&, double)> characteristic;
+  // exp(-integral_0^t div u(X(s), s) ds), so that rho(x, t) = rho0(X) * factor. Empty when none is known;
+  // nullopt at times where the closed form does not apply (reversing fields between periods).
+  std::function<std::optional<std::pair<Vec<D>, double>>(const Vec<D>&, double)> characteristic;
+  // Divergence-free fields carry a potential so that face fluxes telescope exactly (DESIGN.md section 10):
+  // 2D stream function psi (u = d psi / dy, v = -d psi / dx); 3D vector potential A (u = curl A).
+  std::function<double(const Vec<D>&, double)> stream_function;
+  std::function<Vec<D>(const Vec<D>&, double)> vector_potential;
+  // Separable fields u(x, t) = g(t) u(x, 0) with g(0) = 1: face velocities are computed once and scaled by g.
+  std::function<double(double)> time_factor;
 };
 
 // Builds a catalogue field; unknown names or parameters are InputErrors naming `where`.
+// Multi-D entries: rotation (2D; 3D about `axis`), swirl (LeVeque 1996 time-reversing vortex, 2D),
+// deformation (LeVeque 1996 3D deformation, T = 3 by default).
 template <int D>
 VelocityField<D> make_velocity(const std::string& name, Params& params, const std::string& where);
 

@@ -66,7 +66,7 @@ FvSolver<D>::FvSolver(const core::Case<D>& c, FvRunOptions options)
       return core::cell_average<D>([&](const Vec<D>& x) { return exact(x, t); }, lo, hi, rule);
     };
   }
-  rhs_ = std::make_unique<FluxDivergence<D>>(grid_, c.box, c.velocity, *scheme, std::move(inflow));
+  rhs_ = std::make_unique<FluxDivergence<D>>(grid_, c.box, c.velocity, *scheme, std::move(inflow), c.fv.sparse);
 
   y_ = core::cell_averages<D>(grid_, c.rho0.value, c.quadrature);
   y_.push_back(0.0);  // accumulated outflow

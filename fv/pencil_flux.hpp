@@ -1,32 +1,36 @@
-// Upwind face fluxes along one contiguous pencil of cells: F_{f} = u_f * q_upwind at face f (between cells f-1
-// and f), the exact Godunov flux of the linear advection flux rho u. One flux per face, shared by both cells, is
-// what makes the weak form conserve mass to round-off (DESIGN.md section 1).
+// Upwind face fluxes along a row of faces: F = u_f * q_upwind, the exact Godunov flux of the linear flux rho u.
+// One flux per face, shared by both cells, is what makes the weak form conserve mass to round-off
+// (DESIGN.md section 1). The stencil runs along the sweep axis with stride s, while the row runs over contiguous
+// memory, so the same kernel serves x faces (s = 1, one row = one pencil) and y or z faces (s = the axis stride,
+// one row = the faces of an x-row of cells), and vectorises in both (the AthenaK layout).
 #pragma once
 
 #include <cstddef>
 
 namespace masslab::fv {
 
-// q points at cell 0 of a pencil readable at -(R::kRadius + 1) .. n + R::kRadius; flux receives n + 1 values.
-// u_face: n + 1 face velocities, or nullptr for the single value u_uniform.
-using PencilFluxFn = void (*)(const double* q, int n, const double* u_face, double u_uniform, double* flux);
+// Face m of the row lies between cells p[m - s] and p[m]; cells p[m + k s] for k = -(radius + 1) .. radius + 1
+// must be readable. u_face: `count` face velocities, or nullptr for the single value u_uniform.
+using FaceRowFluxFn = void (*)(const double* p, std::ptrdiff_t s, int count, const double* u_face, double u_uniform,
+                               double* flux);
 
 template <class R>
-void pencil_fluxes(const double* q, int n, const double* u_face, double u_uniform, double* flux) {
-  auto from_left = [q](int f) { return R::face(q[f - 3], q[f - 2], q[f - 1], q[f], q[f + 1]); };
-  auto from_right = [q](int f) { return R::face(q[f + 2], q[f + 1], q[f], q[f - 1], q[f - 2]); };
+void face_row_fluxes(const double* p, std::ptrdiff_t s, int count, const double* u_face, double u_uniform,
+                     double* flux) {
+  auto from_left = [p, s](int m) { return R::face(p[m - 3 * s], p[m - 2 * s], p[m - s], p[m], p[m + s]); };
+  auto from_right = [p, s](int m) { return R::face(p[m + 2 * s], p[m + s], p[m], p[m - s], p[m - 2 * s]); };
   if (!u_face) {
     // Uniform velocity: the upwind side is the same at every face, so the loop has no branch and vectorises.
     if (u_uniform >= 0) {
-      for (int f = 0; f <= n; ++f) flux[f] = u_uniform * from_left(f);
+      for (int m = 0; m < count; ++m) flux[m] = u_uniform * from_left(m);
     } else {
-      for (int f = 0; f <= n; ++f) flux[f] = u_uniform * from_right(f);
+      for (int m = 0; m < count; ++m) flux[m] = u_uniform * from_right(m);
     }
     return;
   }
-  for (int f = 0; f <= n; ++f) {
-    const double u = u_face[f];
-    flux[f] = u >= 0 ? u * from_left(f) : u * from_right(f);
+  for (int m = 0; m < count; ++m) {
+    const double u = u_face[m];
+    flux[m] = u >= 0 ? u * from_left(m) : u * from_right(m);
   }
 }
 

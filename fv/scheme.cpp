@@ -10,7 +10,7 @@ namespace {
 
 template <class R>
 SchemeInfo entry(const char* name) {
-  return SchemeInfo{name, R::kRadius, &pencil_fluxes<R>};
+  return SchemeInfo{name, R::kRadius, &face_row_fluxes<R>};
 }
 
 const std::vector<SchemeInfo>& schemes() {

@@ -11,7 +11,7 @@ namespace masslab::fv {
 struct SchemeInfo {
   std::string name;
   int radius;           // reconstruction reads q_{i-radius .. i+radius}
-  PencilFluxFn fluxes;
+  FaceRowFluxFn fluxes;
   int ghost() const { return radius + 1; }
   // Fewest cells per axis the stencil accepts: one full flux stencil (2 ghost + 1) must fit.
   int min_cells() const { return 2 * ghost() + 1; }

@@ -7,7 +7,9 @@ function(masslab_test_executable target label)
   target_link_libraries(${target} PRIVATE masslab_compare Catch2::Catch2WithMain masslab_warnings masslab_tuning)
   target_compile_definitions(${target} PRIVATE MASSLAB_CASES_DIR="${MASSLAB_CASES_DIR}"
                                                MASSLAB_EXECUTABLE="$<TARGET_FILE:masslab>")
-  catch_discover_tests(${target} PROPERTIES LABELS ${label})
+  # One OpenMP thread per test: ctest runs tests side by side, and oversubscribed OpenMP spins badly.
+  # Tests about threading set their thread count themselves.
+  catch_discover_tests(${target} PROPERTIES LABELS ${label} ENVIRONMENT OMP_NUM_THREADS=1)
 endfunction()
 
 add_subdirectory(unit)

@@ -68,7 +68,7 @@ TEST_CASE("The sine field u = 2 + sin(2 pi x) returns every point after T = 1/sq
   const auto u = make_velocity<1>("sine", p, "test");
   const double T = 1.0 / std::sqrt(3.0);  // integral of dx / (2 + sin 2 pi x) over one period (reference table D)
   for (double x : {0.0, 0.2, 0.5, 0.9}) {
-    const auto [foot, factor] = u.characteristic(Vec<1>(x), T);
+    const auto [foot, factor] = *u.characteristic(Vec<1>(x), T);
     CHECK(foot[0] == Approx(x - 1.0).margin(1e-12));  // one full period back
     CHECK(factor == Approx(1.0).margin(1e-12));
   }

@@ -94,6 +94,10 @@ TEST_CASE("A 1D profile advected along x, y or z sees bit-identical operators", 
     core::Index<3> i{1, 1, 1};
     for (i[axis] = 0; i[axis] < n; ++i[axis]) along.push_back(d[g.offset(i)]);
     if (axis == 0) reference = along;
-    else CHECK(along == reference);
+    else
+      for (int k = 0; k < n; ++k) {
+        INFO("axis " << axis << " cell " << k);
+        CHECK(along[k] == reference[k]);  // bit-identical, not approximately equal
+      }
   }
 }
