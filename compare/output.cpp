@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "compare/json_writer.hpp"
+#include "compare/vtk_writer.hpp"
 
 namespace masslab::compare {
 
@@ -121,7 +122,25 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c, con
       }
     }
   } else {
-    report += "\nField files for 2D/3D runs (VTK ImageData) are not written yet.\n";
+    // 2D/3D: VTK ImageData per snapshot and a ParaView time series (.pvd).
+    core::Index<D> n;
+    for (int a = 0; a < D; ++a) n[a] = c.fv.cells[a];
+    const core::Grid<D> grid(c.box.lo, c.box.hi, n);
+    for (const auto& r : reports) {
+      std::vector<std::pair<double, std::string>> series;
+      for (const auto& s : r.snapshots) {
+        std::vector<double> error(s.rho.size());
+        for (std::size_t i = 0; i < error.size(); ++i) error[i] = s.rho[i] - s.rho_exact[i];
+        const std::string name = fmt::format("{}_t{:.6f}.vti", r.solver, s.t);
+        put(name, vti_document<D>(grid, {{"rho", s.rho}, {"rho_exact", s.rho_exact}, {"error", error}}, s.t));
+        series.emplace_back(s.t, name);
+      }
+      if (!series.empty()) {
+        put(r.solver + ".pvd", pvd_document(series));
+        report += fmt::format("\nFields: [{0}.pvd]({0}.pvd) (open in ParaView: rho, rho_exact, error per cell)\n",
+                              r.solver);
+      }
+    }
   }
   put("report.md", report);
   return written;
