@@ -15,6 +15,7 @@ struct Level {
   double dx = 0;
   long steps = 0;
   double L1 = 0, L2 = 0, Linf = 0;
+  double rel_L1 = 0;  // L1 over the exact solution's L1 norm
   std::optional<double> order_L1, order_L2, order_Linf;
   double mass_drift = 0;
   double wall_s = 0;

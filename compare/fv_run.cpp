@@ -113,6 +113,7 @@ ConvergenceTable converge_fv(const core::Case<D>& base, const std::vector<int>& 
     l.dx = (c.box.hi[0] - c.box.lo[0]) / n;
     l.steps = r.steps;
     l.L1 = r.norms.L1;
+    l.rel_L1 = r.norms.rel_L1;
     l.L2 = r.norms.L2;
     l.Linf = r.norms.Linf;
     l.mass_drift = r.mass_drift;

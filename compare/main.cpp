@@ -11,6 +11,9 @@
 
 #include <fmt/format.h>
 
+#include <omp.h>
+
+#include "compare/bench.hpp"
 #include "compare/fv_run.hpp"
 #include "compare/output.hpp"
 #include "core/case.hpp"
@@ -97,8 +100,9 @@ int cmd_run(const Common& o, const std::string& out) {
         if (report.open_domain)
           fmt::print("  open boundary: outflow {:.6g}, mass balance (M + outflow - M0) / M0 {:.3e}\n", report.outflow,
                      report.mass_balance);
-        fmt::print("  {} steps in {:.3f} s: {:.3e} cell-stage updates/s ({:.3e} cell updates/s, 1 thread)\n",
-                   report.steps, report.wall_s, report.cell_stage_updates_per_s, report.cell_updates_per_s);
+        fmt::print("  {} steps in {:.3f} s: {:.3e} cell-stage updates/s ({:.3e} cell updates/s, {} threads)\n",
+                   report.steps, report.wall_s, report.cell_stage_updates_per_s, report.cell_updates_per_s,
+                   omp_get_max_threads());
         fmt::print("  wrote {} files to {}\n", files.size(), dir.string());
         return 0;
       },
@@ -115,6 +119,51 @@ int cmd_converge(const Common& o, const std::vector<int>& levels, std::optional<
         const auto table = ml::compare::converge_fv(c, levels, dt_power, progress.callback());
         const std::string text = ml::compare::format_table(table, format);
         fmt::print("{}", text);
+        return 0;
+      },
+      any);
+}
+
+struct BenchOptions {
+  bool throughput = false;
+  long steps = 10;
+  std::vector<std::string> schemes{"plm-mc", "ppm", "weno5z"};
+  std::vector<int> levels;
+  std::optional<double> dt_power;
+  double budget_s = 60;
+  std::string out;
+};
+
+int cmd_bench(const Common& o, const BenchOptions& b) {
+  check_solver(o.solver);
+  const auto any = load(o);
+  return std::visit(
+      [&](const auto& c) {
+        const std::filesystem::path dir =
+            b.out.empty() ? std::filesystem::path(c.output.dir) / "bench" : std::filesystem::path(b.out);
+        if (b.throughput) {
+          const auto t = ml::compare::fv_throughput(c, b.steps);
+          fmt::print("{}: fv {} {}, grid {}, {} thread{}: {:.3e} cell-stage updates/s ({} steps, {:.3f} s)\n",
+                     c.name, t.scheme, t.integrator, t.grid, t.threads, t.threads == 1 ? "" : "s",
+                     t.cell_stage_updates_per_s, t.steps, t.wall_s);
+          fmt::print("  memory traffic estimate {:.0f} bytes per cell-stage, {:.1f} GB/s\n", t.bytes_per_cell_stage,
+                     t.cell_stage_updates_per_s * t.bytes_per_cell_stage * 1e-9);
+          for (std::size_t a = 0; a < t.face_rows.size(); ++a)
+            if (t.face_rows[a] || t.skipped_rows[a])
+              fmt::print("  axis {}: {} face rows computed, {} skipped as exactly zero\n", "xyz"[a], t.face_rows[a],
+                         t.skipped_rows[a]);
+          ml::compare::write_file_atomic(dir / "summary.json", ml::compare::throughput_json(c.name, t));
+          return 0;
+        }
+        if (b.levels.empty())
+          throw ml::core::InputError("command line", "--levels", "", "a work-precision sweep needs --levels");
+        const auto points = ml::compare::work_precision(c, b.schemes, b.levels, b.dt_power, b.budget_s);
+        std::string md = fmt::format("Work precision on {} ({} threads)\n\n| scheme | N | steps | rel L1 | wall s |\n"
+                                     "| --- | ---: | ---: | ---: | ---: |\n", c.name, omp_get_max_threads());
+        for (const auto& p : points)
+          md += fmt::format("| {} | {} | {} | {:.3e} | {:.3g} |\n", p.scheme, p.N, p.steps, p.rel_L1, p.wall_s);
+        fmt::print("{}", md);
+        ml::compare::write_file_atomic(dir / "work_precision.md", md);
         return 0;
       },
       any);
@@ -152,6 +201,20 @@ int main(int argc, char** argv) {
   converge->add_option("--dt-power", dt_power, "dt = dt_coarsest (dx/dx_coarsest)^P; without it every level runs at the CFL number");
   converge->add_option("--format", format, "md, csv, tex or json")->check(CLI::IsMember({"md", "csv", "tex", "json"}));
 
+  BenchOptions bench_options;
+  int threads = 0;
+  auto* bench = app.add_subcommand("bench", "benchmarks: --throughput, or error against run time over schemes");
+  add_common(bench);
+  bench->add_flag("--throughput", bench_options.throughput, "cell-stage updates per second of the case's settings");
+  bench->add_option("--steps", bench_options.steps, "time steps to time (throughput)")->check(CLI::PositiveNumber);
+  bench->add_option("--threads", threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)")
+      ->check(CLI::PositiveNumber);
+  bench->add_option("--schemes", bench_options.schemes, "schemes of the work-precision sweep")->delimiter(',');
+  bench->add_option("--levels", bench_options.levels, "cells per axis of the work-precision sweep")->delimiter(',');
+  bench->add_option("--dt-power", bench_options.dt_power, "as for converge");
+  bench->add_option("--budget-s", bench_options.budget_s, "stop a scheme's sweep once a level takes longer");
+  bench->add_option("--out", bench_options.out, "output directory (default: the case's output.dir/bench)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -164,7 +227,9 @@ int main(int argc, char** argv) {
   }
 
   try {
+    if (threads > 0) omp_set_num_threads(threads);
     if (*cases) return cmd_cases(cases_dir);
+    if (*bench) return cmd_bench(common, bench_options);
     if (*run) return cmd_run(common, out);
     if (*converge) {
       for (int n : levels)

@@ -46,6 +46,7 @@ class FvSolver {
   double cfl_time_step() const;
   double cfl_used() const { return cfl_used_; }  // largest CFL number of any step taken
   double stability_limit() const { return stability_limit_; }
+  const SweepCounters& counters() const { return rhs_->counters(); }
 
   const core::Grid<D>& grid() const { return grid_; }
   std::span<const double> density() const { return std::span<const double>(y_).first(y_.size() - 1); }
