@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <utility>
 #include <cstddef>
 
 #include "core/box.hpp"
@@ -42,8 +43,10 @@ class Grid {
     for (int a = 0; a < D; ++a) x[a] = lo_[a] + i[a] * dx_[a];
     return x;
   }
-  double volume() const { return dx_.prod(); }
-  double face_area(int axis) const { return volume() / dx_[axis]; }
+  // Products in sorted order: the same cell volume and face areas however the axes are permuted, so that a
+  // profile along x or along z gives bit-identical masses.
+  double volume() const { return sorted_product(-1); }
+  double face_area(int axis) const { return sorted_product(axis); }
   double domain_volume() const { return (hi_ - lo_).prod(); }
   // The same geometry with another ghost width.
   Grid with_ghost(int ghost) const { return Grid(lo_, hi_, n_, ghost); }
@@ -56,6 +59,18 @@ class Grid {
   }
 
  private:
+  double sorted_product(int skip) const {
+    std::array<double, D> f{};
+    int m = 0;
+    for (int a = 0; a < D; ++a)
+      if (a != skip) f[m++] = dx_[a];
+    for (int i = 1; i < m; ++i)  // insertion sort: at most three entries
+      for (int k = i; k > 0 && f[k] < f[k - 1]; --k) std::swap(f[k], f[k - 1]);
+    double p = 1.0;
+    for (int k = 0; k < m; ++k) p *= f[k];
+    return p;
+  }
+
   template <int A, class F>
   void for_each_rec(Index<D>& i, F& f) const {
     for (i[A] = 0; i[A] < n_[A]; ++i[A]) {

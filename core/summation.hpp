@@ -3,7 +3,9 @@
 #pragma once
 
 #include <cmath>
+#include <algorithm>
 #include <span>
+#include <vector>
 
 namespace masslab::core {
 
@@ -19,6 +21,15 @@ class NeumaierSum {
  private:
   double sum_ = 0.0, compensation_ = 0.0;
 };
+
+// The same sum whatever the order of xs: the terms are sorted first, so a field and any permutation of it
+// (a profile along x or along y) give bit-identical totals. O(n log n); for norms and masses at output times.
+inline double order_independent_sum(std::vector<double> xs) {
+  std::sort(xs.begin(), xs.end());
+  NeumaierSum s;
+  for (double x : xs) s.add(x);
+  return s.value();
+}
 
 inline double neumaier_sum(std::span<const double> xs, double weight = 1.0) {
   NeumaierSum s;

@@ -38,10 +38,6 @@ FvSolver<D>::FvSolver(const core::Case<D>& c, FvRunOptions options)
   } catch (const std::invalid_argument& e) {
     c.source.fail("fv.scheme", e.what());
   }
-  for (int a = 0; a < D; ++a)
-    if (c.fv.cells[a] < scheme->min_cells())
-      c.source.fail("fv.cells", fmt::format("{} needs at least {} cells per axis (stencil of {} cells)", scheme->name,
-                                            scheme->min_cells(), scheme->min_cells()));
   const bool adaptive = c.fv.integrator == "arkode";
   if (!adaptive) {
     try {
@@ -68,6 +64,13 @@ FvSolver<D>::FvSolver(const core::Case<D>& c, FvRunOptions options)
     };
   }
   rhs_ = std::make_unique<FluxDivergence<D>>(grid_, c.box, c.velocity, *scheme, std::move(inflow), c.fv.sparse);
+  // The stencil must fit on every axis that carries flux; an axis with no velocity (a 2D case on a 3D grid with
+  // one cell in z) may be a single cell. A general time-dependent field may switch an axis on later: all axes.
+  const bool activity_known = c.velocity.steady || c.velocity.time_factor || c.velocity.uniform;
+  for (int a = 0; a < D; ++a)
+    if ((!activity_known || rhs_->axis_active(a)) && c.fv.cells[a] < scheme->min_cells())
+      c.source.fail("fv.cells", fmt::format("{} needs at least {} cells on each axis with flow (stencil of {} cells)",
+                                            scheme->name, scheme->min_cells(), scheme->min_cells()));
 
   y_ = core::cell_averages<D>(grid_, c.rho0.value, c.quadrature);
   y_.push_back(0.0);  // accumulated outflow
@@ -165,7 +168,8 @@ void FvSolver<D>::check_finite() const {
 
 template <int D>
 double FvSolver<D>::mass() const {
-  return core::neumaier_sum(density(), grid_.volume());
+  // Order-independent, so that the same profile along x, y or z has bit-identical mass.
+  return core::order_independent_sum(std::vector<double>(density().begin(), density().end())) * grid_.volume();
 }
 
 template <int D>

@@ -3,4 +3,6 @@ masslab_test_executable(masslab_verification_tests verification
   test_fv_orders_1d.cpp
   test_conservation.cpp
   test_arkode_fv.cpp
+  test_fv_multid.cpp
+  test_sph_verification.cpp
 )

@@ -1,0 +1,141 @@
+// Finite volumes in 2D and 3D (issue 3): axis symmetry to the bit, orders on gaussian_3d, exact discrete
+// divergence on the deformation field, boundedness of limited schemes, sparse sweeps, skipped axes, threads.
+#include <catch2/catch.hpp>
+
+#include <omp.h>
+#include <unistd.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "compare/fv_run.hpp"
+#include "tests/case_path.hpp"
+#include "tests/thresholds.hpp"
+
+using namespace masslab;
+
+namespace {
+
+// A periodic box, a profile of one coordinate and a uniform velocity along that axis.
+std::string axis_case(int dim, int axis) {
+  const char* var = "xyz";
+  std::string lo, hi, cells, u;
+  for (int a = 0; a < dim; ++a) {
+    lo += std::string(a ? ", " : "") + "0.0";
+    hi += std::string(a ? ", " : "") + "1.0";
+    cells += std::string(a ? ", " : "") + (a == axis ? "40" : "3");
+    u += std::string(a ? ", " : "") + (a == axis ? "1.0" : "0.0");
+  }
+  const std::string text = "name = \"axis\"\ndim = " + std::to_string(dim) + "\nt_end = 0.5\n[domain]\nlo = [" + lo +
+                           "]\nhi = [" + hi + "]\nboundary = \"periodic\"\n[initial]\nexpr = \"exp(-40*(" +
+                           std::string(1, var[axis]) + "-0.4)^2)\"\n[velocity]\nfield = \"uniform\"\nparams = { u = [" +
+                           u + "] }\n[exact]\nquadrature = 1\n[fv]\ncells = [" + cells +
+                           "]\nscheme = \"weno5z\"\n[output]\nsnapshots = [0.5]\n";
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("masslab_axis_" + std::to_string(::getpid()) + "_" + std::to_string(dim) + std::to_string(axis) + ".toml");
+  std::ofstream(path) << text;
+  return path.string();
+}
+
+template <int D>
+compare::SolverReport run_axis(int axis) {
+  return compare::run_fv(std::get<core::Case<D>>(core::load_case(axis_case(D, axis))), false);
+}
+
+}  // namespace
+
+TEMPLATE_TEST_CASE_SIG("A 1D profile advected along x, y or z gives bit-identical norms and mass",
+                       "[verification][multid]", ((int D), D), 2, 3) {
+  const auto x = run_axis<D>(0);
+  for (int axis = 1; axis < D; ++axis) {
+    INFO("axis " << axis);
+    const auto r = run_axis<D>(axis);
+    CHECK(r.steps == x.steps);
+    CHECK(r.norms.L1 == x.norms.L1);  // exact equality: the same arithmetic in a different memory order
+    CHECK(r.norms.L2 == x.norms.L2);
+    CHECK(r.norms.Linf == x.norms.Linf);
+    CHECK(r.mass == x.mass);
+    CHECK(r.mass0 == x.mass0);
+  }
+  CHECK(x.norms.L1 > 0);
+}
+
+TEST_CASE("gaussian_3d: WENO5-Z fifth order and PLM-MC second order between 32^3 and 64^3", "[verification][multid]") {
+  const auto weno = compare::converge_fv(tests::load<3>("gaussian_3d", {"fv.scheme=weno5z"}), {32, 64}, 1.6667);
+  CHECK(*weno.levels.back().order_L1 >= tests::kGaussian3dWenoOrder);
+  const auto mc = compare::converge_fv(tests::load<3>("gaussian_3d", {"fv.scheme=plm-mc"}), {32, 64}, std::nullopt);
+  CHECK(*mc.levels.back().order_L1 >= tests::kGaussian3dMcOrder);
+}
+
+TEST_CASE("The deformation field keeps a uniform density uniform to 1e-13 over its full period",
+          "[verification][multid][divergence]") {
+  // Face fluxes from the circulation of the vector potential: the discrete divergence vanishes to round-off.
+  auto c = tests::load<3>("deformation_3d", {"fv.cells=24", "initial.params.inside=2.0", "initial.params.outside=2.0",
+                                              "output.snapshots=[3.0]"});
+  fv::FvSolver<3> s(c);
+  s.advance_to(c.t_end);
+  for (double v : s.density()) REQUIRE(std::abs(v - 2.0) <= 1e-13);
+  // The sphere: mass conserved within C steps eps, and the solution at T compared with the initial one.
+  const auto sphere = compare::run_fv(tests::load<3>("deformation_3d", {"fv.cells=24", "output.snapshots=[3.0]"}), false);
+  CHECK(std::abs(sphere.mass_drift) <=
+        tests::kConservationC * sphere.steps * std::numeric_limits<double>::epsilon());
+  CHECK(sphere.norms.rel_L1 > 0);  // measured against rho0 (the closed form at t = T), not trivially zero
+  CHECK(sphere.norms.rel_L1 < 1.5);
+}
+
+TEST_CASE("Limited schemes keep the slotted disk and the swirled bell within [0, 1] at 128^2",
+          "[verification][multid][bounds]") {
+  for (const std::string name : {"zalesak_2d", "swirl_2d"}) {
+    for (const std::string scheme : {"donor", "plm-minmod", "plm-mc", "plm-vanleer", "plm-superbee"}) {
+      INFO(name << " " << scheme);
+      const auto r = compare::run_fv(tests::load<2>(name, {"fv.scheme=" + scheme, "output.snapshots=[]"}), false);
+      CHECK(r.min >= -1e-12);
+      CHECK(r.max <= 1 + 1e-12);
+      CHECK(r.norms.L1 > 0);
+    }
+  }
+}
+
+TEST_CASE("The sparse sweep gives bit-identical fields and skips the empty rows", "[verification][multid][sparse]") {
+  const std::vector<std::string> common{"fv.cells=48", "t_end=0.01", "output.snapshots=[]"};
+  auto sparse_case = tests::load<3>("blob_sparse_3d", common);
+  auto dense_case = sparse_case;
+  dense_case.fv.sparse = false;
+  fv::FvSolver<3> sparse(sparse_case), dense(dense_case);
+  sparse.advance_to(sparse_case.t_end);
+  dense.advance_to(dense_case.t_end);
+  const auto a = sparse.density(), b = dense.density();
+  REQUIRE(a.size() == b.size());
+  CHECK(std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
+  long skipped = 0, computed = 0;
+  for (int k = 0; k < 3; ++k) {
+    skipped += sparse.counters().skipped_rows[k];
+    computed += sparse.counters().face_rows[k];
+    CHECK(dense.counters().skipped_rows[k] == 0);
+  }
+  CHECK(skipped > 2 * computed);  // a bell of radius 0.1: most rows are exactly zero
+}
+
+TEST_CASE("A 2D case on a 3D grid with one cell in z does no z work", "[verification][multid]") {
+  const auto c = tests::load<3>("gaussian_3d", {"fv.cells=[16, 16, 1]", "velocity.params.u=[1.0, 0.5, 0.0]",
+                                                 "fv.scheme=plm-mc", "t_end=0.05", "output.snapshots=[]"});
+  fv::FvSolver<3> s(c);
+  s.advance_to(c.t_end);
+  CHECK(s.counters().face_rows[0] > 0);
+  CHECK(s.counters().face_rows[1] > 0);
+  CHECK(s.counters().face_rows[2] == 0);
+}
+
+TEST_CASE("Results do not depend on the number of threads", "[verification][multid][threads]") {
+  const auto c = tests::load<3>("deformation_3d", {"fv.cells=32", "t_end=0.1", "output.snapshots=[]"});
+  const int before = omp_get_max_threads();
+  omp_set_num_threads(1);
+  fv::FvSolver<3> one(c);
+  one.advance_to(c.t_end);
+  omp_set_num_threads(2);
+  fv::FvSolver<3> two(c);
+  two.advance_to(c.t_end);
+  omp_set_num_threads(before);
+  CHECK(std::memcmp(one.density().data(), two.density().data(), one.density().size() * sizeof(double)) == 0);
+}
