@@ -68,7 +68,8 @@ struct Ppm {
     double a = 7.0 / 12.0 * (q0 + qp1) - 1.0 / 12.0 * (qm1 + qp2);
     if ((a - q0) * (qp1 - a) < 0) {
       const double d2 = 3 * (q0 - 2 * a + qp1), d2l = qm1 - 2 * q0 + qp1, d2r = q0 - 2 * qp1 + qp2;
-      a = 0.5 * (q0 + qp1) - limited_curvature(d2, d2l, d2r, d2r) / 3.0;
+      // d2 = 3 (q0 - 2 a + qp1), so a = (q0 + qp1) / 2 - d2 / 6 exactly: the limited curvature replaces d2 there.
+      a = 0.5 * (q0 + qp1) - limited_curvature(d2, d2l, d2r, d2r) / 6.0;
     }
     return a;
   }

@@ -83,3 +83,12 @@ TEST_CASE("Exact inflow and extrapolated outflow keep WENO5-Z fifth order and PL
   const auto mc = converge("expansion_1d", {"fv.scheme=plm-mc"}, {200, 400, 800});
   CHECK(*last(mc).order_L1 >= 1.9);
 }
+
+TEST_CASE("PPM with the Colella-Sekora limiter does not clip smooth extrema: fourth order in Linf too",
+          "[verification][ppm]") {
+  // Design order 4 of the fourth-order interface values (Colella & Sekora 2008); a TVD-style clip would show
+  // Linf ~1.3 as in reference table C (an earlier version of our limiter did exactly that).
+  const auto t = converge("sine_1d", {"fv.scheme=ppm", "fv.cfl=0.2"}, {40, 80, 160}, 1.6667);
+  CHECK(*last(t).order_L1 >= 3.8);
+  CHECK(*last(t).order_Linf >= 3.8);
+}
