@@ -5,9 +5,12 @@ add_library(masslab_compare
   fv_run.cpp
   output.cpp
   vtk_writer.cpp
+  sph_run.cpp
+  kernels_report.cpp
+  sph_bench.cpp
 )
 add_library(masslab::compare ALIAS masslab_compare)
-target_link_libraries(masslab_compare PUBLIC masslab_fv masslab_core fmt::fmt GSL::gsl PRIVATE masslab_warnings masslab_tuning)
+target_link_libraries(masslab_compare PUBLIC masslab_fv masslab_sph masslab_core fmt::fmt GSL::gsl PRIVATE masslab_warnings masslab_tuning)
 set_target_properties(masslab_compare PROPERTIES EXPORT_NAME compare)
 
 add_executable(masslab main.cpp)

@@ -7,4 +7,8 @@ masslab_test_executable(masslab_unit_tests unit
   test_reconstruction.cpp
   test_flux_divergence.cpp
   test_stability_limit.cpp
+  test_sph_kernels.cpp
+  test_sph_neighbours.cpp
+  test_sph_density.cpp
+  test_sph_solver.cpp
 )

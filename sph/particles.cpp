@@ -1,0 +1,97 @@
+// Lattice particles with exact cell masses m_i = integral over cell_i of rho0 (Gauss-Legendre tensor rule, or GSL
+// QAG in 1D for discontinuous profiles), seeded jitter (std::mt19937_64), reservoir layers on open axes.
+#include "sph/particles.hpp"
+#include "sph/parallel.hpp"
+
+#include <cmath>
+#include <random>
+#include <stdexcept>
+
+namespace masslab::sph {
+
+template <int D>
+Vec<D> lattice_spacing(const core::Box<D>& box, const std::vector<int>& counts) {
+  if (counts.size() != static_cast<std::size_t>(D)) throw std::invalid_argument("lattice: one count per axis needed");
+  Vec<D> dx;
+  for (int a = 0; a < D; ++a) dx[a] = box.length(a) / counts[a];
+  return dx;
+}
+
+template <int D>
+double mean_spacing(const core::Box<D>& box, const std::vector<int>& counts) {
+  return std::pow(lattice_spacing(box, counts).prod(), 1.0 / D);
+}
+
+template <int D>
+ParticleSet<D> lattice_particles(const core::Box<D>& box, const std::vector<int>& counts, const core::Profile<D>& rho0,
+                                 const core::QuadratureSpec& quadrature, double h0, const LatticeSpec& spec) {
+  const Vec<D> dx = lattice_spacing(box, counts);
+  std::array<int, D> first{}, extent{};
+  long total = 1;
+  for (int a = 0; a < D; ++a) {
+    const int layers = box.periodic(a) || spec.reservoir_layers.empty() ? 0 : spec.reservoir_layers[a];
+    first[a] = -layers;
+    extent[a] = counts[a] + 2 * layers;
+    total *= extent[a];
+  }
+  ParticleSet<D> p;
+  p.x.resize(total);
+  p.m.resize(total);
+  p.x0.resize(total);
+  p.rho0_x0.resize(total);
+  p.h.assign(total, h0);
+  const core::GaussLegendre rule(quadrature.points);
+  const double volume = dx.prod();
+  // Catalogue profiles are plain functions; muparser expressions must not be evaluated from two threads, and
+  // the adaptive 1D rule switches GSL's global error handler.
+  const bool parallel = rho0.name != "expr" && !quadrature.adaptive;
+  auto cell_of = [&](long n) {
+    Vec<D> lo;
+    for (int a = 0; a < D; ++a) {
+      lo[a] = box.lo[a] + (first[a] + n % extent[a]) * dx[a];
+      n /= extent[a];
+    }
+    return lo;
+  };
+#pragma omp parallel for schedule(static) if (parallel && worth_threads(total))
+  for (long n = 0; n < total; ++n) {
+    const Vec<D> lo = cell_of(n), hi = lo + dx;
+    double average;
+    if constexpr (D == 1) {
+      if (quadrature.adaptive) {
+        average = core::adaptive_average_1d([&](double s) { return rho0.value(Vec<1>(s)); }, lo[0], hi[0],
+                                            quadrature.tolerance);
+      } else {
+        average = core::cell_average<D>(rho0.value, lo, hi, rule);
+      }
+    } else {
+      average = core::cell_average<D>(rho0.value, lo, hi, rule);
+    }
+    p.m[n] = average * volume;
+    p.x[n] = lo + 0.5 * dx;
+  }
+  if (spec.jitter > 0) {
+    std::mt19937_64 engine(static_cast<std::uint64_t>(spec.seed));
+    std::uniform_real_distribution<double> shift(-spec.jitter, spec.jitter);
+    for (long n = 0; n < total; ++n)
+      for (int a = 0; a < D; ++a) p.x[n][a] += shift(engine) * dx[a];
+  }
+  for (long n = 0; n < total; ++n) {
+    p.x0[n] = p.x[n];
+    p.rho0_x0[n] = rho0.value(p.x[n]);
+  }
+  p.rho = p.rho0_x0;
+  return p;
+}
+
+#define MASSLAB_INSTANTIATE(D)                                                                                     \
+  template Vec<D> lattice_spacing<D>(const core::Box<D>&, const std::vector<int>&);                                \
+  template double mean_spacing<D>(const core::Box<D>&, const std::vector<int>&);                                   \
+  template ParticleSet<D> lattice_particles<D>(const core::Box<D>&, const std::vector<int>&, const core::Profile<D>&, \
+                                               const core::QuadratureSpec&, double, const LatticeSpec&);
+MASSLAB_INSTANTIATE(1)
+MASSLAB_INSTANTIATE(2)
+MASSLAB_INSTANTIATE(3)
+#undef MASSLAB_INSTANTIATE
+
+}  // namespace masslab::sph

@@ -1,0 +1,156 @@
+// Particle-to-grid projection of the SPH interpolant, scattered per particle with thread-local grids that are
+// added in thread order (deterministic for a given thread count).
+#include "sph/projection.hpp"
+#include "sph/parallel.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "core/quadrature.hpp"
+
+namespace masslab::sph {
+namespace {
+
+template <class S, int D>
+std::vector<double> project_impl(const core::Box<D>& box, const core::Grid<D>& grid, std::span<const Vec<D>> x,
+                                 std::span<const double> m, std::span<const double> h, int points) {
+  using K = Kernel<S, D>;
+  for (int a = 0; a < D; ++a)
+    if (box.periodic(a) && (grid.lo()[a] != box.lo[a] || grid.hi()[a] != box.hi[a]))
+      throw std::invalid_argument("project_to_grid: on a periodic axis the grid must span the box");
+  // Gauss-Legendre rules by point count; the default (points <= 0) is 6 per knot interval in 1D (exact for the
+  // polynomial kernels, degree <= 11) and about 6 nodes per h in 2D/3D (3 to 8 per cell).
+  std::vector<core::GaussLegendre> rules;
+  for (int p = 1; p <= std::max(points, 8); ++p) rules.emplace_back(p);
+  const double dx_max = grid.dx().maxCoeff();
+  auto points_for = [&](double hj) {
+    if (points > 0) return points;
+    if (D == 1) return 6;
+    return std::clamp(static_cast<int>(std::ceil(6.0 * dx_max / hj)), 3, 8);
+  };
+  const int n = static_cast<int>(x.size());
+  const std::size_t cells = grid.interior_size();
+  const int threads = worth_threads(n) ? std::max(1, omp_get_max_threads()) : 1;
+  std::vector<std::vector<double>> part(threads);
+#pragma omp parallel num_threads(threads)
+  {
+    auto& acc = part[omp_get_thread_num()];
+    acc.assign(cells, 0.0);
+    std::vector<int> first(D), count(D);
+    // Per axis: the overlapped virtual cells and, for each, the nodes and weights inside the support.
+    std::vector<std::vector<double>> node(D), weight(D);
+    std::vector<std::vector<int>> cell_of(D);  // node -> virtual cell index along the axis
+    std::vector<double> fraction;
+#pragma omp for schedule(static)
+    for (int j = 0; j < n; ++j) {
+      const double hj = h.size() == 1 ? h[0] : h[j];
+      const double s = K::support(hj);
+      const Vec<D> xj = box.wrap(x[j]);
+      bool touches = true;  // a reservoir particle far outside an open side gives nothing
+      for (int a = 0; a < D; ++a)
+        if (xj[a] + s <= grid.lo()[a] || xj[a] - s >= grid.hi()[a]) touches = false;
+      if (!touches) continue;
+      const core::GaussLegendre& rule = rules[points_for(hj) - 1];
+      for (int a = 0; a < D; ++a) {
+        const double lo = grid.lo()[a], dx = grid.dx()[a];
+        first[a] = static_cast<int>(std::floor((xj[a] - s - lo) / dx));
+        const int last = static_cast<int>(std::floor((xj[a] + s - lo) / dx));
+        count[a] = last - first[a] + 1;
+        node[a].clear();
+        weight[a].clear();
+        cell_of[a].clear();
+        for (int c = 0; c < count[a]; ++c) {
+          const double c_lo = std::max(lo + (first[a] + c) * dx, xj[a] - s);
+          const double c_hi = std::min(lo + (first[a] + c + 1) * dx, xj[a] + s);
+          if (!(c_hi > c_lo)) continue;
+          // 1D: split at the knots x_j + k h so every piece is one polynomial of the kernel.
+          std::vector<double> cuts{c_lo};
+          if constexpr (D == 1)
+            for (int k = -static_cast<int>(S::kSupport); k <= static_cast<int>(S::kSupport); ++k) {
+              const double knot = xj[a] + k * hj;
+              if (knot > c_lo && knot < c_hi) cuts.push_back(knot);
+            }
+          cuts.push_back(c_hi);
+          for (std::size_t p = 0; p + 1 < cuts.size(); ++p) {
+            const double mid = 0.5 * (cuts[p] + cuts[p + 1]), half = 0.5 * (cuts[p + 1] - cuts[p]);
+            for (std::size_t q = 0; q < rule.nodes.size(); ++q) {
+              node[a].push_back(mid + half * rule.nodes[q] - xj[a]);
+              weight[a].push_back(half * rule.weights[q]);
+              cell_of[a].push_back(c);
+            }
+          }
+        }
+      }
+      // Integrals of W over each virtual cell: tensor product of the per-axis nodes.
+      std::size_t virtual_cells = 1;
+      for (int a = 0; a < D; ++a) virtual_cells *= static_cast<std::size_t>(count[a]);
+      fraction.assign(virtual_cells, 0.0);
+      std::array<std::size_t, D> idx{};
+      for (;;) {
+        double r2 = 0, w = 1;
+        std::size_t vc = 0, stride = 1;
+        for (int a = 0; a < D; ++a) {
+          const double d = node[a].empty() ? 0.0 : node[a][idx[a]];
+          r2 += d * d;
+          w *= node[a].empty() ? 0.0 : weight[a][idx[a]];
+          vc += static_cast<std::size_t>(node[a].empty() ? 0 : cell_of[a][idx[a]]) * stride;
+          stride *= static_cast<std::size_t>(count[a]);
+        }
+        if (w != 0) fraction[vc] += w * K::w(std::sqrt(r2), hj);
+        int a = 0;
+        while (a < D && ++idx[a] >= std::max<std::size_t>(node[a].size(), 1)) idx[a++] = 0;
+        if (a == D) break;
+      }
+      double total = 0;
+      for (double f : fraction) total += f;
+      if (!(total > 0)) continue;
+      const double share = m[j] / total;
+      for (std::size_t vc = 0; vc < virtual_cells; ++vc) {
+        if (fraction[vc] == 0) continue;
+        std::size_t rest = vc, offset = 0, stride = 1;
+        bool in = true;
+        for (int a = 0; a < D; ++a) {
+          int c = first[a] + static_cast<int>(rest % count[a]);
+          rest /= count[a];
+          const int nc = grid.cells(a);
+          if (box.periodic(a)) c = ((c % nc) + nc) % nc;
+          else if (c < 0 || c >= nc) in = false;
+          offset += static_cast<std::size_t>(c) * stride;
+          stride *= static_cast<std::size_t>(nc);
+        }
+        if (in) acc[offset] += share * fraction[vc];
+      }
+    }
+  }
+  std::vector<double> out(cells, 0.0);
+  for (const auto& p : part)
+    if (!p.empty())
+      for (std::size_t c = 0; c < cells; ++c) out[c] += p[c];
+  const double inv_volume = 1.0 / grid.volume();
+  for (double& v : out) v *= inv_volume;
+  return out;
+}
+
+}  // namespace
+
+template <int D>
+std::vector<double> project_to_grid(KernelKind kernel, const core::Box<D>& box, const core::Grid<D>& grid,
+                                    std::span<const Vec<D>> x, std::span<const double> m, std::span<const double> h,
+                                    int points) {
+  return with_kernel(kernel, [&](auto s) { return project_impl<decltype(s), D>(box, grid, x, m, h, points); });
+}
+
+template std::vector<double> project_to_grid<1>(KernelKind, const core::Box<1>&, const core::Grid<1>&,
+                                                std::span<const Vec<1>>, std::span<const double>,
+                                                std::span<const double>, int);
+template std::vector<double> project_to_grid<2>(KernelKind, const core::Box<2>&, const core::Grid<2>&,
+                                                std::span<const Vec<2>>, std::span<const double>,
+                                                std::span<const double>, int);
+template std::vector<double> project_to_grid<3>(KernelKind, const core::Box<3>&, const core::Grid<3>&,
+                                                std::span<const Vec<3>>, std::span<const double>,
+                                                std::span<const double>, int);
+
+}  // namespace masslab::sph

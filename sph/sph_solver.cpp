@@ -1,0 +1,446 @@
+// SphSolver: setting validation, lattice start, time stepping of positions, ln J and (continuity) densities,
+// densities at output times, projection and the particle measures.
+#include "sph/sph_solver.hpp"
+#include "sph/parallel.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "core/make_time_integrator.hpp"
+#include "core/summation.hpp"
+#include "sph/density.hpp"
+#include "sph/projection.hpp"
+
+namespace masslab::sph {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+// A search radius grown past half a periodic length (variable h in a thinning flow) is a numerical failure of the
+// run, not bad input: report it with step and time.
+template <class F>
+void in_neighbour_search(long step, double t, F&& f) {
+  try {
+    f();
+  } catch (const std::invalid_argument& e) {
+    throw core::NumericalError(step, t, "neighbour search", e.what());
+  }
+}
+
+template <int D>
+core::Grid<D> projection_grid(const core::Case<D>& c) {
+  core::Index<D> n;
+  if (c.sph.grid.size() != static_cast<std::size_t>(D)) c.source.fail("sph.grid", "expected one count per axis");
+  for (int a = 0; a < D; ++a) n[a] = c.sph.grid[a];
+  return core::Grid<D>(c.box.lo, c.box.hi, n);
+}
+
+}  // namespace
+
+std::string density_method_name(DensityMethod m) {
+  switch (m) {
+    case DensityMethod::kSummation: return "summation";
+    case DensityMethod::kContinuity: return "continuity";
+    case DensityMethod::kContinuityCorrected: return "continuity-corrected";
+  }
+  return "summation";
+}
+
+template <int D>
+KernelKind case_kernel(const core::Case<D>& c) {
+  const auto k = kernel_from_name(c.sph.kernel);
+  if (!k) c.source.fail("sph.kernel", "unknown kernel (known: " + kernel_names() + ")");
+  return *k;
+}
+
+template <int D>
+DensityMethod case_density_method(const core::Case<D>& c) {
+  for (DensityMethod m : {DensityMethod::kSummation, DensityMethod::kContinuity, DensityMethod::kContinuityCorrected})
+    if (c.sph.density == density_method_name(m)) return m;
+  c.source.fail("sph.density", "unknown density method (known: summation, continuity, continuity-corrected)");
+}
+
+template <int D>
+SphSolver<D>::SphSolver(const core::Case<D>& c, SphRunOptions options)
+    : box_(c.box), velocity_(c.velocity), grid_(projection_grid(c)), options_(std::move(options)) {
+  kernel_ = case_kernel(c);
+  method_ = case_density_method(c);
+  variable_h_ = c.sph.variable_h;
+  shepard_ = c.sph.shepard;
+  dehnen_aly_ = c.sph.dehnen_aly;
+  h_tolerance_ = c.sph.h_tolerance;
+  cfl_ = c.sph.cfl;
+  if (c.sph.particles.size() != static_cast<std::size_t>(D))
+    c.source.fail("sph.particles", "expected one count per axis");
+  dx_ = mean_spacing(box_, c.sph.particles);
+  min_spacing_ = lattice_spacing(box_, c.sph.particles).minCoeff();
+  cell_volume_ = lattice_spacing(box_, c.sph.particles).prod();
+  h0_ = c.sph.h_over_dx * dx_;
+  eta_ = c.sph.eta > 0 ? c.sph.eta : c.sph.h_over_dx;
+  const double support = kernel_support(kernel_) * h0_;
+  for (int a = 0; a < D; ++a)
+    if (box_.periodic(a) && support > 0.5 * box_.length(a))
+      c.source.fail("sph.h_over_dx",
+                    fmt::format("the kernel support {:g} exceeds half the periodic length {:g} of axis {}: a particle "
+                                "would meet several images of one neighbour (use more particles or a smaller h/dx)",
+                                support, box_.length(a), a));
+  if (dehnen_aly_) {
+    if (D != 3 || !is_wendland(kernel_))
+      c.source.fail("sph.dehnen_aly", "the Dehnen & Aly correction is fitted for Wendland kernels in 3D only (kernel " +
+                                          kernel_name(kernel_) + ", dim " + std::to_string(D) + ")");
+    if (method_ != DensityMethod::kSummation)
+      c.source.fail("sph.dehnen_aly", "corrects the self-contribution of summation density only");
+  }
+  parallel_velocity_ = velocity_.name != "expr";
+
+  // Reservoir on open axes (not walls): enough lattice layers to feed the inflow until t_end, plus a support.
+  LatticeSpec spec;
+  spec.jitter = c.sph.jitter;
+  spec.seed = c.sph.seed;
+  spec.reservoir_layers.assign(D, 0);
+  const Vec<D> spacing = lattice_spacing(box_, c.sph.particles);
+  {
+    Vec<D> vmax = Vec<D>::Zero();
+    const core::Grid<D> probe(box_.lo, box_.hi, [&] {
+      core::Index<D> n;
+      for (int a = 0; a < D; ++a) n[a] = std::min(c.sph.particles[a], 64);
+      return n;
+    }());
+    for (double t : {0.0, 0.5 * c.t_end, c.t_end})
+      probe.for_each_cell([&](const core::Index<D>& i) {
+        vmax = vmax.cwiseMax(velocity_.u(probe.center(i), t).cwiseAbs());
+      });
+    for (int a = 0; a < D; ++a) {
+      const bool walls = box_.boundary[a][0] == core::Boundary::kWall && box_.boundary[a][1] == core::Boundary::kWall;
+      if (box_.periodic(a) || walls) continue;
+      const double reach = std::min(vmax[a] * c.t_end, box_.length(a)) + 1.5 * support;
+      spec.reservoir_layers[a] = static_cast<int>(std::ceil(reach / spacing[a]));
+    }
+  }
+  ParticleSet<D> p = lattice_particles(box_, c.sph.particles, c.rho0, c.quadrature, h0_, spec);
+  n_ = p.size();
+  m_ = std::move(p.m);
+  rho0_x0_ = std::move(p.rho0_x0);
+  h_.assign(n_, h0_);
+  const bool continuity = method_ != DensityMethod::kSummation;
+  y_.assign(n_ * (D + 1) + (continuity ? n_ : 0), 0.0);
+  for (std::size_t i = 0; i < n_; ++i)
+    for (int a = 0; a < D; ++a) y_[i * D + a] = p.x[i][a];
+  if (continuity)
+    for (std::size_t i = 0; i < n_; ++i) y_[n_ * (D + 1) + i] = rho0_x0_[i];
+  rho_.assign(n_, 0.0);
+  rho_out_.assign(n_, 0.0);
+
+  core::IntegratorOptions io;
+  io.rtol = c.sph.rtol;
+  io.atol = c.sph.atol;
+  auto f = [this](double t, std::span<const double> y, std::span<double> dydt) { rhs(t, y, dydt); };
+  try {
+    integrator_ = core::make_time_integrator(c.sph.integrator, f, y_.size(), io);
+  } catch (const std::invalid_argument& e) {
+    c.source.fail("sph.integrator", e.what());
+  }
+  compute_output_density();
+}
+
+template <int D>
+SphSolver<D>::~SphSolver() = default;
+
+template <int D>
+long SphSolver<D>::stage_evaluations() const {
+  return integrator_->rhs_evaluations();
+}
+
+template <int D>
+long SphSolver<D>::neighbour_builds() const {
+  return list_ ? list_->builds() : 0;
+}
+
+template <int D>
+void SphSolver<D>::unpack_positions(std::span<const double> y, std::vector<Vec<D>>& x) const {
+  x.resize(n_);
+  for (std::size_t i = 0; i < n_; ++i)
+    for (int a = 0; a < D; ++a) x[i][a] = y[i * D + a];
+}
+
+template <int D>
+std::vector<Vec<D>> SphSolver<D>::positions() const {
+  std::vector<Vec<D>> x;
+  unpack_positions(y_, x);
+  return x;
+}
+
+template <int D>
+void SphSolver<D>::velocities(const std::vector<Vec<D>>& x, double t) {
+  u_scratch_.resize(n_);
+  const long n = static_cast<long>(n_);
+  if (velocity_.uniform) {
+    const Vec<D> u = velocity_.u(n ? x[0] : Vec<D>::Zero(), t);
+    std::fill(u_scratch_.begin(), u_scratch_.end(), u);
+    return;
+  }
+#pragma omp parallel for schedule(static) if (parallel_velocity_ && worth_threads(n))
+  for (long i = 0; i < n; ++i) u_scratch_[i] = velocity_.u(x[i], t);
+}
+
+template <int D>
+void SphSolver<D>::rhs(double t, std::span<const double> y, std::span<double> dydt) {
+  unpack_positions(y, x_scratch_);
+  velocities(x_scratch_, t);
+  const long n = static_cast<long>(n_);
+  for (long i = 0; i < n; ++i)
+    for (int a = 0; a < D; ++a) dydt[i * D + a] = u_scratch_[i][a];
+  double* dlnj = dydt.data() + n_ * D;
+  if (velocity_.uniform) {
+    std::fill(dlnj, dlnj + n_, 0.0);
+  } else {
+#pragma omp parallel for schedule(static) if (parallel_velocity_ && worth_threads(n))
+    for (long i = 0; i < n; ++i) dlnj[i] = velocity_.div(x_scratch_[i], t);
+  }
+  if (method_ == DensityMethod::kSummation) return;
+
+  const auto start = Clock::now();
+  const std::span<const double> rho = y.subspan(n_ * (D + 1), n_);
+  std::span<const double> h(&h0_, 1);
+  double h_max = h0_;
+  if (variable_h_) {
+    h_scratch_.resize(n_);
+    for (std::size_t i = 0; i < n_; ++i) {
+      h_scratch_[i] = eta_ * std::pow(m_[i] / rho[i], 1.0 / D);
+      h_max = std::max(h_max, h_scratch_[i]);
+    }
+    h = h_scratch_;
+  }
+  const double reach = kernel_support(kernel_) * h_max;
+  if (!list_) list_ = std::make_unique<NeighbourList<D>>(box_, reach * (1 + kSkinFraction));
+  in_neighbour_search(steps_, t, [&] { list_->update(x_scratch_, reach, kSkinFraction * kernel_support(kernel_) * h0_); });
+  pairs_ += static_cast<double>(continuity_rate<D>(kernel_, method_ == DensityMethod::kContinuityCorrected, *list_,
+                                                   x_scratch_, u_scratch_, m_, rho, h,
+                                                   dydt.subspan(n_ * (D + 1), n_)));
+  pair_seconds_ += seconds_since(start);
+}
+
+template <int D>
+double SphSolver<D>::max_speed(double t) {
+  std::vector<Vec<D>> x;
+  unpack_positions(y_, x);
+  velocities(x, t);
+  double v = 0;
+  for (const auto& u : u_scratch_) v = std::max(v, u.norm());
+  return v;
+}
+
+template <int D>
+void SphSolver<D>::wrap_positions() {
+  for (std::size_t i = 0; i < n_; ++i) {
+    Vec<D> x;
+    for (int a = 0; a < D; ++a) x[a] = y_[i * D + a];
+    x = box_.wrap(x);
+    for (int a = 0; a < D; ++a) y_[i * D + a] = x[a];
+  }
+}
+
+template <int D>
+void SphSolver<D>::advance_to(double t_end) {
+  if (t_end < t_) throw std::invalid_argument("SphSolver::advance_to: time runs forward only");
+  if (t_end == t_) return;
+  const bool continuity = method_ != DensityMethod::kSummation;
+  if (integrator_->adaptive()) {
+    steps_ += integrator_->evolve(y_, t_, t_end);
+    t_ = t_end;
+    wrap_positions();
+    compute_output_density();
+    return;
+  }
+  auto cfl_dt = [&](double t) {
+    const double v = max_speed(t);
+    return v > 0 ? cfl_ * min_spacing_ / v : t_end - t;
+  };
+  long planned = 0;
+  double dt_equal = 0;
+  if (velocity_.steady) {
+    planned = std::max(1L, static_cast<long>(std::ceil((t_end - t_) / cfl_dt(t_) * (1 - 1e-12))));
+    dt_equal = (t_end - t_) / planned;
+  }
+  const double t_start = t_;
+  for (long k = 0;; ++k) {
+    double dt;
+    bool last;
+    if (planned) {
+      dt = dt_equal;
+      last = k + 1 == planned;
+    } else {
+      dt = cfl_dt(t_);
+      last = t_ + dt >= t_end - 1e-12 * std::max(1.0, std::abs(t_end));
+      if (last) dt = t_end - t_;
+    }
+    integrator_->step(y_, t_, dt);
+    ++steps_;
+    t_ = last ? t_end : (planned ? t_start + (k + 1) * dt_equal : t_ + dt);
+    wrap_positions();
+    if (continuity) {
+      const std::span<const double> rho(y_.data() + n_ * (D + 1), n_);
+      for (std::size_t i = 0; i < n_; ++i)
+        if (!std::isfinite(rho[i]))
+          throw core::NumericalError(steps_, t_, fmt::format("particle {}", i), "non-finite continuity density");
+    }
+    if (options_.progress && steps_ % options_.progress_every == 0) options_.progress(t_, steps_);
+    if (last) break;
+  }
+  compute_output_density();
+}
+
+template <int D>
+void SphSolver<D>::summation(const std::vector<Vec<D>>& x) {
+  const double support_q = kernel_support(kernel_);
+  if (!variable_h_) {
+    CellList<D> cells(box_, support_q * h0_);  // the constructor checked support <= L/2
+    cells.build(x);
+    pairs_ += static_cast<double>(summation_density<D>(kernel_, cells, m_, std::span<const double>(&h0_, 1), rho_));
+  } else {
+    const double skin = kSkinFraction * support_q * h0_;
+    double reach = 1.25 * support_q * *std::max_element(h_.begin(), h_.end());
+    if (!list_) list_ = std::make_unique<NeighbourList<D>>(box_, reach + skin);
+    for (int attempt = 0;; ++attempt) {
+      in_neighbour_search(steps_, t_, [&] { list_->update(x, reach, skin); });
+      const VariableHResult r =
+          variable_h_summation<D>(kernel_, *list_, reach, x, m_, eta_, h_tolerance_, 100, h_, rho_);
+      pairs_ += static_cast<double>(r.pairs);
+      if (!r.needs_reach && r.converged) break;
+      if (attempt == 20 || (!r.needs_reach && !r.converged))
+        throw core::NumericalError(steps_, t_, "variable-h iteration",
+                                   fmt::format("h = eta (m/rho)^(1/D) did not converge to {:g}", h_tolerance_));
+      reach = r.reach;
+    }
+  }
+  if (dehnen_aly_)
+    dehnen_aly_correction<D>(kernel_, variable_h_ ? eta_ : h0_ / dx_, m_,
+                             variable_h_ ? std::span<const double>(h_) : std::span<const double>(&h0_, 1), rho_);
+}
+
+template <int D>
+void SphSolver<D>::compute_output_density() {
+  std::vector<Vec<D>> x;
+  unpack_positions(y_, x);
+  const auto start = Clock::now();
+  if (method_ == DensityMethod::kSummation) {
+    summation(x);
+  } else {
+    const std::span<const double> rho(y_.data() + n_ * (D + 1), n_);
+    rho_.assign(rho.begin(), rho.end());
+    if (variable_h_)
+      for (std::size_t i = 0; i < n_; ++i) h_[i] = eta_ * std::pow(m_[i] / rho_[i], 1.0 / D);
+  }
+  rho_out_ = rho_;
+  if (shepard_) {
+    const std::span<const double> h = variable_h_ ? std::span<const double>(h_) : std::span<const double>(&h0_, 1);
+    in_neighbour_search(steps_, t_, [&] {
+      CellList<D> cells(box_, kernel_support(kernel_) * *std::max_element(h.begin(), h.end()));
+      cells.build(x);
+      pairs_ += static_cast<double>(shepard_filter<D>(kernel_, cells, m_, h, rho_, rho_out_));
+    });
+  }
+  pair_seconds_ += seconds_since(start);
+  check_finite();
+}
+
+template <int D>
+void SphSolver<D>::check_finite() const {
+  for (std::size_t i = 0; i < n_; ++i) {
+    if (std::isfinite(rho_out_[i])) continue;
+    std::string where = fmt::format("particle {} at x = (", i);
+    for (int a = 0; a < D; ++a) where += fmt::format("{}{:.6g}", a ? ", " : "", y_[i * D + a]);
+    throw core::NumericalError(steps_, t_, where + ")", "non-finite density");
+  }
+}
+
+template <int D>
+std::vector<char> SphSolver<D>::inside_mask() const {
+  std::vector<char> in(n_);
+  for (std::size_t i = 0; i < n_; ++i) {
+    Vec<D> x;
+    for (int a = 0; a < D; ++a) x[a] = y_[i * D + a];
+    in[i] = inside(box_, x) ? 1 : 0;
+  }
+  return in;
+}
+
+template <int D>
+double SphSolver<D>::mass() const {
+  const auto in = inside_mask();
+  core::NeumaierSum s;
+  for (std::size_t i = 0; i < n_; ++i)
+    if (in[i]) s.add(m_[i]);
+  return s.value();
+}
+
+template <int D>
+double SphSolver<D>::total_mass() const {
+  return core::neumaier_sum(m_);
+}
+
+template <int D>
+double SphSolver<D>::volume_consistency() const {
+  const auto in = inside_mask();
+  core::NeumaierSum s;
+  for (std::size_t i = 0; i < n_; ++i)
+    if (in[i]) s.add(m_[i] / rho_out_[i]);
+  return (s.value() - box_.volume()) / box_.volume();
+}
+
+template <int D>
+std::vector<double> SphSolver<D>::exact_density() const {
+  std::vector<double> e(n_);
+  for (std::size_t i = 0; i < n_; ++i) e[i] = rho0_x0_[i] * std::exp(-y_[n_ * D + i]);
+  return e;
+}
+
+template <int D>
+std::vector<double> SphSolver<D>::material_volumes() const {
+  std::vector<double> v(n_);
+  for (std::size_t i = 0; i < n_; ++i) v[i] = cell_volume_ * std::exp(y_[n_ * D + i]);
+  return v;
+}
+
+template <int D>
+core::Samples<D> SphSolver<D>::samples() const {
+  const auto in = inside_mask();
+  core::Samples<D> s;
+  for (std::size_t i = 0; i < n_; ++i) {
+    if (!in[i]) continue;
+    Vec<D> x;
+    for (int a = 0; a < D; ++a) x[a] = y_[i * D + a];
+    s.positions.push_back(x);
+    s.values.push_back(rho_out_[i]);
+    s.volumes.push_back(m_[i] / rho_out_[i]);
+  }
+  return s;
+}
+
+template <int D>
+std::vector<double> SphSolver<D>::cell_averages(const core::Grid<D>& grid) const {
+  const auto x = positions();
+  const std::span<const double> h = variable_h_ ? std::span<const double>(h_) : std::span<const double>(&h0_, 1);
+  return project_to_grid<D>(kernel_, box_, grid, x, m_, h);
+}
+
+template class SphSolver<1>;
+template class SphSolver<2>;
+template class SphSolver<3>;
+template KernelKind case_kernel<1>(const core::Case<1>&);
+template KernelKind case_kernel<2>(const core::Case<2>&);
+template KernelKind case_kernel<3>(const core::Case<3>&);
+template DensityMethod case_density_method<1>(const core::Case<1>&);
+template DensityMethod case_density_method<2>(const core::Case<2>&);
+template DensityMethod case_density_method<3>(const core::Case<3>&);
+
+}  // namespace masslab::sph

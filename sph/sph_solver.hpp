@@ -1,0 +1,127 @@
+// The SPH particle solver for rho_t + div(rho u) = 0 with u(x, t) prescribed: particles of fixed mass move with
+// dx_j/dt = u(x_j, t) (native Runge-Kutta or ARKODE), carry ln J_j with d ln J/dt = div u so that the exact density
+// along the trajectory is rho0(x_j(0)) / J_j, and their density is the summation (Monaghan 1992, ARAA 30:543) or
+// continuity estimate (Price 2012, JCP 231:759). The solver surface of DESIGN.md section 3.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "core/case.hpp"
+#include "core/grid.hpp"
+#include "core/samples.hpp"
+#include "core/time_integrator.hpp"
+#include "sph/kernel.hpp"
+#include "sph/neighbours.hpp"
+#include "sph/particles.hpp"
+
+namespace masslab::sph {
+
+enum class DensityMethod { kSummation, kContinuity, kContinuityCorrected };
+
+struct SphRunOptions {
+  std::function<void(double t, long steps)> progress;  // called about every progress_every steps
+  long progress_every = 200;
+};
+
+// Verlet-list skin as a fraction of the kernel support: lists are rebuilt once a particle has moved half of it.
+inline constexpr double kSkinFraction = 0.2;
+
+template <int D>
+class SphSolver {
+ public:
+  // Validates the case's sph settings (kernel, density, integrator names; Dehnen-Aly only with Wendland kernels in
+  // 3D and summation density; the support against the periodic lengths) and throws InputError naming the file,
+  // key and value. Particles start on the sph.particles lattice (cell centres, optional jitter), masses are exact
+  // cell integrals of rho0, h = h_over_dx * dx with dx the geometric mean lattice spacing. Continuity densities
+  // start from the exact rho0(x_j). Open axes get a reservoir of lattice layers outside the box, enough for the
+  // inflow until t_end; only particles inside the box count for mass, samples and norms.
+  explicit SphSolver(const core::Case<D>& c, SphRunOptions options = {});
+  ~SphSolver();
+  SphSolver(const SphSolver&) = delete;
+  SphSolver& operator=(const SphSolver&) = delete;
+
+  void advance_to(double t);
+  double time() const { return t_; }
+  long steps() const { return steps_; }
+  long stage_evaluations() const;
+
+  // Neumaier sum of m_j over the particles inside the box: with no open axis, constant to the last bit.
+  double mass() const;
+  // All particles, reservoir included: constant to the last bit on every case.
+  double total_mass() const;
+  // Particles inside the box: positions (wrapped), density, volume m_j / rho_j.
+  core::Samples<D> samples() const;
+  // The SPH interpolant sum_j m_j W(x - x_j, h_j) averaged over the cells of `grid` (project_to_grid).
+  std::vector<double> cell_averages(const core::Grid<D>& grid) const;
+  // The projection grid of the case (sph.grid cells over the box).
+  const core::Grid<D>& grid() const { return grid_; }
+
+  // All particles (reservoir included), in particle order.
+  std::size_t particle_count() const { return m_.size(); }
+  std::vector<Vec<D>> positions() const;
+  std::span<const double> density() const { return rho_out_; }  // after the Shepard filter when asked for
+  std::span<const double> masses() const { return m_; }
+  std::span<const double> smoothing_lengths() const { return h_; }
+  std::vector<double> exact_density() const;  // rho0(x_j(0)) / J_j
+  // The exact volume of each particle's lattice cell carried by the flow, V0 J_j (positive where rho is 0 too).
+  std::vector<double> material_volumes() const;
+  std::vector<char> inside_mask() const;      // 1 for the particles inside the box
+  // (sum over particles inside of m_j / rho_j - |Omega|) / |Omega|.
+  double volume_consistency() const;
+
+  KernelKind kernel() const { return kernel_; }
+  DensityMethod method() const { return method_; }
+  double spacing() const { return dx_; }
+  double smoothing_length() const { return h0_; }
+  // Pair interactions evaluated (pairs i != j inside the support) and the seconds spent in density pair loops
+  // including their neighbour searches.
+  double pair_interactions() const { return pairs_; }
+  double pair_seconds() const { return pair_seconds_; }
+  long neighbour_builds() const;
+
+ private:
+  void rhs(double t, std::span<const double> y, std::span<double> dydt);
+  void unpack_positions(std::span<const double> y, std::vector<Vec<D>>& x) const;
+  void velocities(const std::vector<Vec<D>>& x, double t);
+  void compute_output_density();
+  void summation(const std::vector<Vec<D>>& x);
+  void wrap_positions();
+  void check_finite() const;
+  double max_speed(double t);
+
+  core::Box<D> box_;
+  core::VelocityField<D> velocity_;
+  core::Grid<D> grid_;
+  SphRunOptions options_;
+  KernelKind kernel_ = KernelKind::kCubic;
+  DensityMethod method_ = DensityMethod::kSummation;
+  bool variable_h_ = false, shepard_ = false, dehnen_aly_ = false, parallel_velocity_ = true;
+  double eta_ = 0, h_tolerance_ = 1e-10, cfl_ = 0.4, dx_ = 0, h0_ = 0, min_spacing_ = 0, cell_volume_ = 0;
+  std::size_t n_ = 0;
+  std::vector<double> m_, h_, rho_, rho_out_, rho0_x0_;
+  std::vector<double> y_;  // positions (N D), ln J (N), then rho (N) for continuity densities
+  std::vector<Vec<D>> x_scratch_, u_scratch_;
+  std::vector<double> h_scratch_;
+  std::unique_ptr<NeighbourList<D>> list_;
+  std::unique_ptr<core::TimeIntegrator> integrator_;
+  double t_ = 0, pairs_ = 0, pair_seconds_ = 0;
+  long steps_ = 0;
+};
+
+extern template class SphSolver<1>;
+extern template class SphSolver<2>;
+extern template class SphSolver<3>;
+
+// Parses sph.kernel and sph.density of a case (InputError naming file, key and value when unknown).
+template <int D>
+KernelKind case_kernel(const core::Case<D>& c);
+template <int D>
+DensityMethod case_density_method(const core::Case<D>& c);
+std::string density_method_name(DensityMethod m);
+
+}  // namespace masslab::sph

@@ -1,0 +1,145 @@
+// Neighbour search (issue 4, acceptance 2): the cell list returns exactly the brute-force neighbour sets on random
+// and lattice particles, periodic and not, D = 1, 2, 3; Verlet lists stay complete until half the skin is used.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <random>
+#include <stdexcept>
+
+#include "sph/neighbours.hpp"
+
+using namespace masslab;
+using sph::Vec;
+
+namespace {
+
+template <int D>
+core::Box<D> test_box(bool periodic) {
+  core::Box<D> b;
+  const double hi[3] = {1.0, 0.8, 1.3};
+  for (int a = 0; a < D; ++a) {
+    b.lo[a] = -0.2;
+    b.hi[a] = hi[a];
+    const auto kind = periodic ? core::Boundary::kPeriodic : core::Boundary::kOutflow;
+    b.boundary[a] = {kind, kind};
+  }
+  return b;
+}
+
+template <int D>
+std::vector<Vec<D>> random_points(const core::Box<D>& box, int n, unsigned seed) {
+  std::mt19937_64 engine(seed);
+  std::vector<Vec<D>> x(n);
+  for (auto& p : x)
+    for (int a = 0; a < D; ++a) {
+      // Open axes: some particles outside the box too; periodic axes: inside.
+      const double margin = box.periodic(a) ? 0.0 : 0.15;
+      p[a] = std::uniform_real_distribution<double>(box.lo[a] - margin, box.hi[a] + margin)(engine);
+    }
+  return x;
+}
+
+template <int D>
+std::vector<Vec<D>> lattice_points(const core::Box<D>& box, int per_axis) {
+  long total = 1;
+  for (int a = 0; a < D; ++a) total *= per_axis;
+  std::vector<Vec<D>> x(total);
+  for (long i = 0; i < total; ++i) {
+    long r = i;
+    for (int a = 0; a < D; ++a) {
+      x[i][a] = box.lo[a] + (r % per_axis + 0.5) * box.length(a) / per_axis;
+      r /= per_axis;
+    }
+  }
+  return x;
+}
+
+template <int D>
+std::vector<std::vector<int>> verlet_sets(const sph::NeighbourList<D>& list, std::span<const Vec<D>> x,
+                                          double radius) {
+  std::vector<std::vector<int>> out(x.size());
+  const auto order = list.order();
+  for (int k = 0; k < static_cast<int>(x.size()); ++k) {
+    const int i = order[k];
+    for (int k2 : list.neighbours(k)) {
+      const int j = order[k2];
+      if (sph::squared_norm<D>(list.box().minimum_image(x[i] - x[j])) < radius * radius) out[i].push_back(j);
+    }
+    std::sort(out[i].begin(), out[i].end());
+  }
+  return out;
+}
+
+}  // namespace
+
+TEMPLATE_TEST_CASE_SIG("The cell list returns exactly the brute-force neighbour sets", "[unit][sph][neighbours]",
+                       ((int D), D), 1, 2, 3) {
+  const int n_random = D == 1 ? 300 : D == 2 ? 500 : 700;
+  const int per_axis = D == 1 ? 60 : D == 2 ? 20 : 9;
+  for (bool periodic : {true, false}) {
+    const auto box = test_box<D>(periodic);
+    const double spacing = box.length(0) / per_axis;
+    for (int set = 0; set < 2; ++set) {
+      const auto x = set == 0 ? random_points(box, n_random, 11 + D) : lattice_points(box, per_axis);
+      // Ordinary radii, a lattice distance exactly (ties), and one above L/3 (one cell, minimum image).
+      for (double radius : {0.07, 2.0 * spacing, 0.2, 0.45}) {
+        INFO((periodic ? "periodic" : "open") << (set == 0 ? " random" : " lattice") << " radius " << radius);
+        sph::CellList<D> cells(box, radius);
+        cells.build(x);
+        const auto oracle = sph::brute_force_neighbours<D>(box, x, radius);
+        CHECK(sph::cell_list_neighbours(cells) == oracle);
+        sph::NeighbourList<D> list(box, radius);
+        list.build(x);
+        CHECK(verlet_sets<D>(list, x, radius) == oracle);
+        std::size_t pairs = 0;
+        for (const auto& s : oracle) pairs += s.size();
+        CHECK(list.pair_count() == pairs);
+        if (radius == 0.2 && set == 0) CHECK(pairs > x.size());  // a real test: many neighbours each
+      }
+    }
+  }
+}
+
+TEMPLATE_TEST_CASE_SIG("Periodic images: unwrapped positions give the same sets; a radius beyond L/2 is refused",
+                       "[unit][sph][neighbours]", ((int D), D), 1, 2, 3) {
+  const auto box = test_box<D>(true);
+  const auto x = random_points(box, 200, 5);
+  std::vector<Vec<D>> shifted = x;
+  for (std::size_t i = 0; i < x.size(); ++i)
+    for (int a = 0; a < D; ++a) shifted[i][a] += box.length(a) * static_cast<double>(static_cast<int>(i % 5) - 2);
+  sph::CellList<D> cells(box, 0.15);
+  cells.build(shifted);
+  // The oracle sees the same wrapped positions the cell list keeps.
+  std::vector<Vec<D>> wrapped(x.size());
+  for (std::size_t i = 0; i < x.size(); ++i) wrapped[i] = box.wrap(shifted[i]);
+  CHECK(sph::cell_list_neighbours(cells) == sph::brute_force_neighbours<D>(box, wrapped, 0.15));
+  CHECK_THROWS_AS(sph::CellList<D>(box, 0.5 * box.length(0) + 0.01), std::invalid_argument);
+  CHECK_NOTHROW(sph::CellList<D>(box, 0.49));  // the shortest axis is 1.0 long
+}
+
+TEMPLATE_TEST_CASE_SIG("Verlet lists stay complete until a particle has moved half the skin", "[unit][sph][neighbours]",
+                       ((int D), D), 1, 2, 3) {
+  const auto box = test_box<D>(true);
+  auto x = random_points(box, 400, 23);
+  const double reach = 0.1, skin = 0.04;
+  sph::NeighbourList<D> list(box, reach + skin);
+  CHECK(list.update(x, reach, skin));  // first build
+  CHECK_FALSE(list.update(x, reach, skin));
+  std::mt19937_64 engine(3);
+  std::uniform_real_distribution<double> jiggle(-1.0, 1.0);
+  // Every particle moves by less than skin / 2: the old lists still hold every pair within reach.
+  for (auto& p : x) {
+    Vec<D> d;
+    for (int a = 0; a < D; ++a) d[a] = jiggle(engine);
+    p += (0.49 * skin / 2) * d.normalized();
+  }
+  CHECK_FALSE(list.stale(x, reach));
+  CHECK(verlet_sets<D>(list, x, reach) == sph::brute_force_neighbours<D>(box, x, reach));
+  CHECK(list.builds() == 1);
+  // One particle moves more than skin / 2: stale, and update rebuilds.
+  x[17][0] += 0.6 * skin;
+  CHECK(list.stale(x, reach));
+  CHECK(list.update(x, reach, skin));
+  CHECK(list.builds() == 2);
+  CHECK(verlet_sets<D>(list, x, reach) == sph::brute_force_neighbours<D>(box, x, reach));
+}

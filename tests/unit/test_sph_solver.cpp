@@ -1,0 +1,145 @@
+// The SPH solver: settings are validated with file, key and value; lattice masses are exact cell integrals and the
+// jitter is seeded; the exact density along trajectories matches the closed form; sum(m) is constant to the last
+// bit (issue 4, acceptance 5); ARKODE and RK4 agree; every case of the catalogue runs with its [sph] defaults.
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <string>
+
+#include "compare/sph_run.hpp"
+#include "core/errors.hpp"
+#include "sph/sph_solver.hpp"
+#include "tests/case_path.hpp"
+#include "tests/thresholds.hpp"
+
+using namespace masslab;
+
+namespace {
+
+std::string input_error(const std::vector<std::string>& sets) {
+  try {
+    const auto c = tests::load<1>("compressible_sph_1d", sets);
+    sph::SphSolver<1> solver(c);
+  } catch (const core::InputError& e) {
+    return e.key() + " | " + e.what();
+  }
+  return "no error";
+}
+
+}  // namespace
+
+TEST_CASE("Bad SPH settings are input errors naming the key and value", "[unit][sph][solver]") {
+  CHECK(input_error({"sph.kernel=cubic-spline"}).starts_with("sph.kernel | "));
+  CHECK(input_error({"sph.kernel=cubic-spline"}).find("cubic-spline") != std::string::npos);
+  CHECK(input_error({"sph.density=lagrangian"}).starts_with("sph.density | "));
+  CHECK(input_error({"sph.integrator=leapfrog"}).starts_with("sph.integrator | "));
+  CHECK(input_error({"sph.dehnen_aly=true", "sph.kernel=wendland-c2"}).starts_with("sph.dehnen_aly | "));
+  // 8 particles at h/dx 2.5: support 5/8 of the period, more than half of it.
+  CHECK(input_error({"sph.particles=8", "sph.h_over_dx=2.5"}).starts_with("sph.h_over_dx | "));
+  CHECK(input_error({}) == "no error");
+  auto c3 = tests::load<3>("lattice_sph_3d", {"sph.particles=8", "sph.grid=8", "sph.dehnen_aly=true"});
+  CHECK_THROWS_AS(sph::SphSolver<3>(c3), core::InputError);  // cubic: the fit is for Wendland kernels
+  c3.sph.kernel = "wendland-c2";
+  CHECK_NOTHROW(sph::SphSolver<3>(c3));
+}
+
+TEST_CASE("Lattice masses are the exact cell integrals of rho0; the jitter is seeded and bounded",
+          "[unit][sph][solver]") {
+  const auto c = tests::load<1>("compressible_sph_1d", {"sph.particles=50"});
+  const sph::SphSolver<1> solver(c);
+  // rho0 = 1 + 0.25 sin(2 pi x) integrates to exactly 1 over the period.
+  CHECK(solver.total_mass() == Approx(1.0).epsilon(1e-14));
+  const double dx = 1.0 / 50;
+  const auto x = solver.positions();
+  for (std::size_t i = 0; i < x.size(); ++i) CHECK(x[i][0] == Approx((i + 0.5) * dx).epsilon(1e-14));
+  const auto a = tests::load<2>("rotation_2d", {"sph.particles=12", "sph.grid=12", "sph.jitter=0.3", "sph.seed=5"});
+  const sph::SphSolver<2> ja(a), jb(a);
+  auto b = a;
+  b.sph.seed = 6;
+  const sph::SphSolver<2> jc(b);
+  const auto pa = ja.positions(), pb = jb.positions(), pc = jc.positions();
+  CHECK(pa == pb);
+  CHECK(pa != pc);
+  const double h = (a.box.hi[0] - a.box.lo[0]) / 12;
+  for (std::size_t i = 0; i < pa.size(); ++i) {
+    const double cell = std::floor((pa[i][0] - a.box.lo[0]) / h);
+    CHECK(std::abs(pa[i][0] - (a.box.lo[0] + (cell + 0.5) * h)) <= 0.3 * h + 1e-12);
+  }
+}
+
+TEST_CASE("The exact density along each trajectory matches the closed form at the particle, to RK4's order",
+          "[unit][sph][solver]") {
+  double worst[2] = {0, 0};
+  for (int level = 0; level < 2; ++level) {
+    const auto c = tests::load<1>("compressible_sph_1d", {"sph.particles=" + std::to_string(64 << level)});
+    sph::SphSolver<1> solver(c);
+    solver.advance_to(c.t_end);
+    const auto along = solver.exact_density();
+    const auto x = solver.positions();
+    for (std::size_t i = 0; i < x.size(); ++i)
+      worst[level] = std::max(worst[level], std::abs(along[i] - c.exact(x[i], c.t_end)));
+  }
+  CHECK(worst[0] < tests::kTrajectoryExactTolerance);
+  CHECK(worst[0] > 0);                 // two independent paths
+  CHECK(worst[0] / worst[1] > 12.0);  // dt halves: RK4's 2^4 = 16
+}
+
+TEST_CASE("sum(m) is constant to the last bit over a run; volume consistency and grid mass drift are reported",
+          "[unit][sph][solver]") {
+  for (const std::string density : {"summation", "continuity", "continuity-corrected"}) {
+    INFO(density);
+    const auto c = tests::load<1>("compressible_sph_1d", {"sph.particles=64", "sph.density=" + density});
+    sph::SphSolver<1> solver(c);
+    const double m0 = solver.mass();
+    solver.advance_to(0.5 * c.t_end);
+    CHECK(solver.mass() == m0);
+    solver.advance_to(c.t_end);
+    CHECK(solver.mass() == m0);
+    const auto r = compare::run_sph(c, false);
+    CHECK(*r.particle_mass_drift == 0.0);
+    CHECK(std::abs(*r.volume_consistency) < 0.05);  // about the density error at 64 particles, ~2e-2
+    CHECK(std::abs(r.mass_drift) < 1e-14);  // the projection hands out every particle's mass
+    CHECK(r.particle_norms->L2 < 0.02);
+    CHECK(r.pair_interactions_per_s > 0);
+  }
+}
+
+TEST_CASE("ARKODE and RK4 move the particles to the same place", "[unit][sph][solver]") {
+  const auto rk4 = tests::load<1>("compressible_sph_1d", {"sph.particles=32", "sph.density=continuity-corrected"});
+  auto ark = rk4;
+  ark.sph.integrator = "arkode";
+  ark.sph.rtol = 1e-10;
+  ark.sph.atol = 1e-12;
+  sph::SphSolver<1> a(rk4), b(ark);
+  a.advance_to(rk4.t_end);
+  b.advance_to(rk4.t_end);
+  const auto xa = a.positions(), xb = b.positions();
+  for (std::size_t i = 0; i < xa.size(); ++i) {
+    CHECK(xa[i][0] == Approx(xb[i][0]).margin(1e-8));
+    CHECK(a.density()[i] == Approx(b.density()[i]).epsilon(1e-6));  // RK4's time error at dt = 4e-3
+  }
+}
+
+TEST_CASE("Every case of the catalogue runs with its [sph] settings", "[unit][sph][solver]") {
+  int ran = 0;
+  for (const auto& e : std::filesystem::directory_iterator(MASSLAB_CASES_DIR)) {
+    if (e.path().extension() != ".toml") continue;
+    INFO(e.path().filename().string());
+    // Small lattices and 2-point quadrature (exact cell averages, lattice masses) keep this a unit test.
+    const std::string n = core::case_summary(e.path().string()).first.ends_with("_3d") ? "10" : "16";
+    const auto any =
+        core::load_case(e.path().string(), {"sph.particles=" + n, "sph.grid=" + n, "exact.quadrature=2"});
+    std::visit(
+        [&](const auto& c0) {
+          auto c = c0;
+          c.t_end = 0.05 * c0.t_end;
+          c.output.snapshots = {c.t_end};
+          const auto r = compare::run_sph(c, false);
+          CHECK(std::isfinite(r.norms.L1));
+          CHECK(std::isfinite(r.particle_norms->L2));
+          ++ran;
+        },
+        any);
+  }
+  CHECK(ran >= 8);
+}
