@@ -14,7 +14,11 @@
 #include <omp.h>
 
 #include "compare/bench.hpp"
+#include "compare/json_writer.hpp"
 #include "compare/fv_run.hpp"
+#include "compare/kernels_report.hpp"
+#include "compare/sph_bench.hpp"
+#include "compare/sph_run.hpp"
 #include "compare/output.hpp"
 #include "core/case.hpp"
 #include "core/errors.hpp"
@@ -67,8 +71,8 @@ ml::core::AnyCase load(const Common& o) {
 }
 
 void check_solver(const std::string& s) {
-  if (s != "fv")
-    throw ml::core::InputError("command line", "--solver", s, "not available yet (available: fv)");
+  if (s != "fv" && s != "sph")
+    throw ml::core::InputError("command line", "--solver", s, "unknown solver (available: fv, sph)");
 }
 
 int cmd_cases(const std::string& dir) {
@@ -90,19 +94,32 @@ int cmd_run(const Common& o, const std::string& out) {
   ProgressLine progress(o.progress || ::isatty(2));
   return std::visit(
       [&](const auto& c) {
-        const auto report = ml::compare::run_fv(c, true, std::nullopt, progress.callback());
+        const auto report = o.solver == "sph" ? ml::compare::run_sph(c, true, progress.callback())
+                                              : ml::compare::run_fv(c, true, std::nullopt, progress.callback());
         const std::filesystem::path dir = out.empty() ? std::filesystem::path(c.output.dir) : std::filesystem::path(out);
         const auto files = ml::compare::write_run_outputs(c, {report}, dir);
-        fmt::print("{}: {} on {} cells, t = {:g}\n", c.name, report.settings, report.cells, c.t_end);
+        if (report.particle_norms)
+          fmt::print("{}: {} with {} particles (projected on {} cells), t = {:g}\n", c.name, report.settings,
+                     report.particles, report.cells, c.t_end);
+        else
+          fmt::print("{}: {} on {} cells, t = {:g}\n", c.name, report.settings, report.cells, c.t_end);
+        if (report.particle_norms)
+          fmt::print("  particles: L1 {:.4e}  L2 {:.4e}  Linf {:.4e}; volume consistency {:.3e}; pair interactions/s "
+                     "{:.3e}\n  projected on the grid:\n",
+                     report.particle_norms->L1, report.particle_norms->L2, report.particle_norms->Linf,
+                     report.volume_consistency.value_or(0.0), report.pair_interactions_per_s);
         fmt::print("  L1 {:.4e}  L2 {:.4e}  Linf {:.4e}  (relative L1 {:.3e})\n", report.norms.L1, report.norms.L2,
                    report.norms.Linf, report.norms.rel_L1);
         fmt::print("  mass drift {:.3e}  min {:.6g}  max {:.6g}\n", report.mass_drift, report.min, report.max);
         if (report.open_domain)
           fmt::print("  open boundary: outflow {:.6g}, mass balance (M + outflow - M0) / M0 {:.3e}\n", report.outflow,
                      report.mass_balance);
-        fmt::print("  {} steps in {:.3f} s: {:.3e} cell-stage updates/s ({:.3e} cell updates/s, {} threads)\n",
-                   report.steps, report.wall_s, report.cell_stage_updates_per_s, report.cell_updates_per_s,
-                   omp_get_max_threads());
+        if (report.particle_norms)
+          fmt::print("  {} steps in {:.3f} s ({} threads)\n", report.steps, report.wall_s, omp_get_max_threads());
+        else
+          fmt::print("  {} steps in {:.3f} s: {:.3e} cell-stage updates/s ({:.3e} cell updates/s, {} threads)\n",
+                     report.steps, report.wall_s, report.cell_stage_updates_per_s, report.cell_updates_per_s,
+                     omp_get_max_threads());
         fmt::print("  wrote {} files to {}\n", files.size(), dir.string());
         return 0;
       },
@@ -116,7 +133,11 @@ int cmd_converge(const Common& o, const std::vector<int>& levels, std::optional<
   ProgressLine progress(o.progress || ::isatty(2));
   return std::visit(
       [&](const auto& c) {
-        const auto table = ml::compare::converge_fv(c, levels, dt_power, progress.callback());
+        if (o.solver == "sph" && dt_power)
+          throw ml::core::InputError("command line", "--dt-power", fmt::format("{}", *dt_power),
+                                     "applies to fv only (SPH steps follow the case's CFL)");
+        const auto table = o.solver == "sph" ? ml::compare::converge_sph(c, levels, progress.callback())
+                                             : ml::compare::converge_fv(c, levels, dt_power, progress.callback());
         const std::string text = ml::compare::format_table(table, format);
         fmt::print("{}", text);
         return 0;
@@ -141,6 +162,30 @@ int cmd_bench(const Common& o, const BenchOptions& b) {
       [&](const auto& c) {
         const std::filesystem::path dir =
             b.out.empty() ? std::filesystem::path(c.output.dir) / "bench" : std::filesystem::path(b.out);
+        if (b.throughput && o.solver == "sph") {
+          const auto t = ml::compare::sph_throughput(c, omp_get_max_threads());
+          fmt::print("{}: sph summation density, {} kernel, h/dx {:g}, {} particles, {} thread{}: {:.3e} pair "
+                     "interactions/s (neighbour search included)\n",
+                     c.name, t.kernel, t.h_over_dx, t.particles, t.threads, t.threads == 1 ? "" : "s",
+                     t.pair_interactions_per_s);
+          fmt::print("  {} pairs per evaluation; cell-list build {:.3g} s ({:.3g} ns per particle), density sweep "
+                     "{:.3g} s; Verlet list build {:.3g} ns per particle ({:.1f} entries per particle)\n",
+                     t.pairs, t.cell_build_s, 1e9 * t.cell_build_s_per_particle, t.density_s,
+                     1e9 * t.verlet_build_s_per_particle, t.verlet_pairs_per_particle);
+          ml::compare::JsonWriter w;
+          w.begin_object().field("case", c.name).key("throughput").begin_object();
+          w.field("solver", "sph").field("kernel", t.kernel).field("h_over_dx", t.h_over_dx);
+          w.field("particles", t.particles).field("threads", t.threads).field("pairs", t.pairs);
+          w.field("cell_build_s", t.cell_build_s).field("density_s", t.density_s);
+          w.field("pair_interactions_per_s", t.pair_interactions_per_s);
+          w.field("cell_build_s_per_particle", t.cell_build_s_per_particle);
+          w.field("verlet_build_s_per_particle", t.verlet_build_s_per_particle);
+          w.end_object().end_object();
+          ml::compare::write_file_atomic(dir / "summary.json", w.str() + "\n");
+          return 0;
+        }
+        if (o.solver == "sph")
+          throw ml::core::InputError("command line", "--solver", "sph", "bench for sph needs --throughput");
         if (b.throughput) {
           const auto t = ml::compare::fv_throughput(c, b.steps);
           fmt::print("{}: fv {} {}, grid {}, {} thread{}: {:.3e} cell-stage updates/s ({} steps, {:.3f} s)\n",
@@ -178,7 +223,7 @@ int main(int argc, char** argv) {
   auto add_common = [&](CLI::App* sub) {
     sub->add_option("case", common.case_file, "case file (TOML)")->required();
     sub->add_option("--set", common.sets, "override a case key, e.g. --set fv.scheme=ppm (repeatable)");
-    sub->add_option("--solver", common.solver, "solver: fv");
+    sub->add_option("--solver", common.solver, "solver: fv or sph");
     sub->add_flag("--allow-unstable", common.allow_unstable, "run above the linear stability limit of the CFL number");
     sub->add_flag("--progress", common.progress, "progress lines on stderr even when it is not a terminal");
   };
@@ -215,6 +260,12 @@ int main(int argc, char** argv) {
   bench->add_option("--budget-s", bench_options.budget_s, "stop a scheme's sweep once a level takes longer");
   bench->add_option("--out", bench_options.out, "output directory (default: the case's output.dir/bench)");
 
+  int kernel_dim = 0;
+  std::string kernels_out = "results/kernels";
+  auto* kernels = app.add_subcommand("kernels", "kernel properties (integral, moments, support, symmetry) and Figure 2");
+  kernels->add_option("--dim", kernel_dim, "1, 2 or 3 (default: all)")->check(CLI::Range(1, 3));
+  kernels->add_option("--out", kernels_out, "where the figure's CSV and PNG go");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -230,6 +281,7 @@ int main(int argc, char** argv) {
     if (threads > 0) omp_set_num_threads(threads);
     if (*cases) return cmd_cases(cases_dir);
     if (*bench) return cmd_bench(common, bench_options);
+    if (*kernels) return ml::compare::run_kernels_command(kernel_dim, kernels_out);
     if (*run) return cmd_run(common, out);
     if (*converge) {
       for (int n : levels)
