@@ -19,7 +19,7 @@ target_include_directories(masslab_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:include/masslab>)
 target_link_libraries(masslab_core
-  PUBLIC Eigen3::Eigen SUNDIALS::arkode SUNDIALS::cvode SUNDIALS::nvecserial GSL::gsl tomlplusplus::tomlplusplus fmt::fmt
+  PUBLIC Eigen3::Eigen SUNDIALS::arkode SUNDIALS::cvode SUNDIALS::nvecserial GSL::gsl tomlplusplus::tomlplusplus fmt::fmt OpenMP::OpenMP_CXX
   PRIVATE muparser::muparser masslab_warnings)
 # The tuning flags (-march=native) are PUBLIC: Eigen's alignment, and so the layout of our types, depends on them,
 # so everything linking masslab must be compiled the same way.

@@ -35,12 +35,15 @@ class ExplicitRungeKutta final : public TimeIntegrator {
   std::string name() const override { return tableau_.name; }
   long rhs_evaluations() const override { return evaluations_; }
   const ButcherTableau& tableau() const { return tableau_; }
+  static constexpr long kParallelSize = 32768;  // below this one thread is faster than forking
 
  private:
   ButcherTableau tableau_;
   RhsFunction rhs_;
   std::vector<std::vector<double>> k_;
   std::vector<double> stage_;
+  std::vector<const double*> terms_;
+  std::vector<double> weights_;
   long evaluations_ = 0;
 };
 
