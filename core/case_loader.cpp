@@ -281,23 +281,26 @@ Case<D> build_case(Reader& top, Context& ctx, const std::string& name, const std
   }
   c.exact = ExactSolution<D>(c.box, c.rho0, c.velocity, method);
 
+  // Cell and particle counts: one positive integer, or one per axis.
+  auto counts = [&](Reader& r, const std::string& key, std::vector<int>& out) {
+    const toml::node* n = r.get(key);
+    if (!n) return;
+    out.clear();
+    if (n->is_integer()) out.assign(D, static_cast<int>(*n->value<int64_t>()));
+    else if (const toml::array* a = n->as_array(); a && a->size() == static_cast<std::size_t>(D)) {
+      for (const auto& e : *a) {
+        if (!e.is_integer()) r.fail(key, "expected a positive integer or one per axis");
+        out.push_back(static_cast<int>(*e.value<int64_t>()));
+      }
+    } else {
+      r.fail(key, "expected a positive integer or one per axis");
+    }
+    for (int v : out)
+      if (v < 1 || v > (1 << 24)) r.fail(key, "each count must be in 1..16777216");
+  };
   // [fv]
   if (auto fv = top.table("fv")) {
-    if (const toml::node* n = fv->get("cells")) {
-      auto bad = [&] { fv->fail("cells", "expected a positive integer or one per axis"); };
-      if (n->is_integer()) c.fv.cells.assign(D, static_cast<int>(*n->value<int64_t>()));
-      else if (const toml::array* a = n->as_array()) {
-        if (a->size() != static_cast<std::size_t>(D)) fv->fail("cells", "expected one count per axis");
-        for (const auto& e : *a) {
-          if (!e.is_integer()) bad();
-          c.fv.cells.push_back(static_cast<int>(*e.value<int64_t>()));
-        }
-      } else {
-        bad();
-      }
-      for (int n_a : c.fv.cells)
-        if (n_a < 1 || n_a > (1 << 24)) fv->fail("cells", "each count must be in 1..16777216");
-    }
+    counts(*fv, "cells", c.fv.cells);
     c.fv.scheme = fv->text("scheme", c.fv.scheme);
     c.fv.integrator = fv->text("integrator", c.fv.integrator);
     c.fv.cfl = fv->number("cfl", c.fv.cfl);
@@ -315,22 +318,6 @@ Case<D> build_case(Reader& top, Context& ctx, const std::string& name, const std
   if (c.fv.cells.empty()) c.fv.cells.assign(D, 100);
 
   // [sph]: names are checked by the SPH solver, ranges here.
-  auto counts = [&](Reader& r, const std::string& key, std::vector<int>& out) {
-    const toml::node* n = r.get(key);
-    if (!n) return;
-    out.clear();
-    if (n->is_integer()) out.assign(D, static_cast<int>(*n->value<int64_t>()));
-    else if (const toml::array* a = n->as_array(); a && a->size() == static_cast<std::size_t>(D)) {
-      for (const auto& e : *a) {
-        if (!e.is_integer()) r.fail(key, "expected a positive integer or one per axis");
-        out.push_back(static_cast<int>(*e.value<int64_t>()));
-      }
-    } else {
-      r.fail(key, "expected a positive integer or one per axis");
-    }
-    for (int v : out)
-      if (v < 1 || v > (1 << 24)) r.fail(key, "each count must be in 1..16777216");
-  };
   if (auto sph = top.table("sph")) {
     counts(*sph, "particles", c.sph.particles);
     counts(*sph, "grid", c.sph.grid);

@@ -16,55 +16,41 @@ ExplicitRungeKutta::ExplicitRungeKutta(ButcherTableau tableau, RhsFunction rhs, 
   weights_.reserve(tableau_.stages());
 }
 
+void ExplicitRungeKutta::combine(const double* base, const auto& weight_of, int count, double dt, double* out) {
+  // out = base + dt sum_j w_j k_j in one fused, threaded pass; the terms are added in the order of a sequence of
+  // axpys, so the result does not depend on the thread count.
+  terms_.clear();
+  weights_.clear();
+  for (int j = 0; j < count; ++j) {
+    const double w = dt * weight_of(j);
+    if (w == 0.0) continue;
+    terms_.push_back(k_[j].data());
+    weights_.push_back(w);
+  }
+  const long n = static_cast<long>(stage_.size());
+  const int nt = static_cast<int>(terms_.size());
+  const double* const* tk = terms_.data();
+  const double* tw = weights_.data();
+#pragma omp parallel for schedule(static) if (n >= kParallelSize)
+  for (long m = 0; m < n; ++m) {
+    double v = base[m];
+    for (int j = 0; j < nt; ++j) v += tw[j] * tk[j][m];
+    out[m] = v;
+  }
+}
+
 void ExplicitRungeKutta::step(std::span<double> y, double t, double dt) {
   const int s = tableau_.stages();
-  const long n = static_cast<long>(y.size());
-  const bool parallel = n >= kParallelSize;
-  // Each combination is one fused pass, threaded; the terms are added in the same order as a sequence of axpys,
-  // so the result does not depend on the thread count.
-  auto& terms = terms_;  // preallocated: no allocation per step
-  auto& weights = weights_;
-  auto gather = [&](auto weight_of, int count) {
-    terms.clear();
-    weights.clear();
-    for (int j = 0; j < count; ++j) {
-      const double w = dt * weight_of(j);
-      if (w == 0.0) continue;
-      terms.push_back(k_[j].data());
-      weights.push_back(w);
-    }
-  };
   for (int i = 0; i < s; ++i) {
     std::span<const double> input = y;
     if (i > 0) {
-      gather([&](int j) { return tableau_.a(i, j); }, i);
-      double* st = stage_.data();
-      const double* y0 = y.data();
-      const int nt = static_cast<int>(terms.size());
-      const double* const* tk = terms.data();
-      const double* tw = weights.data();
-#pragma omp parallel for schedule(static) if (parallel)
-      for (long m = 0; m < n; ++m) {
-        double v = y0[m];
-        for (int j = 0; j < nt; ++j) v += tw[j] * tk[j][m];
-        st[m] = v;
-      }
+      combine(y.data(), [&](int j) { return tableau_.a(i, j); }, i, dt, stage_.data());
       input = stage_;
     }
     rhs_(t + tableau_.c[i] * dt, input, k_[i]);
     ++evaluations_;
   }
-  gather([&](int j) { return tableau_.b[j]; }, s);
-  double* yy = y.data();
-  const int nt = static_cast<int>(terms.size());
-  const double* const* tk = terms.data();
-  const double* tw = weights.data();
-#pragma omp parallel for schedule(static) if (parallel)
-  for (long m = 0; m < n; ++m) {
-    double v = yy[m];
-    for (int j = 0; j < nt; ++j) v += tw[j] * tk[j][m];
-    yy[m] = v;
-  }
+  combine(y.data(), [&](int j) { return tableau_.b[j]; }, s, dt, y.data());
 }
 
 }  // namespace masslab::core

@@ -38,6 +38,7 @@ class ExplicitRungeKutta final : public TimeIntegrator {
   static constexpr long kParallelSize = 32768;  // below this one thread is faster than forking
 
  private:
+  void combine(const double* base, const auto& weight_of, int count, double dt, double* out);
   ButcherTableau tableau_;
   RhsFunction rhs_;
   std::vector<std::vector<double>> k_;

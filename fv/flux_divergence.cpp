@@ -99,6 +99,16 @@ std::ptrdiff_t FluxDivergence<D>::interior_offset(const Index<D>& i) const {
 }
 
 template <int D>
+Index<D> FluxDivergence<D>::row_start(long r) const {
+  Index<D> i{};
+  for (int b = 1; b < D; ++b) {
+    i[b] = static_cast<int>(r % grid_.cells(b));
+    r /= grid_.cells(b);
+  }
+  return i;
+}
+
+template <int D>
 std::size_t FluxDivergence<D>::face_offset(int axis, const Index<D>& i) const {
   std::size_t o = 0;
   for (int b = 0; b < D; ++b) o += static_cast<std::size_t>(i[b]) * face_stride_[axis][b];
@@ -282,12 +292,7 @@ void FluxDivergence<D>::sweep_x(bool first, double* dydt) {
   const bool parallel = static_cast<long>(grid_.interior_size()) >= kParallelCells;
 #pragma omp parallel for schedule(static) reduction(+ : computed, skipped) if (parallel)
   for (long r = 0; r < rows; ++r) {
-    Index<D> i{};
-    long rest = r;
-    for (int b = 1; b < D; ++b) {
-      i[b] = static_cast<int>(rest % grid_.cells(b));
-      rest /= grid_.cells(b);
-    }
+    const Index<D> i = row_start(r);
     const double* p = q_.data() + grid_.offset(i);
     double* d = dydt + interior_offset(i);
     if (sparse_ && !row_nonzero_[row_index(i)] &&
@@ -390,12 +395,7 @@ void FluxDivergence<D>::operator()(double t, std::span<const double> y, std::spa
   const bool parallel = static_cast<long>(grid_.interior_size()) >= kParallelCells;
 #pragma omp parallel for schedule(static) if (parallel)
   for (long r = 0; r < rows; ++r) {
-    Index<D> i{};
-    long rest = r;
-    for (int b = 1; b < D; ++b) {
-      i[b] = static_cast<int>(rest % grid_.cells(b));
-      rest /= grid_.cells(b);
-    }
+    const Index<D> i = row_start(r);
     const double* src = y.data() + interior_offset(i);
     std::memcpy(q_.data() + grid_.offset(i), src, sizeof(double) * nx);
     if (sparse_) row_nonzero_[row_index(i)] = std::any_of(src, src + nx, [](double v) { return v != 0.0; });

@@ -55,6 +55,8 @@ class FluxDivergence {
   // Row flags: index of the x-row through padded cell i (i[0] ignored).
   std::size_t row_index(const core::Index<D>& i) const;
   std::ptrdiff_t interior_offset(const core::Index<D>& i) const;
+  // First cell of interior x-row number r (rows numbered over y, then z).
+  core::Index<D> row_start(long r) const;
   std::size_t face_offset(int axis, const core::Index<D>& i) const;
 
   core::Grid<D> grid_;  // with the scheme's ghost layer
