@@ -21,8 +21,8 @@ struct Chunk {
   double x, m;
 };
 // Two chunks close enough to overlap and one apart: the summed density is smooth where kernels overlap.
-constexpr Chunk kChunks[] = {{0.30, 0.4}, {0.45, 0.3}, {0.72, 0.3}};
-constexpr double kChunkH = 0.06;
+constexpr Chunk kChunks[] = {{0.30, 0.4}, {0.42, 0.3}, {0.70, 0.3}};
+constexpr double kChunkH = 0.07;
 
 template <int D>
 void rows(std::string& out) {
@@ -73,8 +73,8 @@ int run_kernels_command(int dim, const std::string& out_dir) {
   const std::filesystem::path dir(out_dir);
   const std::filesystem::path csv = dir / "kernels_figure2.csv";
   write_file_atomic(csv, chunks_figure_csv());
-  std::fprintf(stdout, "\nFigure 2 (three chunks m = 0.4, 0.3, 0.3 at x = 0.30, 0.45, 0.72, cubic, h = %g): %s\n",
-               kChunkH, csv.string().c_str());
+  std::fprintf(stdout, "\nFigure 2 (three chunks m = %g, %g, %g at x = %g, %g, %g, cubic, h = %g): %s\n", kChunks[0].m,
+               kChunks[1].m, kChunks[2].m, kChunks[0].x, kChunks[1].x, kChunks[2].x, kChunkH, csv.string().c_str());
   if (std::system("command -v gnuplot >/dev/null 2>&1") != 0) {
     std::fputs("gnuplot is not installed: wrote the CSV only\n", stdout);
     return 0;
@@ -82,11 +82,12 @@ int run_kernels_command(int dim, const std::string& out_dir) {
   const std::string png_tmp = fmt::format("kernels_figure2.png.tmp{}", static_cast<long>(::getpid()));
   const std::string script = fmt::format(
       "set terminal pngcairo size 1000,600 noenhanced\nset output '{}'\nset datafile separator ','\n"
-      "set key top right\nset xlabel 'x'\nset ylabel 'density'\n"
+      "set key top right\nset xlabel 'x'\nset ylabel 'density'\nset style fill transparent solid 0.35 noborder\n"
       "set title 'rho(x) = sum_j m_j W(x - x_j, h): three chunks and their sum (cubic M4)'\n"
-      "plot 'kernels_figure2.csv' using 1:2 with lines dt 2 lw 2 title 'chunk 1', "
-      "'' using 1:3 with lines dt 2 lw 2 title 'chunk 2', '' using 1:4 with lines dt 2 lw 2 title 'chunk 3', "
-      "'' using 1:5 with lines lw 3 lc 'black' title 'sum'\n",
+      "plot 'kernels_figure2.csv' using 1:2 with filledcurves y1=0 title 'chunk 1 (m = 0.4)', "
+      "'' using 1:3 with filledcurves y1=0 title 'chunk 2 (m = 0.3)', "
+      "'' using 1:4 with filledcurves y1=0 title 'chunk 3 (m = 0.3)', "
+      "'' using 1:5 with lines lw 3 lc 'black' title 'sum = rho(x)'\n",
       png_tmp);
   write_file_atomic(dir / "kernels_figure2.gp", script);
   const std::string cmd = "cd '" + dir.string() + "' && gnuplot kernels_figure2.gp >/dev/null 2>&1";

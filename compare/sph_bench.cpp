@@ -25,7 +25,7 @@ SphThroughput sph_throughput(const core::Case<D>& c, int threads, int repeats) {
   core::QuadratureSpec quadrature = c.quadrature;
   quadrature.points = std::min(quadrature.points, 2);
   const sph::ParticleSet<D> p = sph::lattice_particles(c.box, c.sph.particles, c.rho0, quadrature, h,
-                                                       sph::LatticeSpec{c.sph.jitter, c.sph.seed, {}});
+                                                       sph::LatticeSpec{c.sph.jitter, c.sph.seed, {}, {}});
   const int previous = omp_get_max_threads();
   if (threads > 0) omp_set_num_threads(threads);
   SphThroughput out;

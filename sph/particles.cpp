@@ -29,9 +29,11 @@ ParticleSet<D> lattice_particles(const core::Box<D>& box, const std::vector<int>
   std::array<int, D> first{}, extent{};
   long total = 1;
   for (int a = 0; a < D; ++a) {
-    const int layers = box.periodic(a) || spec.reservoir_layers.empty() ? 0 : spec.reservoir_layers[a];
-    first[a] = -layers;
-    extent[a] = counts[a] + 2 * layers;
+    const bool open = !box.periodic(a);
+    const int below = open && !spec.reservoir_lo.empty() ? spec.reservoir_lo[a] : 0;
+    const int above = open && !spec.reservoir_hi.empty() ? spec.reservoir_hi[a] : 0;
+    first[a] = -below;
+    extent[a] = counts[a] + below + above;
     total *= extent[a];
   }
   ParticleSet<D> p;

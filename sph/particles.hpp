@@ -29,8 +29,8 @@ struct ParticleSet {
 struct LatticeSpec {
   double jitter = 0.0;  // uniform displacement in [-jitter, jitter] lattice spacings per axis
   long seed = 1;
-  // Extra lattice layers outside the box on each side of every open axis (zero on periodic axes).
-  std::vector<int> reservoir_layers;
+  // Extra lattice layers outside the box below lo and above hi of every open axis (ignored on periodic axes).
+  std::vector<int> reservoir_lo, reservoir_hi;
 };
 
 // Lattice of counts[a] particles per axis over the box (cell centres), plus the reservoir layers; masses are exact

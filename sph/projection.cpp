@@ -17,7 +17,7 @@ namespace {
 template <class S, int D>
 std::vector<double> project_impl(const core::Box<D>& box, const core::Grid<D>& grid, std::span<const Vec<D>> x,
                                  std::span<const double> m, std::span<const double> h, int points) {
-  using K = Kernel<S, D>;
+  using K = Kernel<S, D>;  // support only: the shares need f(r/h), not sigma h^-D
   for (int a = 0; a < D; ++a)
     if (box.periodic(a) && (grid.lo()[a] != box.lo[a] || grid.hi()[a] != box.hi[a]))
       throw std::invalid_argument("project_to_grid: on a periodic axis the grid must span the box");
@@ -43,7 +43,7 @@ std::vector<double> project_impl(const core::Box<D>& box, const core::Grid<D>& g
     // Per axis: the overlapped virtual cells and, for each, the nodes and weights inside the support.
     std::vector<std::vector<double>> node(D), weight(D);
     std::vector<std::vector<int>> cell_of(D);  // node -> virtual cell index along the axis
-    std::vector<double> fraction;
+    std::vector<double> fraction, inner, cuts;
 #pragma omp for schedule(static)
     for (int j = 0; j < n; ++j) {
       const double hj = h.size() == 1 ? h[0] : h[j];
@@ -53,12 +53,20 @@ std::vector<double> project_impl(const core::Box<D>& box, const core::Grid<D>& g
       for (int a = 0; a < D; ++a)
         if (xj[a] + s <= grid.lo()[a] || xj[a] - s >= grid.hi()[a]) touches = false;
       if (!touches) continue;
-      const core::GaussLegendre& rule = rules[points_for(hj) - 1];
+      int widest = 1;
       for (int a = 0; a < D; ++a) {
         const double lo = grid.lo()[a], dx = grid.dx()[a];
         first[a] = static_cast<int>(std::floor((xj[a] - s - lo) / dx));
-        const int last = static_cast<int>(std::floor((xj[a] + s - lo) / dx));
-        count[a] = last - first[a] + 1;
+        count[a] = static_cast<int>(std::floor((xj[a] + s - lo) / dx)) - first[a] + 1;
+        widest = std::max(widest, count[a]);
+      }
+      // 3D: at most about 16 nodes per axis across the support (3 per cell at least), the cost per particle being
+      // their cube.
+      int p_j = points_for(hj);
+      if (D == 3 && points <= 0) p_j = std::min(p_j, std::max(3, 16 / widest));
+      const core::GaussLegendre& rule = rules[p_j - 1];
+      for (int a = 0; a < D; ++a) {
+        const double lo = grid.lo()[a], dx = grid.dx()[a];
         node[a].clear();
         weight[a].clear();
         cell_of[a].clear();
@@ -67,7 +75,7 @@ std::vector<double> project_impl(const core::Box<D>& box, const core::Grid<D>& g
           const double c_hi = std::min(lo + (first[a] + c + 1) * dx, xj[a] + s);
           if (!(c_hi > c_lo)) continue;
           // 1D: split at the knots x_j + k h so every piece is one polynomial of the kernel.
-          std::vector<double> cuts{c_lo};
+          cuts.assign(1, c_lo);
           if constexpr (D == 1)
             for (int k = -static_cast<int>(S::kSupport); k <= static_cast<int>(S::kSupport); ++k) {
               const double knot = xj[a] + k * hj;
@@ -84,25 +92,35 @@ std::vector<double> project_impl(const core::Box<D>& box, const core::Grid<D>& g
           }
         }
       }
-      // Integrals of W over each virtual cell: tensor product of the per-axis nodes.
-      std::size_t virtual_cells = 1;
+      // Integrals of f(r/h) over each virtual cell (the constant sigma h^-D cancels in the shares): tensor product
+      // of the per-axis nodes, the last axis innermost and vectorised with the outer r^2 hoisted.
+      std::size_t virtual_cells = 1, last_stride = 1;
       for (int a = 0; a < D; ++a) virtual_cells *= static_cast<std::size_t>(count[a]);
+      for (int a = 0; a + 1 < D; ++a) last_stride *= static_cast<std::size_t>(count[a]);
       fraction.assign(virtual_cells, 0.0);
-      std::array<std::size_t, D> idx{};
-      for (;;) {
-        double r2 = 0, w = 1;
-        std::size_t vc = 0, stride = 1;
-        for (int a = 0; a < D; ++a) {
-          const double d = node[a].empty() ? 0.0 : node[a][idx[a]];
-          r2 += d * d;
-          w *= node[a].empty() ? 0.0 : weight[a][idx[a]];
-          vc += static_cast<std::size_t>(node[a].empty() ? 0 : cell_of[a][idx[a]]) * stride;
-          stride *= static_cast<std::size_t>(count[a]);
-        }
-        if (w != 0) fraction[vc] += w * K::w(std::sqrt(r2), hj);
-        int a = 0;
-        while (a < D && ++idx[a] >= std::max<std::size_t>(node[a].size(), 1)) idx[a++] = 0;
-        if (a == D) break;
+      const std::size_t nl = node[D - 1].size();
+      inner.resize(nl);
+      const double inv_h = 1.0 / hj;
+      auto sweep = [&](double r2_outer, double w_outer, std::size_t vc_outer) {
+        const double* __restrict zl = node[D - 1].data();
+        const double* __restrict wl = weight[D - 1].data();
+        double* __restrict out = inner.data();
+#pragma omp simd
+        for (std::size_t i = 0; i < nl; ++i) out[i] = wl[i] * S::template f<D>(std::sqrt(r2_outer + zl[i] * zl[i]) * inv_h);
+        for (std::size_t i = 0; i < nl; ++i)
+          fraction[vc_outer + last_stride * static_cast<std::size_t>(cell_of[D - 1][i])] += w_outer * out[i];
+      };
+      if constexpr (D == 1) {
+        sweep(0.0, 1.0, 0);
+      } else if constexpr (D == 2) {
+        for (std::size_t i0 = 0; i0 < node[0].size(); ++i0)
+          sweep(node[0][i0] * node[0][i0], weight[0][i0], static_cast<std::size_t>(cell_of[0][i0]));
+      } else {
+        for (std::size_t i0 = 0; i0 < node[0].size(); ++i0)
+          for (std::size_t i1 = 0; i1 < node[1].size(); ++i1)
+            sweep(node[0][i0] * node[0][i0] + node[1][i1] * node[1][i1], weight[0][i0] * weight[1][i1],
+                  static_cast<std::size_t>(cell_of[0][i0]) +
+                      static_cast<std::size_t>(count[0]) * static_cast<std::size_t>(cell_of[1][i1]));
       }
       double total = 0;
       for (double f : fraction) total += f;

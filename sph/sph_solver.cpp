@@ -102,28 +102,36 @@ SphSolver<D>::SphSolver(const core::Case<D>& c, SphRunOptions options)
   }
   parallel_velocity_ = velocity_.name != "expr";
 
-  // Reservoir on open axes (not walls): enough lattice layers to feed the inflow until t_end, plus a support.
+  // Reservoir on open sides (not walls): 1.5 supports of lattice layers outside every open side, so no particle
+  // starts with a one-sided neighbourhood, plus on inflow sides the distance the inflow covers until t_end.
   LatticeSpec spec;
   spec.jitter = c.sph.jitter;
   spec.seed = c.sph.seed;
-  spec.reservoir_layers.assign(D, 0);
+  spec.reservoir_lo.assign(D, 0);
+  spec.reservoir_hi.assign(D, 0);
   const Vec<D> spacing = lattice_spacing(box_, c.sph.particles);
   {
-    Vec<D> vmax = Vec<D>::Zero();
-    const core::Grid<D> probe(box_.lo, box_.hi, [&] {
-      core::Index<D> n;
-      for (int a = 0; a < D; ++a) n[a] = std::min(c.sph.particles[a], 64);
-      return n;
-    }());
+    core::Index<D> probe_cells;
+    for (int a = 0; a < D; ++a) probe_cells[a] = std::min(c.sph.particles[a], 64);
+    const core::Grid<D> probe(box_.lo, box_.hi, probe_cells);
+    Vec<D> inflow_lo = Vec<D>::Zero(), inflow_hi = Vec<D>::Zero();  // largest inflow speed through each side
     for (double t : {0.0, 0.5 * c.t_end, c.t_end})
       probe.for_each_cell([&](const core::Index<D>& i) {
-        vmax = vmax.cwiseMax(velocity_.u(probe.center(i), t).cwiseAbs());
+        const Vec<D> u = velocity_.u(probe.center(i), t);
+        for (int a = 0; a < D; ++a) {
+          if (i[a] == 0) inflow_lo[a] = std::max(inflow_lo[a], u[a]);
+          if (i[a] == probe_cells[a] - 1) inflow_hi[a] = std::max(inflow_hi[a], -u[a]);
+        }
       });
     for (int a = 0; a < D; ++a) {
-      const bool walls = box_.boundary[a][0] == core::Boundary::kWall && box_.boundary[a][1] == core::Boundary::kWall;
-      if (box_.periodic(a) || walls) continue;
-      const double reach = std::min(vmax[a] * c.t_end, box_.length(a)) + 1.5 * support;
-      spec.reservoir_layers[a] = static_cast<int>(std::ceil(reach / spacing[a]));
+      if (box_.periodic(a)) continue;
+      auto layers = [&](core::Boundary side, double inflow) {
+        if (side == core::Boundary::kWall) return 0;
+        const double reach = std::min(inflow * c.t_end, box_.length(a)) + 1.5 * support;
+        return static_cast<int>(std::ceil(reach / spacing[a]));
+      };
+      spec.reservoir_lo[a] = layers(box_.boundary[a][0], inflow_lo[a]);
+      spec.reservoir_hi[a] = layers(box_.boundary[a][1], inflow_hi[a]);
     }
   }
   ParticleSet<D> p = lattice_particles(box_, c.sph.particles, c.rho0, c.quadrature, h0_, spec);
@@ -393,7 +401,7 @@ double SphSolver<D>::volume_consistency() const {
   const auto in = inside_mask();
   core::NeumaierSum s;
   for (std::size_t i = 0; i < n_; ++i)
-    if (in[i]) s.add(m_[i] / rho_out_[i]);
+    if (in[i] && rho_out_[i] > 0) s.add(m_[i] / rho_out_[i]);
   return (s.value() - box_.volume()) / box_.volume();
 }
 

@@ -38,8 +38,9 @@ class SphSolver {
   // 3D and summation density; the support against the periodic lengths) and throws InputError naming the file,
   // key and value. Particles start on the sph.particles lattice (cell centres, optional jitter), masses are exact
   // cell integrals of rho0, h = h_over_dx * dx with dx the geometric mean lattice spacing. Continuity densities
-  // start from the exact rho0(x_j). Open axes get a reservoir of lattice layers outside the box, enough for the
-  // inflow until t_end; only particles inside the box count for mass, samples and norms.
+  // start from the exact rho0(x_j). Open sides (not walls) get a reservoir of lattice layers outside the box, 1.5
+  // supports deep plus the inflow until t_end; only particles inside the box count for mass, samples and norms.
+  // Walls get no image particles: the density next to a wall has the one-sided deficiency of an open boundary.
   explicit SphSolver(const core::Case<D>& c, SphRunOptions options = {});
   ~SphSolver();
   SphSolver(const SphSolver&) = delete;
@@ -71,7 +72,8 @@ class SphSolver {
   // The exact volume of each particle's lattice cell carried by the flow, V0 J_j (positive where rho is 0 too).
   std::vector<double> material_volumes() const;
   std::vector<char> inside_mask() const;      // 1 for the particles inside the box
-  // (sum over particles inside of m_j / rho_j - |Omega|) / |Omega|.
+  // (sum over particles inside of m_j / rho_j - |Omega|) / |Omega|; particles of zero density carry no volume, so
+  // profiles with empty regions (and steep tails, where m_j / rho_j is ill-conditioned) read far from 0.
   double volume_consistency() const;
 
   KernelKind kernel() const { return kernel_; }

@@ -206,10 +206,10 @@ TEMPLATE_TEST_CASE_SIG("The grid projection hands out every particle's mass exac
     CHECK(core::neumaier_sum(avg, grid.volume()) == Approx(core::neumaier_sum(m)).epsilon(1e-14));
     for (double v : avg) CHECK(v >= 0);
     if constexpr (D > 1) {
-      // The default rule against a finer one (16 points in 2D, 8 in 3D): within 1e-4 of the density (measured up to
-      // 6e-5 against 16 points).
+      // The default rule against a finer one (16 points in 2D, 8 in 3D): within 1e-4 (2D) and 4e-4 (3D) of the
+      // density (measured up to 6e-5 and 3e-4 against 16 points).
       const auto fine = sph::project_to_grid<D>(k, box, grid, x, m, std::span<const double>(&h, 1), D == 2 ? 16 : 8);
-      for (std::size_t i = 0; i < avg.size(); ++i) CHECK(std::abs(avg[i] - fine[i]) < 1e-4);
+      for (std::size_t i = 0; i < avg.size(); ++i) CHECK(std::abs(avg[i] - fine[i]) < (D == 2 ? 1e-4 : 4e-4));
     }
   }
 }

@@ -1,11 +1,20 @@
 // SPH kernels (issue 4, acceptance 1): integral 1 within 1e-12 in every dimension, symmetry, compact support,
-// second moments of reference/sph.md, and grad W / dW/dh against central differences of W.
+// second moments of reference/sph.md, and grad W / dW/dh against central differences of W; the kernels report.
 #include <catch2/catch.hpp>
+#include <unistd.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <random>
+#include <sstream>
+#include <string>
 
+#include "compare/kernels_report.hpp"
 #include "sph/kernel.hpp"
 #include "sph/kernel_properties.hpp"
 #include "tests/thresholds.hpp"
@@ -102,4 +111,36 @@ TEST_CASE("Kernel names map to kernels and back; the 3D quintic constant is 1/(1
     const double textbook = q < 1 ? 1 - 1.5 * q * q + 0.75 * q * q * q : q < 2 ? 0.25 * std::pow(2 - q, 3) : 0.0;
     CHECK(sph::CubicM4::f<3>(q) == Approx(textbook).margin(1e-15));
   }
+}
+
+TEST_CASE("Figure 2: three chunks integrate to their masses and sum to the density; the report writes its files",
+          "[unit][sph][kernel][report]") {
+  std::istringstream csv(compare::chunks_figure_csv());
+  std::string line;
+  std::getline(csv, line);
+  CHECK(line == "x,chunk1,chunk2,chunk3,sum");
+  std::vector<std::array<double, 5>> rows;
+  while (std::getline(csv, line)) {
+    std::array<double, 5> r{};
+    CHECK(std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf", &r[0], &r[1], &r[2], &r[3], &r[4]) == 5);
+    CHECK(r[4] == Approx(r[1] + r[2] + r[3]).epsilon(1e-9));
+    rows.push_back(r);
+  }
+  REQUIRE(rows.size() > 100);
+  // Trapezoidal integrals: the masses 0.4, 0.3, 0.3 and their total 1.
+  const double expected[4] = {0.4, 0.3, 0.3, 1.0};
+  for (int col = 1; col <= 4; ++col) {
+    double integral = 0;
+    for (std::size_t k = 1; k < rows.size(); ++k)
+      integral += 0.5 * (rows[k][col] + rows[k - 1][col]) * (rows[k][0] - rows[k - 1][0]);
+    CHECK(integral == Approx(expected[col - 1]).epsilon(1e-4));
+  }
+  const std::string table = compare::kernel_table(0);
+  CHECK(std::count(table.begin(), table.end(), '\n') == 2 + 18);  // header, rule, 6 kernels x 3 dimensions
+  const auto dir = std::filesystem::temp_directory_path() / ("masslab_kernels_" + std::to_string(::getpid()));
+  CHECK(compare::run_kernels_command(2, dir.string()) == 0);
+  CHECK(std::filesystem::exists(dir / "kernels_figure2.csv"));
+  if (std::system("command -v gnuplot >/dev/null 2>&1") == 0) CHECK(std::filesystem::exists(dir / "kernels_figure2.png"));
+  std::filesystem::remove_all(dir);
+  CHECK_THROWS_AS(compare::kernel_table(4), std::invalid_argument);
 }
