@@ -175,16 +175,18 @@ ConvergenceTable converge_sph(const core::Case<D>& base, const std::vector<int>&
       };
     const SolverReport r = run_sph(c, false, level_progress);
     const ErrorNorms& e = norms == SphTableNorms::kParticle ? *r.particle_norms : r.norms;
-    Level l;
-    l.N = n;
-    l.dx = (c.box.hi[0] - c.box.lo[0]) / n;
-    l.steps = r.steps;
-    l.L1 = e.L1;
-    l.L2 = e.L2;
-    l.Linf = e.Linf;
-    l.mass_drift = r.mass_drift;
-    l.wall_s = r.wall_s;
-    table.levels.push_back(l);
+    table.levels.push_back(Level{.N = n,
+                                 .dx = (c.box.hi[0] - c.box.lo[0]) / n,
+                                 .steps = r.steps,
+                                 .L1 = e.L1,
+                                 .L2 = e.L2,
+                                 .Linf = e.Linf,
+                                 .rel_L1 = e.rel_L1,
+                                 .order_L1 = std::nullopt,  // compute_orders fills them
+                                 .order_L2 = std::nullopt,
+                                 .order_Linf = std::nullopt,
+                                 .mass_drift = r.mass_drift,
+                                 .wall_s = r.wall_s});
   }
   compute_orders(table);
   return table;

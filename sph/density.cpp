@@ -27,6 +27,45 @@ std::vector<double> gather_h(std::span<const double> h, std::span<const int> ord
   return h.size() == 1 ? std::vector<double>(order.size(), h[0]) : gather(h, order);
 }
 
+// For every sorted particle k: sigma h_k^-D sum_j w_j f(r_kj / h_k) over the neighbours inside the support of h_k,
+// self term w_k f(0) included, handed to out(k, sum). visit(k, g) calls g(k2, r^2) for the candidates of k.
+template <class S, int D, class Visit, class Out>
+long kernel_sums(const std::vector<double>& hs, const std::vector<double>& weights, Visit&& visit, Out&& out) {
+  const int n = static_cast<int>(hs.size());
+  const double f0 = S::template f<D>(0.0);
+  long pairs = 0;
+#pragma omp parallel for schedule(static) reduction(+ : pairs) if (worth_threads(n))
+  for (int k = 0; k < n; ++k) {
+    const ScaledKernel<S, D> kernel(hs[k]);
+    const double s2 = kernel.support_squared();
+    double acc = weights[k] * f0;
+    long inside = 0;
+    visit(k, [&](int k2, double r2) {
+      if (r2 < s2) {
+        acc += weights[k2] * kernel.f(std::sqrt(r2));
+        ++inside;
+      }
+    });
+    out(k, kernel.w_norm() * acc);
+    pairs += inside;
+  }
+  return pairs;
+}
+
+// The candidates of a cell list (periodic images by shifts) and of Verlet lists (minimum image).
+template <int D>
+auto cell_candidates(const CellList<D>& cells) {
+  return [&cells](int k, auto&& g) {
+    cells.for_each_candidate(k, [&](int k2, const Vec<D>& d) { g(k2, squared_norm<D>(d)); });
+  };
+}
+template <int D>
+auto list_candidates(const NeighbourList<D>& list, const std::vector<Vec<D>>& xs) {
+  return [&list, &xs](int k, auto&& g) {
+    for (int k2 : list.neighbours(k)) g(k2, squared_norm<D>(list.box().minimum_image(xs[k] - xs[k2])));
+  };
+}
+
 // One run of consecutive sorted particles: acc += sum m_k2 f(r / h), inside += #(r^2 < s2), r from
 // d = (x_k - x_k2) + shift. Unit-stride loads from the per-axis arrays, so the loop vectorises without gathers.
 template <class S, int D>
@@ -86,52 +125,16 @@ long summation_cells(const CellList<D>& cells, std::span<const double> m, std::s
     }
     return pairs;
   }
-  const double f0 = S::template f<D>(0.0);
-#pragma omp parallel for schedule(static) reduction(+ : pairs) if (worth_threads(n))
-  for (int k = 0; k < n; ++k) {
-    const ScaledKernel<S, D> kernel(hs[k]);
-    const double s2 = kernel.support_squared();
-    double acc = ms[k] * f0;
-    long np = 0;
-    cells.for_each_candidate(k, [&](int k2, const Vec<D>& d) {
-      const double r2 = squared_norm<D>(d);
-      if (r2 < s2) {
-        acc += ms[k2] * kernel.f(std::sqrt(r2));
-        ++np;
-      }
-    });
-    rho[order[k]] = kernel.w_norm() * acc;
-    pairs += np;
-  }
-  return pairs;
+  return kernel_sums<S, D>(hs, ms, cell_candidates(cells), [&](int k, double v) { rho[order[k]] = v; });
 }
 
 template <class S, int D>
 long summation_list(const NeighbourList<D>& list, std::span<const Vec<D>> x, std::span<const double> m,
                     std::span<const double> h, std::span<double> rho) {
   const auto order = list.order();
-  const int n = static_cast<int>(order.size());
   const auto xs = gather(x, order);
-  const auto ms = gather(m, order);
-  const auto hs = gather_h(h, order);
-  const auto& box = list.box();
-  const double f0 = S::template f<D>(0.0);
-  long pairs = 0;
-#pragma omp parallel for schedule(static) reduction(+ : pairs) if (worth_threads(n))
-  for (int k = 0; k < n; ++k) {
-    const ScaledKernel<S, D> kernel(hs[k]);
-    const double s2 = kernel.support_squared();
-    double acc = ms[k] * f0;
-    for (int k2 : list.neighbours(k)) {
-      const double r2 = squared_norm<D>(box.minimum_image(xs[k] - xs[k2]));
-      if (r2 < s2) {
-        acc += ms[k2] * kernel.f(std::sqrt(r2));
-        ++pairs;
-      }
-    }
-    rho[order[k]] = kernel.w_norm() * acc;
-  }
-  return pairs;
+  return kernel_sums<S, D>(gather_h(h, order), gather(m, order), list_candidates(list, xs),
+                           [&](int k, double v) { rho[order[k]] = v; });
 }
 
 template <class S, int D>
@@ -253,28 +256,11 @@ template <class S, int D>
 long shepard_impl(const CellList<D>& cells, std::span<const double> m, std::span<const double> h,
                   std::span<const double> rho, std::span<double> filtered) {
   const auto order = cells.order();
-  const int n = static_cast<int>(order.size());
-  const auto ms = gather(m, order);
-  const auto rs = gather(rho, order);
-  const auto hs = gather_h(h, order);
-  const double f0 = S::template f<D>(0.0);
-  long pairs = 0;
-#pragma omp parallel for schedule(static) reduction(+ : pairs) if (worth_threads(n))
-  for (int k = 0; k < n; ++k) {
-    const ScaledKernel<S, D> kernel(hs[k]);
-    const double s2 = kernel.support_squared();
-    double num = ms[k] * f0, den = ms[k] / rs[k] * f0;
-    cells.for_each_candidate(k, [&](int k2, const Vec<D>& d) {
-      const double r2 = squared_norm<D>(d);
-      if (r2 < s2) {
-        const double w = kernel.f(std::sqrt(r2));
-        num += ms[k2] * w;
-        den += ms[k2] / rs[k2] * w;
-        ++pairs;
-      }
-    });
-    filtered[order[k]] = num / den;
-  }
+  const auto ms = gather(m, order), rs = gather(rho, order), hs = gather_h(h, order);
+  std::vector<double> volumes(ms.size()), numerator(ms.size());
+  for (std::size_t k = 0; k < ms.size(); ++k) volumes[k] = ms[k] / rs[k];
+  const long pairs = kernel_sums<S, D>(hs, ms, cell_candidates(cells), [&](int k, double v) { numerator[k] = v; });
+  kernel_sums<S, D>(hs, volumes, cell_candidates(cells), [&](int k, double v) { filtered[order[k]] = numerator[k] / v; });
   return pairs;
 }
 

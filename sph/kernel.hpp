@@ -31,16 +31,29 @@ constexpr double positive_part(double x) { return x > 0.0 ? x : 0.0; }
 constexpr double positive_part_pow(double base, int n) { return pow_int(positive_part(base), n); }
 }  // namespace detail
 
-// Each shape: kSupport (in units of h), sigma<D>() so that W integrates to 1, f<D>(q) and its derivative
-// df<D>(q) = d f / d q. Outside the support both are exactly 0.
-struct CubicM4 {
-  static constexpr KernelKind kKind = KernelKind::kCubic;
-  static constexpr const char* kName = "cubic";
-  static constexpr double kSupport = 2.0;
+// What names a shape: kind, name, support (in units of h) and sigma_1D, sigma_2D, sigma_3D so that W integrates
+// to 1. ShapeBase turns one such line into the members kKind, kName, kSupport and sigma<D>().
+struct ShapeInfo {
+  KernelKind kind;
+  const char* name;
+  double support;
+  std::array<double, 3> sigma;
+};
+template <const ShapeInfo& Info>
+struct ShapeBase {
+  static constexpr KernelKind kKind = Info.kind;
+  static constexpr const char* kName = Info.name;
+  static constexpr double kSupport = Info.support;
   template <int D>
   static constexpr double sigma() {
-    return D == 1 ? 2.0 / 3.0 : D == 2 ? 10.0 / (7.0 * detail::kPi) : 1.0 / detail::kPi;
+    return Info.sigma[D - 1];
   }
+};
+
+// Each shape adds f<D>(q) and its derivative df<D>(q) = d f / d q; outside the support both are exactly 0.
+inline constexpr ShapeInfo kCubicInfo{KernelKind::kCubic, "cubic", 2.0,
+                                      {2.0 / 3.0, 10.0 / (7.0 * detail::kPi), 1.0 / detail::kPi}};
+struct CubicM4 : ShapeBase<kCubicInfo> {
   // Written as 1/4 (2-q)_+^3 - (1-q)_+^3 (= 1 - 3/2 q^2 + 3/4 q^3 on q < 1): branch-free, so pair loops vectorise.
   template <int D>
   static double f(double q) {
@@ -54,15 +67,10 @@ struct CubicM4 {
   }
 };
 
-struct QuinticM6 {
-  static constexpr KernelKind kKind = KernelKind::kQuintic;
-  static constexpr const char* kName = "quintic";
-  static constexpr double kSupport = 3.0;
-  // The 3D constant is 1/(120 pi); the 3/(359 pi) still found in the literature is wrong (DESIGN.md section 10).
-  template <int D>
-  static constexpr double sigma() {
-    return D == 1 ? 1.0 / 120.0 : D == 2 ? 7.0 / (478.0 * detail::kPi) : 1.0 / (120.0 * detail::kPi);
-  }
+// The 3D constant is 1/(120 pi); the 3/(359 pi) still found in the literature is wrong (DESIGN.md section 10).
+inline constexpr ShapeInfo kQuinticInfo{KernelKind::kQuintic, "quintic", 3.0,
+                                        {1.0 / 120.0, 7.0 / (478.0 * detail::kPi), 1.0 / (120.0 * detail::kPi)}};
+struct QuinticM6 : ShapeBase<kQuinticInfo> {
   template <int D>
   static double f(double q) {
     using detail::positive_part_pow;
@@ -76,98 +84,80 @@ struct QuinticM6 {
   }
 };
 
-// Wendland functions in the variable t = (1 - q/2)_+ (zero from q = 2 on). 1D: (t^3 (3/2 q + 1), t^5 (2 q^2 + 5/2 q + 1),
-// t^7 (21/8 q^3 + 19/4 q^2 + 7/2 q + 1)); 2D/3D: (t^4 (2q + 1), t^6 (35/12 q^2 + 3q + 1),
-// t^8 (4 q^3 + 25/4 q^2 + 4q + 1)). Derivatives differentiated by hand, checked against differences in the tests.
-struct WendlandC2 {
-  static constexpr KernelKind kKind = KernelKind::kWendlandC2;
-  static constexpr const char* kName = "wendland-c2";
-  static constexpr double kSupport = 2.0;
-  static constexpr bool kWendland = true;
-  template <int D>
-  static constexpr double sigma() {
-    return D == 1 ? 5.0 / 8.0 : D == 2 ? 7.0 / (4.0 * detail::kPi) : 21.0 / (16.0 * detail::kPi);
-  }
-  template <int D>
-  static double f(double q) {
-    const double t = detail::positive_part(1.0 - 0.5 * q);
-    if constexpr (D == 1) return t * t * t * (1.5 * q + 1.0);
-    else return detail::pow_int(t, 4) * (2.0 * q + 1.0);
-  }
-  template <int D>
-  static double df(double q) {
-    const double t = detail::positive_part(1.0 - 0.5 * q);
-    if constexpr (D == 1) return -3.0 * q * t * t;
-    else return -5.0 * q * t * t * t;
-  }
+// The Wendland family in one definition: f(q) = t^p P(q), t = (1 - q/2)_+, so zero from q = 2 on, and
+// f'(q) = t^(p-1) (t P'(q) - p/2 P(q)). The 1D functions are other polynomials than the 2D/3D ones:
+//   C2: 1D t^3 (1 + 3/2 q),               2D/3D t^4 (1 + 2q)
+//   C4: 1D t^5 (1 + 5/2 q + 2 q^2),       2D/3D t^6 (1 + 3q + 35/12 q^2)
+//   C6: 1D t^7 (1 + 7/2 q + 19/4 q^2 + 21/8 q^3), 2D/3D t^8 (1 + 4q + 25/4 q^2 + 4 q^3).
+struct WendlandForm {
+  int power;
+  std::array<double, 4> poly;  // ascending coefficients of P
 };
 
-struct WendlandC4 {
-  static constexpr KernelKind kKind = KernelKind::kWendlandC4;
-  static constexpr const char* kName = "wendland-c4";
-  static constexpr double kSupport = 2.0;
-  static constexpr bool kWendland = true;
-  template <int D>
-  static constexpr double sigma() {
-    return D == 1 ? 3.0 / 4.0 : D == 2 ? 9.0 / (4.0 * detail::kPi) : 495.0 / (256.0 * detail::kPi);
-  }
-  template <int D>
-  static double f(double q) {
-    const double t = detail::positive_part(1.0 - 0.5 * q);
-    if constexpr (D == 1) return detail::pow_int(t, 5) * (2.0 * q * q + 2.5 * q + 1.0);
-    else return detail::pow_int(t, 6) * (35.0 / 12.0 * q * q + 3.0 * q + 1.0);
-  }
-  template <int D>
-  static double df(double q) {
-    const double t = detail::positive_part(1.0 - 0.5 * q);
-    if constexpr (D == 1) return -3.5 * q * detail::pow_int(t, 4) * (1.0 + 2.0 * q);
-    else return -14.0 / 3.0 * q * detail::pow_int(t, 5) * (1.0 + 2.5 * q);
-  }
-};
+inline constexpr ShapeInfo kWendlandC2Info{KernelKind::kWendlandC2, "wendland-c2", 2.0,
+                                           {5.0 / 8.0, 7.0 / (4.0 * detail::kPi), 21.0 / (16.0 * detail::kPi)}};
+inline constexpr ShapeInfo kWendlandC4Info{KernelKind::kWendlandC4, "wendland-c4", 2.0,
+                                           {3.0 / 4.0, 9.0 / (4.0 * detail::kPi), 495.0 / (256.0 * detail::kPi)}};
+inline constexpr ShapeInfo kWendlandC6Info{KernelKind::kWendlandC6, "wendland-c6", 2.0,
+                                           {55.0 / 64.0, 39.0 / (14.0 * detail::kPi), 1365.0 / (512.0 * detail::kPi)}};
 
-struct WendlandC6 {
-  static constexpr KernelKind kKind = KernelKind::kWendlandC6;
-  static constexpr const char* kName = "wendland-c6";
-  static constexpr double kSupport = 2.0;
+template <int K>
+struct Wendland : ShapeBase<K == 2 ? kWendlandC2Info : K == 4 ? kWendlandC4Info : kWendlandC6Info> {
+  static_assert(K == 2 || K == 4 || K == 6, "Wendland C2, C4, C6");
   static constexpr bool kWendland = true;
   template <int D>
-  static constexpr double sigma() {
-    return D == 1 ? 55.0 / 64.0 : D == 2 ? 39.0 / (14.0 * detail::kPi) : 1365.0 / (512.0 * detail::kPi);
+  static constexpr WendlandForm form() {
+    if (D == 1)
+      return K == 2 ? WendlandForm{3, {1.0, 1.5, 0.0, 0.0}}
+             : K == 4 ? WendlandForm{5, {1.0, 2.5, 2.0, 0.0}}
+                      : WendlandForm{7, {1.0, 3.5, 19.0 / 4.0, 21.0 / 8.0}};
+    return K == 2 ? WendlandForm{4, {1.0, 2.0, 0.0, 0.0}}
+           : K == 4 ? WendlandForm{6, {1.0, 3.0, 35.0 / 12.0, 0.0}}
+                    : WendlandForm{8, {1.0, 4.0, 25.0 / 4.0, 4.0}};
   }
   template <int D>
   static double f(double q) {
+    constexpr WendlandForm w = form<D>();
     const double t = detail::positive_part(1.0 - 0.5 * q);
-    if constexpr (D == 1) return detail::pow_int(t, 7) * (((21.0 / 8.0 * q + 19.0 / 4.0) * q + 3.5) * q + 1.0);
-    else return detail::pow_int(t, 8) * (((4.0 * q + 25.0 / 4.0) * q + 4.0) * q + 1.0);
+    return detail::pow_int(t, w.power) * (((w.poly[3] * q + w.poly[2]) * q + w.poly[1]) * q + w.poly[0]);
   }
   template <int D>
   static double df(double q) {
+    constexpr WendlandForm w = form<D>();
     const double t = detail::positive_part(1.0 - 0.5 * q);
-    if constexpr (D == 1) return -4.5 * q * detail::pow_int(t, 6) * ((35.0 / 12.0 * q + 3.0) * q + 1.0);
-    else return -5.5 * q * detail::pow_int(t, 7) * ((4.0 * q + 3.5) * q + 1.0);
+    const double p = ((w.poly[3] * q + w.poly[2]) * q + w.poly[1]) * q + w.poly[0];
+    const double dp = (3.0 * w.poly[3] * q + 2.0 * w.poly[2]) * q + w.poly[1];
+    return detail::pow_int(t, w.power - 1) * (t * dp - 0.5 * w.power * p);
   }
 };
+using WendlandC2 = Wendland<2>;
+using WendlandC4 = Wendland<4>;
+using WendlandC6 = Wendland<6>;
 
 // exp(-q^2) cut at q = 3. The cut loses erfc(3) (1D), e^-9 (2D), erfc(3) + 6 e^-9 / sqrt(pi) (3D) of the mass
 // (reference/sph.md); sigma is renormalised by 1 / (1 - loss) so the kernel integrates to 1 like the others.
 // W jumps by sigma e^-9 h^-D at the cut.
-struct TruncatedGaussian {
-  static constexpr KernelKind kKind = KernelKind::kGaussian;
-  static constexpr const char* kName = "gaussian";
-  static constexpr double kSupport = 3.0;
-  static constexpr double kErfc3 = 2.2090496998585441e-05;     // erfc(3)
-  static constexpr double kExpMinus9 = 1.2340980408667956e-04;  // e^-9
+namespace detail {
+constexpr double kErfc3 = 2.2090496998585441e-05;     // erfc(3)
+constexpr double kExpMinus9 = 1.2340980408667956e-04;  // e^-9
+constexpr std::array<double, 3> kGaussianLoss = {kErfc3, kExpMinus9,
+                                                 kErfc3 + 6.0 * std::numbers::inv_sqrtpi * kExpMinus9};
+constexpr std::array<double, 3> kGaussianSigma = {std::numbers::inv_sqrtpi, 1.0 / kPi, std::numbers::inv_sqrtpi / kPi};
+}  // namespace detail
+inline constexpr ShapeInfo kGaussianInfo{KernelKind::kGaussian, "gaussian", 3.0,
+                                         {detail::kGaussianSigma[0] / (1.0 - detail::kGaussianLoss[0]),
+                                          detail::kGaussianSigma[1] / (1.0 - detail::kGaussianLoss[1]),
+                                          detail::kGaussianSigma[2] / (1.0 - detail::kGaussianLoss[2])}};
+struct TruncatedGaussian : ShapeBase<kGaussianInfo> {
+  static constexpr double kErfc3 = detail::kErfc3;
+  static constexpr double kExpMinus9 = detail::kExpMinus9;
   template <int D>
   static constexpr double lost_mass() {
-    return D == 1 ? kErfc3 : D == 2 ? kExpMinus9 : kErfc3 + 6.0 * std::numbers::inv_sqrtpi * kExpMinus9;
+    return detail::kGaussianLoss[D - 1];
   }
   template <int D>
   static constexpr double untruncated_sigma() {
-    return D == 1 ? std::numbers::inv_sqrtpi : D == 2 ? 1.0 / detail::kPi : std::numbers::inv_sqrtpi / detail::kPi;
-  }
-  template <int D>
-  static constexpr double sigma() {
-    return untruncated_sigma<D>() / (1.0 - lost_mass<D>());
+    return detail::kGaussianSigma[D - 1];
   }
   template <int D>
   static double f(double q) {

@@ -112,22 +112,23 @@ class CellList {
         run(cx - 1, cx + 1, 0.0);
       }
     } else {
-      const int n = n_[A];
       for (int o = -1; o <= 1; ++o) {
-        int cn = c[A] + o;
+        int cn;
         Vec<D> s = shift;
-        if (cn < 0) {
-          if (!periodic_[A]) continue;
-          cn += n;
-          s[A] += box_.length(A);
-        } else if (cn >= n) {
-          if (!periodic_[A]) continue;
-          cn -= n;
-          s[A] -= box_.length(A);
-        }
-        rows<A - 1>(c, cell + cn * stride_[A], s, g);
+        if (neighbour_cell(A, c[A] + o, cn, s[A])) rows<A - 1>(c, cell + cn * stride_[A], s, g);
       }
     }
+  }
+
+  // Cell index c along axis a, possibly one past either end: false beyond an open side; else its index in the box
+  // and, added to shift, the image offset of x_k - x_k2 (+L for a cell wrapped from below, -L from above).
+  bool neighbour_cell(int a, int c, int& cn, double& shift) const {
+    cn = c;
+    if (c >= 0 && c < n_[a]) return true;
+    if (!periodic_[a]) return false;
+    cn = c < 0 ? c + n_[a] : c - n_[a];
+    shift += c < 0 ? box_.length(a) : -box_.length(a);
+    return true;
   }
 
   template <int A, class G>
@@ -135,17 +136,9 @@ class CellList {
     const int n = n_[A];
     const int lo = n >= 3 || !periodic_[A] ? -1 : 0, hi = n >= 3 || !periodic_[A] ? 1 : 0;
     for (int o = lo; o <= hi; ++o) {
-      int cn = c[A] + o;
+      int cn;
       Vec<D> s = shift;
-      if (cn < 0) {
-        if (!periodic_[A]) continue;
-        cn += n;
-        s[A] += box_.length(A);
-      } else if (cn >= n) {
-        if (!periodic_[A]) continue;
-        cn -= n;
-        s[A] -= box_.length(A);
-      }
+      if (!neighbour_cell(A, c[A] + o, cn, s[A])) continue;
       const int id = cell + cn * stride_[A];
       if constexpr (A > 0) {
         visit_axis<A - 1>(c, id, s, xk, k, g);

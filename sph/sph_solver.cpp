@@ -15,6 +15,7 @@
 #include "core/summation.hpp"
 #include "sph/density.hpp"
 #include "sph/projection.hpp"
+#include "sph/step_plan.hpp"
 
 namespace masslab::sph {
 namespace {
@@ -164,11 +165,6 @@ template <int D>
 SphSolver<D>::~SphSolver() = default;
 
 template <int D>
-long SphSolver<D>::stage_evaluations() const {
-  return integrator_->rhs_evaluations();
-}
-
-template <int D>
 long SphSolver<D>::neighbour_builds() const {
   return list_ ? list_->builds() : 0;
 }
@@ -273,27 +269,13 @@ void SphSolver<D>::advance_to(double t_end) {
     const double v = max_speed(t);
     return v > 0 ? cfl_ * min_spacing_ / v : t_end - t;
   };
-  long planned = 0;
-  double dt_equal = 0;
-  if (velocity_.steady) {
-    planned = std::max(1L, static_cast<long>(std::ceil((t_end - t_) / cfl_dt(t_) * (1 - 1e-12))));
-    dt_equal = (t_end - t_) / planned;
-  }
-  const double t_start = t_;
-  for (long k = 0;; ++k) {
-    double dt;
-    bool last;
-    if (planned) {
-      dt = dt_equal;
-      last = k + 1 == planned;
-    } else {
-      dt = cfl_dt(t_);
-      last = t_ + dt >= t_end - 1e-12 * std::max(1.0, std::abs(t_end));
-      if (last) dt = t_end - t_;
-    }
-    integrator_->step(y_, t_, dt);
+  StepPlan plan(t_, t_end, velocity_.steady ? cfl_dt(t_) : 0.0);
+  while (!plan.done()) {
+    const double t = plan.time();
+    const double dt = plan.next(velocity_.steady ? 0.0 : cfl_dt(t));
+    integrator_->step(y_, t, dt);
     ++steps_;
-    t_ = last ? t_end : (planned ? t_start + (k + 1) * dt_equal : t_ + dt);
+    t_ = plan.time();
     wrap_positions();
     if (continuity) {
       const std::span<const double> rho(y_.data() + n_ * (D + 1), n_);
@@ -302,7 +284,6 @@ void SphSolver<D>::advance_to(double t_end) {
           throw core::NumericalError(steps_, t_, fmt::format("particle {}", i), "non-finite continuity density");
     }
     if (options_.progress && steps_ % options_.progress_every == 0) options_.progress(t_, steps_);
-    if (last) break;
   }
   compute_output_density();
 }

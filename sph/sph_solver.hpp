@@ -49,7 +49,7 @@ class SphSolver {
   void advance_to(double t);
   double time() const { return t_; }
   long steps() const { return steps_; }
-  long stage_evaluations() const;
+  long stage_evaluations() const { return integrator_->rhs_evaluations(); }
 
   // Neumaier sum of m_j over the particles inside the box: with no open axis, constant to the last bit.
   double mass() const;
