@@ -1,6 +1,8 @@
 // Native explicit Runge-Kutta stepping from a Butcher tableau.
 #include "core/time_integrator.hpp"
 
+#include "core/parallel_for.hpp"
+
 #include <stdexcept>
 
 namespace masslab::core {
@@ -31,12 +33,11 @@ void ExplicitRungeKutta::combine(const double* base, const auto& weight_of, int 
   const int nt = static_cast<int>(terms_.size());
   const double* const* tk = terms_.data();
   const double* tw = weights_.data();
-#pragma omp parallel for schedule(static) if (n >= kParallelSize)
-  for (long m = 0; m < n; ++m) {
+  parallel_for(n, n, [=](long m) {
     double v = base[m];
     for (int j = 0; j < nt; ++j) v += tw[j] * tk[j][m];
     out[m] = v;
-  }
+  });
 }
 
 void ExplicitRungeKutta::step(std::span<double> y, double t, double dt) {

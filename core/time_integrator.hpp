@@ -35,7 +35,6 @@ class ExplicitRungeKutta final : public TimeIntegrator {
   std::string name() const override { return tableau_.name; }
   long rhs_evaluations() const override { return evaluations_; }
   const ButcherTableau& tableau() const { return tableau_; }
-  static constexpr long kParallelSize = 32768;  // below this one thread is faster than forking
 
  private:
   void combine(const double* base, const auto& weight_of, int count, double dt, double* out);

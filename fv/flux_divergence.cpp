@@ -8,6 +8,7 @@
 #include <cstring>
 #include <limits>
 
+#include "core/parallel_for.hpp"
 #include "core/quadrature.hpp"
 #include "core/summation.hpp"
 
@@ -23,7 +24,6 @@ namespace {
 // the scheme's own radius only decides the fewest cells it accepts.
 constexpr int kGhost = 3;
 constexpr int kChunk = 16;  // cells per work unit along a transverse sweep axis
-constexpr long kParallelCells = 32768;  // below this a sweep runs on one thread: forking costs more than it saves
 
 // Calls f(Index) for every index with lo[b] <= i[b] < hi[b], x fastest.
 template <int D, class F>
@@ -288,10 +288,8 @@ void FluxDivergence<D>::sweep_x(bool first, double* dydt) {
   const long rows = static_cast<long>(grid_.interior_size() / n);
   const double inv_dx = 1.0 / grid_.dx()[0], area = grid_.face_area(0);
   const bool open = !box_.periodic(0);
-  long computed = 0, skipped = 0;
-  const bool parallel = static_cast<long>(grid_.interior_size()) >= kParallelCells;
-#pragma omp parallel for schedule(static) reduction(+ : computed, skipped) if (parallel)
-  for (long r = 0; r < rows; ++r) {
+  long skipped = 0;
+  core::parallel_for(rows, static_cast<long>(grid_.interior_size()), [&](long r) {
     const Index<D> i = row_start(r);
     const double* p = q_.data() + grid_.offset(i);
     double* d = dydt + interior_offset(i);
@@ -300,8 +298,9 @@ void FluxDivergence<D>::sweep_x(bool first, double* dydt) {
         std::all_of(p + n, p + n + kGhost, [](double v) { return v == 0.0; })) {
       if (first) std::fill(d, d + n, 0.0);
       if (open) outflow_parts_[r] = 0.0;
+#pragma omp atomic
       ++skipped;
-      continue;
+      return;
     }
     double* F = scratch_[omp_get_thread_num()].data();
     const double* uf = uniform_axis_[0] ? nullptr : face_u_[0].data() + face_offset(0, i);
@@ -312,9 +311,8 @@ void FluxDivergence<D>::sweep_x(bool first, double* dydt) {
       for (int m = 0; m < n; ++m) d[m] -= (F[m + 1] - F[m]) * inv_dx;
     }
     if (open) outflow_parts_[r] = (F[n] - F[0]) * area;
-    ++computed;
-  }
-  counters_.face_rows[0] += computed;
+  });
+  counters_.face_rows[0] += rows - skipped;
   counters_.skipped_rows[0] += skipped;
 }
 
@@ -329,9 +327,7 @@ void FluxDivergence<D>::sweep_transverse(int a, bool first, double* dydt) {
   const double inv_dx = 1.0 / grid_.dx()[a], area = grid_.face_area(a);
   const bool open = !box_.periodic(a);
   long computed = 0, skipped = 0;
-  const bool parallel = static_cast<long>(grid_.interior_size()) >= kParallelCells;
-#pragma omp parallel for schedule(static) reduction(+ : computed, skipped) if (parallel)
-  for (long unit = 0; unit < units; ++unit) {
+  core::parallel_for(units, static_cast<long>(grid_.interior_size()), [&](long unit) {
     const int o = static_cast<int>(unit / chunks), c = static_cast<int>(unit % chunks);
     const int j0 = c * kChunk, j1 = std::min(na, j0 + kChunk);
     Index<D> i{};
@@ -350,12 +346,14 @@ void FluxDivergence<D>::sweep_transverse(int a, bool first, double* dydt) {
         }
         if (!any) {
           std::fill(F, F + nx, 0.0);
+#pragma omp atomic
           ++skipped;
           return false;
         }
       }
       const double* uf = uniform_axis_[a] ? nullptr : face_u_[a].data() + face_offset(a, i);
       scheme_.fluxes(q_.data() + grid_.offset(i), s, nx, uf, uniform_u_[a], F);
+#pragma omp atomic
       ++computed;
       return true;
     };
@@ -378,7 +376,7 @@ void FluxDivergence<D>::sweep_transverse(int a, bool first, double* dydt) {
     if (open && j1 == na)
       for (int m = 0; m < nx; ++m) boundary_flux += F_prev[m];
     if (open) outflow_parts_[unit] = boundary_flux * area;
-  }
+  });
   counters_.face_rows[a] += computed;
   counters_.skipped_rows[a] += skipped;
 }
@@ -392,14 +390,12 @@ void FluxDivergence<D>::operator()(double t, std::span<const double> y, std::spa
   if (scratch_.size() < static_cast<std::size_t>(omp_get_max_threads()))
     scratch_.assign(omp_get_max_threads(), std::vector<double>(2 * (longest + 1)));
 
-  const bool parallel = static_cast<long>(grid_.interior_size()) >= kParallelCells;
-#pragma omp parallel for schedule(static) if (parallel)
-  for (long r = 0; r < rows; ++r) {
+  core::parallel_for(rows, static_cast<long>(grid_.interior_size()), [&](long r) {
     const Index<D> i = row_start(r);
     const double* src = y.data() + interior_offset(i);
     std::memcpy(q_.data() + grid_.offset(i), src, sizeof(double) * nx);
     if (sparse_) row_nonzero_[row_index(i)] = std::any_of(src, src + nx, [](double v) { return v != 0.0; });
-  }
+  });
   update_face_velocities(t);
 
   const bool track_outflow = dydt.size() > grid_.interior_size();
