@@ -103,7 +103,7 @@ TEMPLATE_TEST_CASE_SIG("Summation density: the fused cell-list sweep, Verlet lis
   }
 }
 
-TEMPLATE_TEST_CASE_SIG("Gradient-corrected continuity is -rho div u exactly for a linear velocity; uncorrected is not",
+TEMPLATE_TEST_CASE_SIG("Gradient-corrected continuity is -rho div u exactly for a linear velocity, uncorrected is not",
                        "[unit][sph][density]", ((int D), D), 1, 2, 3) {
   const auto box = box_of<D>(false);
   const int n = D == 1 ? 40 : D == 2 ? 16 : 8;
@@ -152,7 +152,7 @@ TEMPLATE_TEST_CASE_SIG("The Shepard filter keeps a constant density on a jittere
   for (double f : filtered) CHECK(f == Approx(2.5).epsilon(1e-14));
 }
 
-TEMPLATE_TEST_CASE_SIG("Variable h solves h = eta (m/rho)^(1/D) to the tolerance; on a lattice h = eta dx",
+TEMPLATE_TEST_CASE_SIG("Variable h solves h = eta (m/rho)^(1/D) to the tolerance, on a lattice h = eta dx",
                        "[unit][sph][density]", ((int D), D), 1, 2, 3) {
   const auto box = box_of<D>(true);
   const int n = D == 1 ? 64 : D == 2 ? 20 : 12;
@@ -214,7 +214,7 @@ TEMPLATE_TEST_CASE_SIG("The grid projection hands out every particle's mass exac
   }
 }
 
-TEST_CASE("1D projection equals the adaptive cell averages of the interpolant; open sides lose the outside part",
+TEST_CASE("1D projection equals the adaptive cell averages of the interpolant, open sides lose the outside part",
           "[unit][sph][projection]") {
   const auto box = box_of<1>(false);
   std::vector<Vec<1>> x;

@@ -99,7 +99,7 @@ TEST_CASE("The cut Gaussian loses erfc(3), e^-9 and erfc(3) + 6 e^-9 / sqrt(pi) 
   CHECK(G::sigma<3>() * (1 - loss[2]) == Approx(G::untruncated_sigma<3>()).epsilon(1e-15));
 }
 
-TEST_CASE("Kernel names map to kernels and back; the 3D quintic constant is 1/(120 pi)", "[unit][sph][kernel]") {
+TEST_CASE("Kernel names map to kernels and back, the 3D quintic constant is 1/(120 pi)", "[unit][sph][kernel]") {
   for (KernelKind k : sph::kAllKernels) CHECK(sph::kernel_from_name(sph::kernel_name(k)) == k);
   CHECK_FALSE(sph::kernel_from_name("cubic-spline").has_value());
   CHECK(std::strstr(sph::kernel_names().c_str(), "wendland-c4") != nullptr);
@@ -113,7 +113,7 @@ TEST_CASE("Kernel names map to kernels and back; the 3D quintic constant is 1/(1
   }
 }
 
-TEST_CASE("Figure 2: three chunks integrate to their masses and sum to the density; the report writes its files",
+TEST_CASE("Figure 2: three chunks integrate to their masses and sum to the density, the report writes its files",
           "[unit][sph][kernel][report]") {
   std::istringstream csv(compare::chunks_figure_csv());
   std::string line;

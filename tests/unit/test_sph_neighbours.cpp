@@ -100,7 +100,7 @@ TEMPLATE_TEST_CASE_SIG("The cell list returns exactly the brute-force neighbour 
   }
 }
 
-TEMPLATE_TEST_CASE_SIG("Periodic images: unwrapped positions give the same sets; a radius beyond L/2 is refused",
+TEMPLATE_TEST_CASE_SIG("Periodic images: unwrapped positions give the same sets, a radius beyond L/2 is refused",
                        "[unit][sph][neighbours]", ((int D), D), 1, 2, 3) {
   const auto box = test_box<D>(true);
   const auto x = random_points(box, 200, 5);

@@ -43,7 +43,7 @@ TEST_CASE("Bad SPH settings are input errors naming the key and value", "[unit][
   CHECK_NOTHROW(sph::SphSolver<3>(c3));
 }
 
-TEST_CASE("Lattice masses are the exact cell integrals of rho0; the jitter is seeded and bounded",
+TEST_CASE("Lattice masses are the exact cell integrals of rho0, the jitter is seeded and bounded",
           "[unit][sph][solver]") {
   const auto c = tests::load<1>("compressible_sph_1d", {"sph.particles=50"});
   const sph::SphSolver<1> solver(c);
@@ -84,7 +84,7 @@ TEST_CASE("The exact density along each trajectory matches the closed form at th
   CHECK(worst[0] / worst[1] > 12.0);  // dt halves: RK4's 2^4 = 16
 }
 
-TEST_CASE("sum(m) is constant to the last bit over a run; volume consistency and grid mass drift are reported",
+TEST_CASE("sum(m) is constant to the last bit over a run, volume consistency and grid mass drift are reported",
           "[unit][sph][solver]") {
   for (const std::string density : {"summation", "continuity", "continuity-corrected"}) {
     INFO(density);

@@ -63,7 +63,7 @@ TEST_CASE("Summation density on a uniform periodic lattice matches the reference
   CHECK(std::abs(lattice_error<1>(sph::KernelKind::kQuintic, 1.0, false, 64)) < tests::kExactLatticeTolerance);
 }
 
-TEST_CASE("Compressible 1D: cubic summation with variable h (eta 2) converges at order 2; at 1.2 it floors",
+TEST_CASE("Compressible 1D: cubic summation with variable h (eta 2) converges at order 2, at 1.2 it floors",
           "[verification][sph][convergence]") {
   const auto two = table({"sph.density=summation", "sph.variable_h=true", "sph.h_over_dx=2.0"});
   CHECK(*two.levels.back().order_L2 >= tests::kSphMinOrder);
