@@ -60,6 +60,39 @@ std::string sph_settings(const core::Case<D>& c) {
   return out;
 }
 
+namespace {
+
+// 1D: the particles inside the box sorted by x (x, rho_j, exact rho at x_j). 2D/3D: the projected cell averages and
+// the exact cell averages on the projection grid, x fastest (x holds the cell centres' first coordinate).
+template <int D, class ExactAt>
+Snapshot snapshot(const sph::SphSolver<D>& solver, double t, const std::vector<double>& proj, ExactAt&& exact_at) {
+  Snapshot snap;
+  snap.t = t;
+  if constexpr (D == 1) {
+    const auto s = solver.samples();
+    const auto exact = solver.exact_density();
+    const auto in = solver.inside_mask();
+    std::vector<double> exact_in;
+    for (std::size_t i = 0; i < in.size(); ++i)
+      if (in[i]) exact_in.push_back(exact[i]);
+    std::vector<std::size_t> idx(s.values.size());
+    std::iota(idx.begin(), idx.end(), 0);
+    std::sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) { return s.positions[a][0] < s.positions[b][0]; });
+    for (std::size_t k : idx) {
+      snap.x.push_back(s.positions[k][0]);
+      snap.rho.push_back(s.values[k]);
+      snap.rho_exact.push_back(exact_in[k]);
+    }
+  } else {
+    solver.grid().for_each_cell([&](const core::Index<D>& i) { snap.x.push_back(solver.grid().center(i)[0]); });
+    snap.rho = proj;
+    snap.rho_exact = exact_at(t);
+  }
+  return snap;
+}
+
+}  // namespace
+
 template <int D>
 SolverReport run_sph(const core::Case<D>& c, bool keep_snapshots, ProgressFn progress) {
   sph::SphRunOptions options;
@@ -98,25 +131,7 @@ SolverReport run_sph(const core::Case<D>& c, bool keep_snapshots, ProgressFn pro
     const double m = grid_mass(proj);
     r.mass_series.push_back({t, m, mass_drift(m, r.mass0, scale)});
     const bool wanted = std::find(c.output.snapshots.begin(), c.output.snapshots.end(), t) != c.output.snapshots.end();
-    if (keep_snapshots && wanted) {
-      const auto s = solver.samples();
-      const auto exact = solver.exact_density();
-      const auto in = solver.inside_mask();
-      std::vector<double> exact_in;
-      for (std::size_t i = 0; i < in.size(); ++i)
-        if (in[i]) exact_in.push_back(exact[i]);
-      std::vector<std::size_t> idx(s.values.size());
-      std::iota(idx.begin(), idx.end(), 0);
-      std::sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) { return s.positions[a][0] < s.positions[b][0]; });
-      Snapshot snap;
-      snap.t = t;
-      for (std::size_t k : idx) {
-        snap.x.push_back(s.positions[k][0]);
-        snap.rho.push_back(s.values[k]);
-        snap.rho_exact.push_back(exact_in[k]);
-      }
-      r.snapshots.push_back(std::move(snap));
-    }
+    if (keep_snapshots && wanted) r.snapshots.push_back(snapshot(solver, t, proj, exact_at));
   }
   r.norms = error_norms(proj, exact_at(c.t_end), cell_volume, grid.domain_volume());
   r.mass = r.mass_series.back().mass;

@@ -23,7 +23,8 @@ enum class SphTableNorms { kParticle, kProjected };
 // Fills norms (projected), mass0 / mass / mass_drift (projected mass), particle_norms, volume_consistency,
 // particle_mass_drift (sum m_j inside the box: exactly 0 on periodic cases), min / max (particle densities), steps,
 // stage_evaluations, cells (projection grid), wall_s (time stepping and densities, not the projections), particles
-// (all, reservoir included), pair_interactions_per_s, mass_series (projected), snapshots (1D: particles by x).
+// (all, reservoir included), pair_interactions_per_s, mass_series (projected), snapshots (1D: the particles by x,
+// rho_j and the exact density at x_j; 2D/3D: projected and exact cell averages on the sph.grid cells, x fastest).
 // Open domains: outflow = particle mass that left the box, mass_balance = (M_grid(t) + outflow - M_grid(0)) / scale.
 template <int D>
 SolverReport run_sph(const core::Case<D>& c, bool keep_snapshots, ProgressFn progress = {});

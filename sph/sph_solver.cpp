@@ -102,6 +102,7 @@ SphSolver<D>::SphSolver(const core::Case<D>& c, SphRunOptions options)
       c.source.fail("sph.dehnen_aly", "corrects the self-contribution of summation density only");
   }
   parallel_velocity_ = velocity_.name != "expr";
+  divergence_free_ = velocity_.uniform || velocity_.stream_function || velocity_.vector_potential;
 
   // Reservoir on open sides (not walls): 1.5 supports of lattice layers outside every open side, so no particle
   // starts with a one-sided neighbourhood, plus on inflow sides the distance the inflow covers until t_end.
@@ -198,17 +199,22 @@ void SphSolver<D>::velocities(const std::vector<Vec<D>>& x, double t) {
 
 template <int D>
 void SphSolver<D>::rhs(double t, std::span<const double> y, std::span<double> dydt) {
-  unpack_positions(y, x_scratch_);
-  velocities(x_scratch_, t);
+  // One pass: positions, u (once for a uniform field), dx/dt = u and d ln J/dt = div u (0 without evaluation for
+  // fields that are divergence-free by construction: uniform, stream function, vector potential).
   const long n = static_cast<long>(n_);
-  for (long i = 0; i < n; ++i)
-    for (int a = 0; a < D; ++a) dydt[i * D + a] = u_scratch_[i][a];
+  x_scratch_.resize(n_);
+  u_scratch_.resize(n_);
+  const Vec<D> uniform_u = velocity_.uniform ? velocity_.u(Vec<D>::Zero(), t) : Vec<D>::Zero();
   double* dlnj = dydt.data() + n_ * D;
-  if (velocity_.uniform) {
-    std::fill(dlnj, dlnj + n_, 0.0);
-  } else {
 #pragma omp parallel for schedule(static) if (parallel_velocity_ && worth_threads(n))
-    for (long i = 0; i < n; ++i) dlnj[i] = velocity_.div(x_scratch_[i], t);
+  for (long i = 0; i < n; ++i) {
+    Vec<D> x;
+    for (int a = 0; a < D; ++a) x[a] = y[i * D + a];
+    x_scratch_[i] = x;
+    const Vec<D> u = velocity_.uniform ? uniform_u : velocity_.u(x, t);
+    u_scratch_[i] = u;
+    for (int a = 0; a < D; ++a) dydt[i * D + a] = u[a];
+    dlnj[i] = divergence_free_ ? 0.0 : velocity_.div(x, t);
   }
   if (method_ == DensityMethod::kSummation) return;
 
@@ -245,7 +251,12 @@ double SphSolver<D>::max_speed(double t) {
 
 template <int D>
 void SphSolver<D>::wrap_positions() {
-  for (std::size_t i = 0; i < n_; ++i) {
+  bool any_periodic = false;
+  for (int a = 0; a < D; ++a) any_periodic = any_periodic || box_.periodic(a);
+  if (!any_periodic) return;
+  const long n = static_cast<long>(n_);
+#pragma omp parallel for schedule(static) if (worth_threads(n))
+  for (long i = 0; i < n; ++i) {
     Vec<D> x;
     for (int a = 0; a < D; ++a) x[a] = y_[i * D + a];
     x = box_.wrap(x);

@@ -102,7 +102,7 @@ class SphSolver {
   SphRunOptions options_;
   KernelKind kernel_ = KernelKind::kCubic;
   DensityMethod method_ = DensityMethod::kSummation;
-  bool variable_h_ = false, shepard_ = false, dehnen_aly_ = false, parallel_velocity_ = true;
+  bool variable_h_ = false, shepard_ = false, dehnen_aly_ = false, parallel_velocity_ = true, divergence_free_ = false;
   double eta_ = 0, h_tolerance_ = 1e-10, cfl_ = 0.4, dx_ = 0, h0_ = 0, min_spacing_ = 0, cell_volume_ = 0;
   std::size_t n_ = 0;
   std::vector<double> m_, h_, rho_, rho_out_, rho0_x0_;
