@@ -9,7 +9,7 @@ function(masslab_test_executable target label)
                                                MASSLAB_EXECUTABLE="$<TARGET_FILE:masslab>")
   # One OpenMP thread per test: ctest runs tests side by side, and oversubscribed OpenMP spins badly.
   # Tests about threading set their thread count themselves.
-  catch_discover_tests(${target} PROPERTIES LABELS ${label} ENVIRONMENT "OMP_NUM_THREADS=1;OMP_WAIT_POLICY=passive")
+  catch_discover_tests(${target} PROPERTIES LABELS ${label} ENVIRONMENT OMP_NUM_THREADS=1)
 endfunction()
 
 add_subdirectory(unit)
