@@ -62,7 +62,7 @@ TEST_CASE("Neumaier summation recovers what naive summation loses", "[unit][summ
   CHECK(neumaier_sum(xs) == 2.0);
 }
 
-TEST_CASE("Gauss-Legendre with n points integrates degree 2n-1 exactly; adaptive quadrature handles a jump",
+TEST_CASE("Gauss-Legendre with n points integrates degree 2n-1 exactly, and adaptive quadrature handles a jump",
           "[unit][quadrature]") {
   for (int n : {1, 2, 4, 8}) {
     const GaussLegendre rule(n);

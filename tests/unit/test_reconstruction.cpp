@@ -37,7 +37,7 @@ double face_order(double x0) {
 
 }  // namespace
 
-TEST_CASE("Donor and the PLM limiters reproduce linear data; Fromm exactly", "[unit][reconstruction]") {
+TEST_CASE("Donor and the PLM limiters reproduce linear data (Fromm exactly)", "[unit][reconstruction]") {
   auto F = [](double x) { return 0.5 * 3 * x * x + 2 * x; };  // f = 3x + 2
   const auto q = averages(F, 0.0, 0.1);
   const double exact = 3 * 0.05 + 2;
