@@ -123,10 +123,11 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c, con
     }
   } else {
     // 2D/3D: VTK ImageData per snapshot and a ParaView time series (.pvd).
-    core::Index<D> n;
-    for (int a = 0; a < D; ++a) n[a] = c.fv.cells[a];
-    const core::Grid<D> grid(c.box.lo, c.box.hi, n);
     for (const auto& r : reports) {
+      // FV fields live on the FV cells; SPH snapshots are projected on sph.grid.
+      core::Index<D> n;
+      for (int a = 0; a < D; ++a) n[a] = r.solver == "sph" ? c.sph.grid[a] : c.fv.cells[a];
+      const core::Grid<D> grid(c.box.lo, c.box.hi, n);
       std::vector<std::pair<double, std::string>> series;
       for (const auto& s : r.snapshots) {
         std::vector<double> error(s.rho.size());
