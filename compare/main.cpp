@@ -21,6 +21,7 @@
 #include "compare/sph_run.hpp"
 #include "compare/output.hpp"
 #include "core/case.hpp"
+#include "core/parallel_for.hpp"
 #include "core/errors.hpp"
 
 #ifndef MASSLAB_CASES_DIR
@@ -88,6 +89,9 @@ int cmd_cases(const std::string& dir) {
   return 0;
 }
 
+// Threads the FV sweeps actually use: small grids run on one (core::parallel_for).
+int fv_threads(long cells) { return cells >= ml::core::kParallelMinimumWork ? omp_get_max_threads() : 1; }
+
 int cmd_run(const Common& o, const std::string& out) {
   check_solver(o.solver);
   const auto any = load(o);
@@ -117,9 +121,9 @@ int cmd_run(const Common& o, const std::string& out) {
         if (report.particle_norms)
           fmt::print("  {} steps in {:.3f} s ({} threads)\n", report.steps, report.wall_s, omp_get_max_threads());
         else
-          fmt::print("  {} steps in {:.3f} s: {:.3e} cell-stage updates/s ({:.3e} cell updates/s, {} threads)\n",
+          fmt::print("  {} steps in {:.3f} s: {:.3e} cell-stage updates/s ({:.3e} cell updates/s, {} thread{})\n",
                      report.steps, report.wall_s, report.cell_stage_updates_per_s, report.cell_updates_per_s,
-                     omp_get_max_threads());
+                     fv_threads(report.cells), fv_threads(report.cells) == 1 ? "" : "s");
         fmt::print("  wrote {} files to {}\n", files.size(), dir.string());
         return 0;
       },
