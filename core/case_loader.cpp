@@ -298,17 +298,21 @@ Case<D> build_case(Reader& top, Context& ctx, const std::string& name, const std
     for (int v : out)
       if (v < 1 || v > (1 << 24)) r.fail(key, "each count must be in 1..16777216");
   };
+  // The time-step keys both solvers share: CFL number and the ARKODE tolerances.
+  auto stepping = [](Reader& r, double& cfl, double& rtol, double& atol) {
+    cfl = r.number("cfl", cfl);
+    if (!(cfl > 0)) r.fail("cfl", "the CFL number must be > 0");
+    rtol = r.number("rtol", rtol);
+    if (!(rtol > 0 && rtol < 1)) r.fail("rtol", "must be in (0, 1)");
+    atol = r.number("atol", atol);
+    if (!(atol > 0)) r.fail("atol", "must be > 0");
+  };
   // [fv]
   if (auto fv = top.table("fv")) {
     counts(*fv, "cells", c.fv.cells);
     c.fv.scheme = fv->text("scheme", c.fv.scheme);
     c.fv.integrator = fv->text("integrator", c.fv.integrator);
-    c.fv.cfl = fv->number("cfl", c.fv.cfl);
-    if (!(c.fv.cfl > 0)) fv->fail("cfl", "the CFL number must be > 0");
-    c.fv.rtol = fv->number("rtol", c.fv.rtol);
-    if (!(c.fv.rtol > 0 && c.fv.rtol < 1)) fv->fail("rtol", "must be in (0, 1)");
-    c.fv.atol = fv->number("atol", c.fv.atol);
-    if (!(c.fv.atol > 0)) fv->fail("atol", "must be > 0");
+    stepping(*fv, c.fv.cfl, c.fv.rtol, c.fv.atol);
     c.fv.arkode_table = fv->text("arkode_table", c.fv.arkode_table);
     c.fv.allow_unstable = fv->boolean("allow_unstable").value_or(false);
     c.fv.check_finite = fv->boolean("check_finite").value_or(true);
@@ -326,12 +330,7 @@ Case<D> build_case(Reader& top, Context& ctx, const std::string& name, const std
     if (!(c.sph.h_over_dx > 0 && c.sph.h_over_dx <= 10)) sph->fail("h_over_dx", "must be in (0, 10]");
     c.sph.density = sph->text("density", c.sph.density);
     c.sph.integrator = sph->text("integrator", c.sph.integrator);
-    c.sph.cfl = sph->number("cfl", c.sph.cfl);
-    if (!(c.sph.cfl > 0)) sph->fail("cfl", "the CFL number must be > 0");
-    c.sph.rtol = sph->number("rtol", c.sph.rtol);
-    if (!(c.sph.rtol > 0 && c.sph.rtol < 1)) sph->fail("rtol", "must be in (0, 1)");
-    c.sph.atol = sph->number("atol", c.sph.atol);
-    if (!(c.sph.atol > 0)) sph->fail("atol", "must be > 0");
+    stepping(*sph, c.sph.cfl, c.sph.rtol, c.sph.atol);
     c.sph.shepard = sph->boolean("shepard").value_or(false);
     c.sph.dehnen_aly = sph->boolean("dehnen_aly").value_or(false);
     c.sph.variable_h = sph->boolean("variable_h").value_or(false);
