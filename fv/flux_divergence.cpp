@@ -23,7 +23,7 @@ namespace {
 // All stencils read at most three cells beyond a face, so every scheme gets three ghost layers in memory;
 // the scheme's own radius only decides the fewest cells it accepts.
 constexpr int kGhost = 3;
-constexpr int kChunk = 16;  // cells per work unit along a transverse sweep axis
+constexpr int kChunk = 16;  // rows per block along y and along z
 
 // Calls f(Index) for every index with lo[b] <= i[b] < hi[b], x fastest.
 template <int D, class F>
@@ -50,11 +50,6 @@ FluxDivergence<D>::FluxDivergence(const core::Grid<D>& grid, const core::Box<D>&
                                   bool sparse)
     : grid_(grid.with_ghost(kGhost)), box_(box), velocity_(velocity), scheme_(scheme), inflow_(std::move(inflow)),
       sparse_(sparse), face_time_(std::numeric_limits<double>::quiet_NaN()) {
-  std::ptrdiff_t s = 1;
-  for (int a = 0; a < D; ++a) {
-    interior_stride_[a] = s;
-    s *= grid_.cells(a);
-  }
   for (int a = 0; a < D; ++a) {
     std::size_t fs = 1;
     for (int b = 0; b < D; ++b) {
@@ -77,11 +72,12 @@ FluxDivergence<D>::FluxDivergence(const core::Grid<D>& grid, const core::Box<D>&
     }
     outflow_weights_.push_back(std::move(w));
   }
-  q_.assign(grid_.padded_size(), 0.0);
-  std::size_t padded_rows = 1;
-  for (int b = 1; b < D; ++b) padded_rows *= static_cast<std::size_t>(grid_.padded(b));
-  if (sparse_) row_nonzero_.assign(padded_rows, 1);
-  outflow_parts_.assign(padded_rows, 0.0);
+  rows_ = static_cast<long>(grid_.interior_size() / grid_.cells(0));
+  for (int b = 1; b < D; ++b) {
+    padded_rows_ *= static_cast<std::size_t>(grid_.padded(b));
+    units_ *= (grid_.cells(b) + kChunk - 1) / kChunk;
+  }
+  tallies_.resize(units_);
   if (velocity_.time_factor) {
     // Separable field: the shape once, at t = 0 where g = 1.
     for (int a = 0; a < D; ++a)
@@ -89,13 +85,6 @@ FluxDivergence<D>::FluxDivergence(const core::Grid<D>& grid, const core::Box<D>&
   }
   update_face_velocities(0.0);
   faces_fixed_ = velocity_.steady;
-}
-
-template <int D>
-std::ptrdiff_t FluxDivergence<D>::interior_offset(const Index<D>& i) const {
-  std::ptrdiff_t o = 0;
-  for (int a = 0; a < D; ++a) o += i[a] * interior_stride_[a];
-  return o;
 }
 
 template <int D>
@@ -225,194 +214,289 @@ double FluxDivergence<D>::signal_rate(double t) {
 }
 
 template <int D>
-void FluxDivergence<D>::fill_ghosts(int a, double t) {
-  const int n = grid_.cells(a);
+Boundary FluxDivergence<D>::side_kind(int a, int side, Index<D> cell) const {
+  const Boundary kind = box_.boundary[a][side];
+  if (kind != Boundary::kInflowOutflow) return kind;
+  cell[a] = side ? grid_.cells(a) : 0;
+  const double u = uniform_axis_[a] ? uniform_u_[a] : face_u_[a][face_offset(a, cell)];
+  return (side == 0 ? u > 0 : u < 0) ? Boundary::kInflow : Boundary::kOutflow;
+}
+
+template <int D>
+double FluxDivergence<D>::ghost_value(Boundary kind, int side, int k, const double* p, std::ptrdiff_t s, int n,
+                                      const Index<D>& ghost_cell, double t) const {
+  switch (kind) {
+    case Boundary::kPeriodic: return p[(side == 0 ? n - k : k - 1) * s];
+    case Boundary::kWall: return p[(side == 0 ? k - 1 : n - k) * s];  // mirror
+    case Boundary::kOutflow: {
+      const auto& w = outflow_weights_[k - 1];
+      double sum = 0.0;
+      for (std::size_t j = 0; j < w.size(); ++j)
+        sum += w[j] * p[(side == 0 ? static_cast<int>(j) : n - 1 - static_cast<int>(j)) * s];
+      return sum;
+    }
+    case Boundary::kInflow: {
+      const Vec<D> clo = grid_.cell_lo(ghost_cell);
+      return inflow_(clo, clo + grid_.dx(), t);
+    }
+    case Boundary::kInflowOutflow: break;  // resolved by side_kind
+  }
+  return 0.0;
+}
+
+template <int D>
+void FluxDivergence<D>::fill_x_ghosts(long r, double t, double* q, unsigned char* row_nonzero) {
+  const Index<D> first = row_start(r);
+  const int n = grid_.cells(0);
+  double* p = q + grid_.offset(first);
+  const std::array<Boundary, 2> kind{side_kind(0, 0, first), side_kind(0, 1, first)};
+  const bool inflow = kind[0] == Boundary::kInflow || kind[1] == Boundary::kInflow;
+  // A row of zeros has zero periodic, mirrored and extrapolated ghosts, and the ghosts of a row whose x faces are
+  // skipped are never read: only inflow data can make such a row nonzero.
+  const std::size_t flag = row_nonzero ? row_index(first) : 0;
+  if (row_nonzero && !row_nonzero[flag] && !inflow) return;
+  bool ghosts_nonzero = false;
+  for (int side = 0; side < 2; ++side)
+    for (int k = 1; k <= kGhost; ++k) {
+      Index<D> cell = first;
+      cell[0] = side == 0 ? -k : n - 1 + k;
+      const double v = ghost_value(kind[side], side, k, p, 1, n, cell, t);
+      p[cell[0]] = v;
+      ghosts_nonzero |= v != 0.0;
+    }
+  if (row_nonzero && ghosts_nonzero) row_nonzero[flag] = 1;
+}
+
+template <int D>
+void FluxDivergence<D>::fill_ghost_row(int a, int side, int k, int other, double t, double* q,
+                                       unsigned char* row_nonzero) {
+  const int nx = grid_.cells(0), n = grid_.cells(a);
   const std::ptrdiff_t s = grid_.stride(a);
-  Index<D> lo{}, hi;
-  for (int b = 0; b < D; ++b) hi[b] = b == a ? 1 : grid_.cells(b);
-  for_each_index<D>(lo, hi, [&](const Index<D>& first) {
-    double* q = q_.data() + grid_.offset(first);
-    for (int side = 0; side < 2; ++side) {
-      Boundary kind = box_.boundary[a][side];
-      if (kind == Boundary::kInflowOutflow) {
-        Index<D> f = first;
-        f[a] = side ? n : 0;
-        const double u = uniform_axis_[a] ? uniform_u_[a] : face_u_[a][face_offset(a, f)];
-        kind = (side == 0 ? u > 0 : u < 0) ? Boundary::kInflow : Boundary::kOutflow;
-      }
-      for (int k = 1; k <= kGhost; ++k) {
-        const int ghost = side == 0 ? -k : n - 1 + k;
-        double& v = q[ghost * s];
-        switch (kind) {
-          case Boundary::kPeriodic: v = q[(side == 0 ? n - k : k - 1) * s]; break;
-          case Boundary::kWall: v = q[(side == 0 ? k - 1 : n - k) * s]; break;  // mirror
-          case Boundary::kOutflow: {
-            const auto& w = outflow_weights_[k - 1];
-            double sum = 0.0;
-            for (std::size_t j = 0; j < w.size(); ++j)
-              sum += w[j] * q[(side == 0 ? static_cast<int>(j) : n - 1 - static_cast<int>(j)) * s];
-            v = sum;
-            break;
-          }
-          case Boundary::kInflow: {
-            Index<D> cell = first;
-            cell[a] = ghost;
-            const Vec<D> clo = grid_.cell_lo(cell);
-            v = inflow_(clo, clo + grid_.dx(), t);
-            break;
-          }
-          case Boundary::kInflowOutflow: break;  // resolved above
-        }
-      }
+  Index<D> i{};
+  if constexpr (D == 3) i[3 - a] = other;
+  const double* p0 = q + grid_.offset(i);  // interior row 0 along a
+  i[a] = side == 0 ? -k : n - 1 + k;
+  double* dst = q + grid_.offset(i);
+  const std::size_t dst_flag = row_nonzero ? row_index(i) : 0;
+  const Boundary kind = box_.boundary[a][side];
+  if (kind == Boundary::kPeriodic || kind == Boundary::kWall) {
+    const int src = ((kind == Boundary::kPeriodic) == (side == 0)) ? n - k : k - 1;
+    if (row_nonzero) {
+      Index<D> j = i;
+      j[a] = src;
+      const unsigned char f = row_nonzero[row_index(j)];
+      if (!f && !row_nonzero[dst_flag]) return;  // zeros onto zeros
+      row_nonzero[dst_flag] = f;
     }
+    std::memcpy(dst, p0 + src * s, sizeof(double) * nx);
+    return;
+  }
+  if (kind == Boundary::kOutflow && row_nonzero) {
+    bool any = row_nonzero[dst_flag];
+    Index<D> j = i;
+    for (int m = 0; m < static_cast<int>(outflow_weights_[k - 1].size()) && !any; ++m) {
+      j[a] = side ? n - 1 - m : m;
+      any = row_nonzero[row_index(j)];
+    }
+    if (!any) return;
+  }
+  bool nonzero = false;
+  Index<D> cell = i;
+  for (int m = 0; m < nx; ++m) {
+    cell[0] = m;
+    const double v = ghost_value(side_kind(a, side, cell), side, k, p0 + m, s, n, cell, t);
+    dst[m] = v;
+    nonzero |= v != 0.0;
+  }
+  if (row_nonzero) row_nonzero[dst_flag] = nonzero;
+}
+
+template <int D>
+void FluxDivergence<D>::fill_ghosts(int a, double t, double* q, unsigned char* row_nonzero) {
+  // Inflow data come from the exact solution, whose evaluation is not known to be thread-safe: serial there.
+  bool serial = false;
+  for (int side = 0; side < 2; ++side) {
+    const Boundary kind = box_.boundary[a][side];
+    serial |= kind == Boundary::kInflow || kind == Boundary::kInflowOutflow;
+  }
+  const long work = serial ? 0 : static_cast<long>(grid_.interior_size());
+  if (a == 0) {
+    core::parallel_for(rows_, work, [&](long r) { fill_x_ghosts(r, t, q, row_nonzero); });
+    return;
+  }
+  const int other = D == 3 ? grid_.cells(3 - a) : 1;
+  const long count = 2L * kGhost * other;
+  core::parallel_for(count, work, [&](long u) {
+    const int side = static_cast<int>(u / (kGhost * other));
+    const int k = 1 + static_cast<int>(u / other) % kGhost;
+    fill_ghost_row(a, side, k, static_cast<int>(u % other), t, q, row_nonzero);
   });
-  if (sparse_ && a > 0) {
-    // Flags of the ghost rows just filled.
-    const int nx = grid_.cells(0);
-    for (int side = 0; side < 2; ++side) {
-      Index<D> rlo{}, rhi;
-      for (int b = 0; b < D; ++b) rhi[b] = b == 0 ? 1 : grid_.cells(b);
-      rlo[a] = side ? n : -kGhost;
-      rhi[a] = side ? n + kGhost : 0;
-      for_each_index<D>(rlo, rhi, [&](const Index<D>& i) {
-        const double* row = q_.data() + grid_.offset(i);
-        row_nonzero_[row_index(i)] = std::any_of(row, row + nx, [](double v) { return v != 0.0; });
-      });
+}
+
+namespace {
+
+// L (=|+=) -(hi - lo) inv_dx over one row, where a face row flagged zero is read as zeros (never filled): the
+// sparse path then makes exactly the values of the dense one.
+inline void add_difference(double* L, bool& assigned, const double* lo, bool lo_nonzero, const double* hi,
+                           bool hi_nonzero, double inv_dx, int n) {
+  if (!lo_nonzero && !hi_nonzero) return;
+  if (!assigned) {
+    if (lo_nonzero && hi_nonzero)
+      for (int m = 0; m < n; ++m) L[m] = -(hi[m] - lo[m]) * inv_dx;
+    else if (hi_nonzero)
+      for (int m = 0; m < n; ++m) L[m] = -(hi[m] - 0.0) * inv_dx;
+    else
+      for (int m = 0; m < n; ++m) L[m] = -(0.0 - lo[m]) * inv_dx;
+    assigned = true;
+    return;
+  }
+  if (lo_nonzero && hi_nonzero)
+    for (int m = 0; m < n; ++m) L[m] -= (hi[m] - lo[m]) * inv_dx;
+  else if (hi_nonzero)
+    for (int m = 0; m < n; ++m) L[m] -= (hi[m] - 0.0) * inv_dx;
+  else
+    for (int m = 0; m < n; ++m) L[m] -= (0.0 - lo[m]) * inv_dx;
+}
+
+inline double row_sum(const double* F, int n) {
+  double s = 0.0;
+  for (int m = 0; m < n; ++m) s += F[m];
+  return s;
+}
+
+}  // namespace
+
+template <int D>
+void FluxDivergence<D>::sweep_unit(long unit, const double* q, const unsigned char* row_nonzero, RowSink emit,
+                                   UnitTally& tally) {
+  const int nx = grid_.cells(0);
+  const int ny = D >= 2 ? grid_.cells(1) : 1, nz = D >= 3 ? grid_.cells(2) : 1;
+  const int ychunks = (ny + kChunk - 1) / kChunk;
+  const int y0 = static_cast<int>(unit % ychunks) * kChunk, y1 = std::min(ny, y0 + kChunk);
+  const int z0 = static_cast<int>(unit / ychunks) * kChunk, z1 = std::min(nz, z0 + kChunk);
+  const bool ax = active_[0], ay = D >= 2 && active_[1], az = D >= 3 && active_[2];
+  const std::array<bool, 3> open{!box_.periodic(0), D >= 2 && !box_.periodic(std::min(1, D - 1)),
+                                 D >= 3 && !box_.periodic(std::min(2, D - 1))};
+  std::array<double, 3> inv_dx{};
+  for (int a = 0; a < D; ++a) inv_dx[a] = 1.0 / grid_.dx()[a];
+
+  double* Fx = scratch_[omp_get_thread_num()].data();
+  double* Fy_lo = Fx + nx + 1;
+  double* Fy_hi = Fy_lo + nx;
+  double* Fz_lo = Fy_hi + nx;  // kChunk rows: the z faces below the rows of the block
+  double* Fz_hi = Fz_lo + kChunk * nx;
+  double* L = Fz_hi + kChunk * nx;
+  std::array<bool, kChunk> z_lo_nonzero{}, z_hi_nonzero{};
+
+  auto cell = [](int x, int y, int z) {
+    Index<D> i{};
+    i[0] = x;
+    if constexpr (D >= 2) i[1] = y;
+    if constexpr (D >= 3) i[2] = z;
+    return i;
+  };
+  auto flagged = [&](int y, int z) { return !row_nonzero || row_nonzero[row_index(cell(0, y, z))]; };
+  // Face fluxes of a row of faces of `axis` starting at face f; false (nothing computed) where the stencil of
+  // every face is exactly zero. Stencils reach 3 cells below and 2 above a y or z face.
+  auto faces = [&](int axis, const Index<D>& f, int count, double* F) {
+    if (row_nonzero) {
+      bool any = false;
+      if (axis == 0) any = flagged(D >= 2 ? f[std::min(1, D - 1)] : 0, D >= 3 ? f[std::min(2, D - 1)] : 0);
+      for (int m = -kGhost; axis > 0 && m < kGhost && !any; ++m) {
+        Index<D> k = f;
+        k[axis] += m;
+        any = row_nonzero[row_index(k)];
+      }
+      if (!any) {
+        ++tally.skipped[axis];
+        return false;
+      }
     }
+    const double* uf = uniform_axis_[axis] ? nullptr : face_u_[axis].data() + face_offset(axis, f);
+    scheme_.fluxes(q + grid_.offset(f), grid_.stride(axis), count, uf, uniform_u_[axis], F);
+    ++tally.computed[axis];
+    return true;
+  };
+
+  if (az)
+    for (int y = y0; y < y1; ++y) {
+      double* F = Fz_lo + (y - y0) * nx;
+      z_lo_nonzero[y - y0] = faces(std::min(2, D - 1), cell(0, y, z0), nx, F);
+      if (open[2] && z0 == 0 && z_lo_nonzero[y - y0]) tally.outflow[2] -= row_sum(F, nx);
+    }
+  for (int z = z0; z < z1; ++z) {
+    bool y_lo_nonzero = ay && faces(std::min(1, D - 1), cell(0, y0, z), nx, Fy_lo);
+    if (open[1] && y0 == 0 && y_lo_nonzero) tally.outflow[1] -= row_sum(Fy_lo, nx);
+    for (int y = y0; y < y1; ++y) {
+      const bool x_nonzero = ax && faces(0, cell(0, y, z), nx + 1, Fx);
+      if (open[0] && x_nonzero) tally.outflow[0] += Fx[nx] - Fx[0];
+      const bool y_hi_nonzero = ay && faces(std::min(1, D - 1), cell(0, y + 1, z), nx, Fy_hi);
+      if (open[1] && y + 1 == ny && y_hi_nonzero) tally.outflow[1] += row_sum(Fy_hi, nx);
+      double* fz_lo = Fz_lo + (y - y0) * nx;
+      double* fz_hi = Fz_hi + (y - y0) * nx;
+      if (az) {
+        z_hi_nonzero[y - y0] = faces(std::min(2, D - 1), cell(0, y, z + 1), nx, fz_hi);
+        if (open[2] && z + 1 == nz && z_hi_nonzero[y - y0]) tally.outflow[2] += row_sum(fz_hi, nx);
+      }
+      // The axes in order x, y, z, each added to the row once: the same sum as a sweep axis by axis.
+      bool assigned = false;
+      add_difference(L, assigned, Fx, x_nonzero, Fx + 1, x_nonzero, inv_dx[0], nx);
+      if (ay) add_difference(L, assigned, Fy_lo, y_lo_nonzero, Fy_hi, y_hi_nonzero, inv_dx[1], nx);
+      if (az)
+        add_difference(L, assigned, fz_lo, z_lo_nonzero[y - y0], fz_hi, z_hi_nonzero[y - y0], inv_dx[2], nx);
+      emit(y + static_cast<long>(ny) * z, assigned ? L : nullptr);
+      std::swap(Fy_lo, Fy_hi);
+      y_lo_nonzero = y_hi_nonzero;
+    }
+    std::swap(Fz_lo, Fz_hi);
+    std::swap(z_lo_nonzero, z_hi_nonzero);
   }
 }
 
 template <int D>
-void FluxDivergence<D>::sweep_x(bool first, double* dydt) {
-  const int n = grid_.cells(0);
-  const long rows = static_cast<long>(grid_.interior_size() / n);
-  const double inv_dx = 1.0 / grid_.dx()[0], area = grid_.face_area(0);
-  const bool open = !box_.periodic(0);
-  long skipped = 0;
-  core::parallel_for(rows, static_cast<long>(grid_.interior_size()), [&](long r) {
-    const Index<D> i = row_start(r);
-    const double* p = q_.data() + grid_.offset(i);
-    double* d = dydt + interior_offset(i);
-    if (sparse_ && !row_nonzero_[row_index(i)] &&
-        std::all_of(p - kGhost, p, [](double v) { return v == 0.0; }) &&
-        std::all_of(p + n, p + n + kGhost, [](double v) { return v == 0.0; })) {
-      if (first) std::fill(d, d + n, 0.0);
-      if (open) outflow_parts_[r] = 0.0;
-#pragma omp atomic
-      ++skipped;
-      return;
-    }
-    double* F = scratch_[omp_get_thread_num()].data();
-    const double* uf = uniform_axis_[0] ? nullptr : face_u_[0].data() + face_offset(0, i);
-    scheme_.fluxes(p, 1, n + 1, uf, uniform_u_[0], F);
-    if (first) {
-      for (int m = 0; m < n; ++m) d[m] = -(F[m + 1] - F[m]) * inv_dx;
-    } else {
-      for (int m = 0; m < n; ++m) d[m] -= (F[m + 1] - F[m]) * inv_dx;
-    }
-    if (open) outflow_parts_[r] = (F[n] - F[0]) * area;
+double FluxDivergence<D>::sweep(double t, double* q, unsigned char* row_nonzero, RowSink emit) {
+  const int nx = grid_.cells(0);
+  const std::size_t scratch = static_cast<std::size_t>(nx + 1 + 3 * nx + 2 * kChunk * nx);
+  if (scratch_.size() < static_cast<std::size_t>(omp_get_max_threads()))
+    scratch_.assign(omp_get_max_threads(), std::vector<double>(scratch));
+  update_face_velocities(t);
+  for (int a = 0; a < D; ++a)
+    if (active_[a]) fill_ghosts(a, t, q, row_nonzero);
+  core::parallel_for(units_, static_cast<long>(grid_.interior_size()), [&](long u) {
+    tallies_[u] = UnitTally{};
+    sweep_unit(u, q, row_nonzero, emit, tallies_[u]);
   });
-  counters_.face_rows[0] += rows - skipped;
-  counters_.skipped_rows[0] += skipped;
-}
-
-template <int D>
-void FluxDivergence<D>::sweep_transverse(int a, bool first, double* dydt) {
-  const int nx = grid_.cells(0), na = grid_.cells(a);
-  const std::ptrdiff_t s = grid_.stride(a);
-  const int other = D == 3 ? 3 - a : -1;  // the remaining transverse axis in 3D
-  const int outer = other >= 0 ? grid_.cells(other) : 1;
-  const int chunks = (na + kChunk - 1) / kChunk;
-  const long units = static_cast<long>(outer) * chunks;
-  const double inv_dx = 1.0 / grid_.dx()[a], area = grid_.face_area(a);
-  const bool open = !box_.periodic(a);
-  long computed = 0, skipped = 0;
-  core::parallel_for(units, static_cast<long>(grid_.interior_size()), [&](long unit) {
-    const int o = static_cast<int>(unit / chunks), c = static_cast<int>(unit % chunks);
-    const int j0 = c * kChunk, j1 = std::min(na, j0 + kChunk);
-    Index<D> i{};
-    if (other >= 0) i[other] = o;
-    double* F_prev = scratch_[omp_get_thread_num()].data();
-    double* F_cur = F_prev + nx;
-    // Fluxes of the faces jf (between cells jf - 1 and jf along a); returns false for an exactly zero row.
-    auto face_row = [&](int jf, double* F) {
-      i[a] = jf;
-      if (sparse_) {
-        bool any = false;
-        Index<D> k = i;
-        for (int m = -kGhost; m < kGhost && !any; ++m) {
-          k[a] = jf + m;
-          any = row_nonzero_[row_index(k)];
-        }
-        if (!any) {
-          std::fill(F, F + nx, 0.0);
-#pragma omp atomic
-          ++skipped;
-          return false;
-        }
-      }
-      const double* uf = uniform_axis_[a] ? nullptr : face_u_[a].data() + face_offset(a, i);
-      scheme_.fluxes(q_.data() + grid_.offset(i), s, nx, uf, uniform_u_[a], F);
-#pragma omp atomic
-      ++computed;
-      return true;
-    };
-    double boundary_flux = 0.0;
-    bool prev = face_row(j0, F_prev);
-    if (open && j0 == 0)
-      for (int m = 0; m < nx; ++m) boundary_flux -= F_prev[m];
-    for (int jf = j0 + 1; jf <= j1; ++jf) {
-      const bool cur = face_row(jf, F_cur);
-      i[a] = jf - 1;
-      double* d = dydt + interior_offset(i);
-      if (first) {
-        for (int m = 0; m < nx; ++m) d[m] = -(F_cur[m] - F_prev[m]) * inv_dx;
-      } else if (prev || cur) {
-        for (int m = 0; m < nx; ++m) d[m] -= (F_cur[m] - F_prev[m]) * inv_dx;
-      }
-      std::swap(F_prev, F_cur);
-      prev = cur;
+  core::NeumaierSum outflow;
+  for (int a = 0; a < D; ++a) {
+    core::NeumaierSum axis;
+    for (const auto& tally : tallies_) {
+      axis.add(tally.outflow[a]);
+      counters_.face_rows[a] += tally.computed[a];
+      counters_.skipped_rows[a] += tally.skipped[a];
     }
-    if (open && j1 == na)
-      for (int m = 0; m < nx; ++m) boundary_flux += F_prev[m];
-    if (open) outflow_parts_[unit] = boundary_flux * area;
-  });
-  counters_.face_rows[a] += computed;
-  counters_.skipped_rows[a] += skipped;
+    outflow.add(axis.value() * grid_.face_area(a));
+  }
+  return outflow.value();
 }
 
 template <int D>
 void FluxDivergence<D>::operator()(double t, std::span<const double> y, std::span<double> dydt) {
   const int nx = grid_.cells(0);
-  const long rows = static_cast<long>(grid_.interior_size() / nx);
-  int longest = 0;
-  for (int a = 0; a < D; ++a) longest = std::max(longest, grid_.cells(a));
-  if (scratch_.size() < static_cast<std::size_t>(omp_get_max_threads()))
-    scratch_.assign(omp_get_max_threads(), std::vector<double>(2 * (longest + 1)));
-
-  core::parallel_for(rows, static_cast<long>(grid_.interior_size()), [&](long r) {
-    const Index<D> i = row_start(r);
-    const double* src = y.data() + interior_offset(i);
-    std::memcpy(q_.data() + grid_.offset(i), src, sizeof(double) * nx);
-    if (sparse_) row_nonzero_[row_index(i)] = std::any_of(src, src + nx, [](double v) { return v != 0.0; });
-  });
-  update_face_velocities(t);
-
-  const bool track_outflow = dydt.size() > grid_.interior_size();
-  core::NeumaierSum outflow;
-  bool first = true;
-  for (int a = 0; a < D; ++a) {
-    if (!active_[a]) continue;
-    fill_ghosts(a, t);
-    std::fill(outflow_parts_.begin(), outflow_parts_.end(), 0.0);
-    if (a == 0) sweep_x(first, dydt.data());
-    else sweep_transverse(a, first, dydt.data());
-    first = false;
-    if (track_outflow && !box_.periodic(a))
-      for (double v : outflow_parts_) outflow.add(v);  // a fixed order: the same sum for any thread count
+  if (q_.empty()) {
+    q_.assign(grid_.padded_size(), 0.0);
+    if (sparse_) row_nonzero_.assign(padded_rows_, 0);
   }
-  if (first) std::fill(dydt.begin(), dydt.begin() + static_cast<std::ptrdiff_t>(grid_.interior_size()), 0.0);
-  if (track_outflow) dydt[grid_.interior_size()] = outflow.value();
+  core::parallel_for(rows_, static_cast<long>(grid_.interior_size()), [&](long r) {
+    const double* src = y.data() + r * nx;
+    std::memcpy(q_.data() + row_offset(r), src, sizeof(double) * nx);
+    if (sparse_) row_nonzero_[row_flag(r)] = std::any_of(src, src + nx, [](double v) { return v != 0.0; });
+  });
+  const double rate = sweep(t, q_.data(), sparse_ ? row_nonzero_.data() : nullptr, [&](long r, const double* L) {
+    double* d = dydt.data() + r * nx;
+    if (L) std::memcpy(d, L, sizeof(double) * nx);
+    else std::fill(d, d + nx, 0.0);
+  });
+  if (dydt.size() > grid_.interior_size()) dydt[grid_.interior_size()] = rate;
 }
 
 template class FluxDivergence<1>;

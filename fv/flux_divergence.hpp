@@ -1,6 +1,9 @@
 // The weak-form right-hand side d(rho_bar_i)/dt = -(1/V_i) sum_faces F_f A_f on a uniform grid (DESIGN.md section 1),
-// dimension by dimension: x faces row by row, y and z faces as rows of x-contiguous faces, each face flux once,
-// OpenMP over rows, no allocation per call. Face velocities: normal components at face centres, or, for
+// in one fused pass per evaluation: each unit of work (a block of x-rows) walks its rows and computes the x faces
+// of a row, the y faces above it (rows of x-contiguous faces) and the z faces above it, keeping the faces below
+// from the previous row or plane, so each face flux is computed once (once more at block edges), the field is
+// read once from memory, and the caller receives L on each row while it is in cache (RowSink), which is where
+// the Runge-Kutta combination is folded in (FusedRungeKutta). OpenMP over blocks, no allocation per call. Face velocities: normal components at face centres, or, for
 // divergence-free fields, face averages from the stream function (2D: psi differences at the face's corners) or
 // the vector potential (3D: circulation of A around the face, Stokes), so a uniform density stays uniform to
 // round-off. Steady fields: face velocities once; separable fields u = g(t) u(x, 0): once, scaled by g(t).
@@ -16,6 +19,7 @@
 #include <vector>
 
 #include "core/box.hpp"
+#include "core/function_ref.hpp"
 #include "core/grid.hpp"
 #include "core/velocity.hpp"
 #include "fv/scheme.hpp"
@@ -36,25 +40,50 @@ class FluxDivergence {
   FluxDivergence(const core::Grid<D>& grid, const core::Box<D>& box, const core::VelocityField<D>& velocity,
                  const SchemeInfo& scheme, InflowData inflow, bool sparse = false);
 
+  // Receives the values of L = -div_h F on interior x-row r (rows numbered over y, then z), or nullptr where every
+  // face flux touching the row is exactly zero (sparse mode); called once per row, from the thread that made it.
+  using RowSink = core::FunctionRef<void(long r, const double* L)>;
+
   // dydt = -div_h(F(y)) at time t; y and dydt hold the interior cells, x fastest. If dydt has one entry more,
   // it receives the net outflow rate through the domain boundary, sum over boundary faces of F A (outward), so
   // that the time integral B of that entry keeps mass + B constant to round-off on open domains as well.
   void operator()(double t, std::span<const double> y, std::span<double> dydt);
+
+  // The same operator on a field q stored with the ghost layer of grid() (interior written by the caller; the
+  // ghosts are filled here). row_nonzero (sparse mode, else nullptr): one flag per padded x-row of q, flag_count()
+  // of them, 0 meaning every value of the row is exactly zero; the caller keeps the flags of the interior rows
+  // (row_flag(r)), the ghost rows are kept here. Returns the net outflow rate.
+  double sweep(double t, double* q, unsigned char* row_nonzero, RowSink emit);
+
   // sum over axes of max |u . n| / dx at time t: the CFL number is dt times this.
   double signal_rate(double t);
   bool axis_active(int axis) const { return active_[axis]; }
-  const core::Grid<D>& grid() const { return grid_; }
+  bool sparse() const { return sparse_; }
+  const core::Grid<D>& grid() const { return grid_; }  // with the ghost layer: the storage layout of sweep()
+  long rows() const { return rows_; }
+  std::ptrdiff_t row_offset(long r) const { return grid_.offset(row_start(r)); }  // first interior cell of row r
+  std::size_t row_flag(long r) const { return row_index(row_start(r)); }
+  std::size_t flag_count() const { return padded_rows_; }
   const SweepCounters& counters() const { return counters_; }
 
  private:
+  struct UnitTally {  // per block of rows, summed in block order: the same totals for any thread count
+    std::array<double, 3> outflow{};
+    std::array<long, 3> computed{}, skipped{};
+  };
   void update_face_velocities(double t);
   void compute_faces(int axis, double t, std::vector<double>& out) const;
-  void fill_ghosts(int axis, double t);
-  void sweep_x(bool first, double* dydt);
-  void sweep_transverse(int axis, bool first, double* dydt);
+  // The box's boundary kind on `side` of `axis`, with inflow_outflow resolved by the boundary face of `cell`.
+  core::Boundary side_kind(int axis, int side, core::Index<D> cell) const;
+  // Ghost k (1 = next to the boundary) of the line of n cells p[0], p[s], .., p[(n - 1) s].
+  double ghost_value(core::Boundary kind, int side, int k, const double* p, std::ptrdiff_t s, int n,
+                     const core::Index<D>& ghost_cell, double t) const;
+  void fill_ghosts(int axis, double t, double* q, unsigned char* row_nonzero);
+  void fill_x_ghosts(long r, double t, double* q, unsigned char* row_nonzero);
+  void fill_ghost_row(int axis, int side, int k, int other, double t, double* q, unsigned char* row_nonzero);
+  void sweep_unit(long unit, const double* q, const unsigned char* row_nonzero, RowSink emit, UnitTally& tally);
   // Row flags: index of the x-row through padded cell i (i[0] ignored).
   std::size_t row_index(const core::Index<D>& i) const;
-  std::ptrdiff_t interior_offset(const core::Index<D>& i) const;
   // First cell of interior x-row number r (rows numbered over y, then z).
   core::Index<D> row_start(long r) const;
   std::size_t face_offset(int axis, const core::Index<D>& i) const;
@@ -65,7 +94,6 @@ class FluxDivergence {
   SchemeInfo scheme_;
   InflowData inflow_;
   bool sparse_;
-  std::array<std::ptrdiff_t, D> interior_stride_{};
   std::array<std::array<std::size_t, D>, D> face_stride_{};  // [axis][b]
   std::array<bool, D> active_{}, uniform_axis_{};
   std::array<double, D> uniform_u_{};
@@ -73,10 +101,12 @@ class FluxDivergence {
   std::vector<std::vector<double>> outflow_weights_;        // [ghost layer - 1][interior cell from the boundary]
   double face_time_;
   bool faces_fixed_ = false;
-  std::vector<double> q_;
-  std::vector<unsigned char> row_nonzero_;                 // per padded x-row, sparse mode only
-  std::vector<std::vector<double>> scratch_;               // per thread: two face rows
-  std::vector<double> outflow_parts_;                      // per row unit, summed in a fixed order
+  long rows_ = 1, units_ = 1;
+  std::size_t padded_rows_ = 1;
+  std::vector<double> q_;                        // ghosted copy of y for operator()
+  std::vector<unsigned char> row_nonzero_;       // its row flags, sparse mode only
+  std::vector<std::vector<double>> scratch_;     // per thread: face rows and one row of L
+  std::vector<UnitTally> tallies_;
   SweepCounters counters_;
 };
 
