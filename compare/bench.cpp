@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include <fmt/format.h>
 
@@ -13,37 +14,52 @@
 namespace masslab::compare {
 
 template <int D>
-FvThroughput fv_throughput(const core::Case<D>& c, long steps) {
+FvThroughput fv_throughput(const core::Case<D>& c, long steps, int repeats) {
   fv::FvSolver<D> solver(c);
   const double dt = solver.cfl_time_step();
-  const double dt_step = std::isfinite(dt) ? dt : c.t_end / (steps + 1);
+  const double dt_step = std::isfinite(dt) ? dt : c.t_end / (steps * repeats + 1);
   solver.advance_to(dt_step);  // warm-up: first touch of every array, face velocities
   const long evals0 = solver.stage_evaluations();
   const auto counters0 = solver.counters();
-  const auto start = std::chrono::steady_clock::now();
-  solver.advance_to(dt_step * (steps + 1));
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   FvThroughput t;
+  t.wall_s = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < repeats; ++k) {
+    const auto start = std::chrono::steady_clock::now();
+    solver.advance_to(dt_step * (1 + (k + 1) * steps));
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    t.wall_s = std::min(t.wall_s, wall);
+  }
   t.scheme = c.fv.scheme;
   t.integrator = c.fv.integrator;
   for (int a = 0; a < D; ++a) t.grid += fmt::format("{}{}", a ? "x" : "", solver.grid().cells(a));
   t.threads = omp_get_max_threads();
-  t.steps = solver.steps() - 1;
+  t.steps = steps;
+  t.repeats = repeats;
   t.cells = static_cast<double>(solver.grid().interior_size());
-  t.wall_s = wall;
-  const long evals = solver.stage_evaluations() - evals0;
-  t.cell_stage_updates_per_s = t.cells * evals / wall;
+  const long evals = (solver.stage_evaluations() - evals0) / repeats;
+  t.cell_stage_updates_per_s = t.cells * evals / t.wall_s;
   for (int a = 0; a < D; ++a) {
-    t.face_rows[a] = solver.counters().face_rows[a] - counters0.face_rows[a];
-    t.skipped_rows[a] = solver.counters().skipped_rows[a] - counters0.skipped_rows[a];
+    t.face_rows[a] = (solver.counters().face_rows[a] - counters0.face_rows[a]) / repeats;
+    t.skipped_rows[a] = (solver.counters().skipped_rows[a] - counters0.skipped_rows[a]) / repeats;
     if (t.face_rows[a] > 0) ++t.active_axes;
   }
-  // Traffic per cell and stage, in doubles: copy into the ghosted array (read + write), the first swept axis
-  // (read q, write dq/dt), each further axis (read q, read and write dq/dt), and the Runge-Kutta combination,
-  // on average (s + 3) / 2 arrays per stage for an s-stage Butcher tableau (stage input and final update).
-  const int stages = static_cast<int>(evals / std::max(1L, t.steps));
-  const double rk = stages > 0 ? (stages + 3) / 2.0 : 2.0;
-  t.bytes_per_cell_stage = 8.0 * (2 + (t.active_axes > 0 ? 2 + 3 * (t.active_axes - 1) : 0) + rk);
+  // Traffic per cell and stage, in doubles, of the fused sweep (FusedRungeKutta): the stage input is read once
+  // (neighbour rows and planes come from cache) and the stage output written once; each combination reads y and
+  // the stored k_j it needs, and k_i is written where a later stage needs it. Averaged over the stages.
+  const auto& tableau = core::butcher_tableau(c.fv.integrator == "arkode" ? c.fv.arkode_table : c.fv.integrator);
+  const int s = tableau.stages();
+  double doubles = 0;
+  for (int i = 0; i < s; ++i) {
+    const bool last = i + 1 == s;
+    doubles += 2;           // stage input, stage output (y itself in the last stage)
+    if (i > 0) doubles += 1;  // y, the base of the combination (the input itself in the first stage)
+    for (int j = 0; j < i; ++j)
+      if ((last ? tableau.b[j] : tableau.a(i + 1, j)) != 0.0) doubles += 1;  // stored k_j read
+    bool keep = !last && tableau.b[i] != 0.0;
+    for (int l = i + 2; l < s; ++l) keep = keep || tableau.a(l, i) != 0.0;
+    if (keep) doubles += 1;  // k_i written
+  }
+  t.bytes_per_cell_stage = 8.0 * doubles / s;
   return t;
 }
 
@@ -66,7 +82,7 @@ std::string throughput_json(const std::string& case_name, const FvThroughput& t)
   JsonWriter w;
   w.begin_object().field("case", case_name).key("throughput").begin_object();
   w.field("solver", "fv").field("scheme", t.scheme).field("integrator", t.integrator).field("grid", t.grid);
-  w.field("threads", t.threads).field("steps", t.steps).field("cells", t.cells).field("wall_s", t.wall_s);
+  w.field("threads", t.threads).field("steps", t.steps).field("repeats", t.repeats).field("cells", t.cells).field("wall_s", t.wall_s);
   w.field("cell_stage_updates_per_s", t.cell_stage_updates_per_s);
   w.field("bytes_per_cell_stage_estimate", t.bytes_per_cell_stage);
   w.field("memory_traffic_GB_per_s_estimate", t.cell_stage_updates_per_s * t.bytes_per_cell_stage * 1e-9);
@@ -79,7 +95,7 @@ std::string throughput_json(const std::string& case_name, const FvThroughput& t)
 }
 
 #define MASSLAB_INSTANTIATE(D)                                                                              \
-  template FvThroughput fv_throughput<D>(const core::Case<D>&, long);                                       \
+  template FvThroughput fv_throughput<D>(const core::Case<D>&, long, int);                                    \
   template std::vector<WorkPrecisionPoint> work_precision<D>(const core::Case<D>&,                          \
                                                              const std::vector<std::string>&,               \
                                                              const std::vector<int>&, std::optional<double>, \

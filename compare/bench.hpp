@@ -14,15 +14,17 @@ struct FvThroughput {
   std::string scheme, integrator, grid;
   int threads = 1;
   long steps = 0;
-  double cells = 0, wall_s = 0, cell_stage_updates_per_s = 0;
+  int repeats = 1;
+  double cells = 0, wall_s = 0, cell_stage_updates_per_s = 0;  // wall_s: the fastest repeat
   double bytes_per_cell_stage = 0;  // estimated memory traffic (see bench.cpp)
   std::array<long, 3> face_rows{}, skipped_rows{};
   int active_axes = 0;
 };
 
-// Runs `steps` time steps of the case's FV settings (after one warm-up step) and times them.
+// Runs `steps` time steps of the case's FV settings (after one warm-up step) and times them, `repeats` times;
+// the fastest repeat counts (the least disturbed by other processes).
 template <int D>
-FvThroughput fv_throughput(const core::Case<D>& c, long steps);
+FvThroughput fv_throughput(const core::Case<D>& c, long steps, int repeats = 3);
 
 struct WorkPrecisionPoint {
   std::string scheme;

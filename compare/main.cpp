@@ -152,6 +152,7 @@ int cmd_converge(const Common& o, const std::vector<int>& levels, std::optional<
 struct BenchOptions {
   bool throughput = false;
   long steps = 10;
+  int repeats = 3;
   std::vector<std::string> schemes{"plm-mc", "ppm", "weno5z"};
   std::vector<int> levels;
   std::optional<double> dt_power;
@@ -191,10 +192,11 @@ int cmd_bench(const Common& o, const BenchOptions& b) {
         if (o.solver == "sph")
           throw ml::core::InputError("command line", "--solver", "sph", "bench for sph needs --throughput");
         if (b.throughput) {
-          const auto t = ml::compare::fv_throughput(c, b.steps);
-          fmt::print("{}: fv {} {}, grid {}, {} thread{}: {:.3e} cell-stage updates/s ({} steps, {:.3f} s)\n",
+          const auto t = ml::compare::fv_throughput(c, b.steps, b.repeats);
+          fmt::print("{}: fv {} {}, grid {}, {} thread{}: {:.3e} cell-stage updates/s ({} steps in {:.3f} s, "
+                     "fastest of {})\n",
                      c.name, t.scheme, t.integrator, t.grid, t.threads, t.threads == 1 ? "" : "s",
-                     t.cell_stage_updates_per_s, t.steps, t.wall_s);
+                     t.cell_stage_updates_per_s, t.steps, t.wall_s, t.repeats);
           fmt::print("  memory traffic estimate {:.0f} bytes per cell-stage, {:.1f} GB/s\n", t.bytes_per_cell_stage,
                      t.cell_stage_updates_per_s * t.bytes_per_cell_stage * 1e-9);
           for (std::size_t a = 0; a < t.face_rows.size(); ++a)
@@ -256,6 +258,8 @@ int main(int argc, char** argv) {
   add_common(bench);
   bench->add_flag("--throughput", bench_options.throughput, "cell-stage updates per second of the case's settings");
   bench->add_option("--steps", bench_options.steps, "time steps to time (throughput)")->check(CLI::PositiveNumber);
+  bench->add_option("--repeats", bench_options.repeats, "timed repeats; the fastest counts (throughput)")
+      ->check(CLI::PositiveNumber);
   bench->add_option("--threads", threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)")
       ->check(CLI::PositiveNumber);
   bench->add_option("--schemes", bench_options.schemes, "schemes of the work-precision sweep")->delimiter(',');

@@ -23,7 +23,7 @@ namespace {
 // All stencils read at most three cells beyond a face, so every scheme gets three ghost layers in memory;
 // the scheme's own radius only decides the fewest cells it accepts.
 constexpr int kGhost = 3;
-constexpr int kChunk = 16;  // rows per block along y and along z
+constexpr int kChunk = 32;  // rows per block along y and along z
 
 // Calls f(Index) for every index with lo[b] <= i[b] < hi[b], x fastest.
 template <int D, class F>
@@ -72,6 +72,8 @@ FluxDivergence<D>::FluxDivergence(const core::Grid<D>& grid, const core::Box<D>&
     }
     outflow_weights_.push_back(std::move(w));
   }
+  for (int side = 0; side < 2; ++side)
+    x_inflow_ |= box_.boundary[0][side] == Boundary::kInflow || box_.boundary[0][side] == Boundary::kInflowOutflow;
   rows_ = static_cast<long>(grid_.interior_size() / grid_.cells(0));
   for (int b = 1; b < D; ++b) {
     padded_rows_ *= static_cast<std::size_t>(grid_.padded(b));
@@ -249,6 +251,13 @@ void FluxDivergence<D>::fill_x_ghosts(long r, double t, double* q, unsigned char
   const Index<D> first = row_start(r);
   const int n = grid_.cells(0);
   double* p = q + grid_.offset(first);
+  if (box_.periodic(0)) {  // the common case, inline
+    for (int k = 1; k <= kGhost; ++k) {
+      p[-k] = p[n - k];
+      p[n - 1 + k] = p[k - 1];
+    }
+    return;
+  }
   const std::array<Boundary, 2> kind{side_kind(0, 0, first), side_kind(0, 1, first)};
   const bool inflow = kind[0] == Boundary::kInflow || kind[1] == Boundary::kInflow;
   // A row of zeros has zero periodic, mirrored and extrapolated ghosts, and the ghosts of a row whose x faces are
@@ -367,7 +376,7 @@ inline double row_sum(const double* F, int n) {
 }  // namespace
 
 template <int D>
-void FluxDivergence<D>::sweep_unit(long unit, const double* q, const unsigned char* row_nonzero, RowSink emit,
+void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonzero, RowSink emit,
                                    UnitTally& tally) {
   const int nx = grid_.cells(0);
   const int ny = D >= 2 ? grid_.cells(1) : 1, nz = D >= 3 ? grid_.cells(2) : 1;
@@ -428,6 +437,8 @@ void FluxDivergence<D>::sweep_unit(long unit, const double* q, const unsigned ch
     bool y_lo_nonzero = ay && faces(std::min(1, D - 1), cell(0, y0, z), nx, Fy_lo);
     if (open[1] && y0 == 0 && y_lo_nonzero) tally.outflow[1] -= row_sum(Fy_lo, nx);
     for (int y = y0; y < y1; ++y) {
+      const long r = y + static_cast<long>(ny) * z;
+      if (ax && !x_inflow_) fill_x_ghosts(r, 0.0, q, row_nonzero);  // no inflow: t unused
       const bool x_nonzero = ax && faces(0, cell(0, y, z), nx + 1, Fx);
       if (open[0] && x_nonzero) tally.outflow[0] += Fx[nx] - Fx[0];
       const bool y_hi_nonzero = ay && faces(std::min(1, D - 1), cell(0, y + 1, z), nx, Fy_hi);
@@ -444,7 +455,7 @@ void FluxDivergence<D>::sweep_unit(long unit, const double* q, const unsigned ch
       if (ay) add_difference(L, assigned, Fy_lo, y_lo_nonzero, Fy_hi, y_hi_nonzero, inv_dx[1], nx);
       if (az)
         add_difference(L, assigned, fz_lo, z_lo_nonzero[y - y0], fz_hi, z_hi_nonzero[y - y0], inv_dx[2], nx);
-      emit(y + static_cast<long>(ny) * z, assigned ? L : nullptr);
+      emit(r, assigned ? L : nullptr);
       std::swap(Fy_lo, Fy_hi);
       y_lo_nonzero = y_hi_nonzero;
     }
@@ -460,8 +471,10 @@ double FluxDivergence<D>::sweep(double t, double* q, unsigned char* row_nonzero,
   if (scratch_.size() < static_cast<std::size_t>(omp_get_max_threads()))
     scratch_.assign(omp_get_max_threads(), std::vector<double>(scratch));
   update_face_velocities(t);
+  // x ghosts are read only by the x faces of their own row: sweep_unit fills them just before, while the row is
+  // in cache, except where inflow data (serial) may be needed.
   for (int a = 0; a < D; ++a)
-    if (active_[a]) fill_ghosts(a, t, q, row_nonzero);
+    if (active_[a] && (a > 0 || x_inflow_)) fill_ghosts(a, t, q, row_nonzero);
   core::parallel_for(units_, static_cast<long>(grid_.interior_size()), [&](long u) {
     tallies_[u] = UnitTally{};
     sweep_unit(u, q, row_nonzero, emit, tallies_[u]);

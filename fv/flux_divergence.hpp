@@ -81,7 +81,7 @@ class FluxDivergence {
   void fill_ghosts(int axis, double t, double* q, unsigned char* row_nonzero);
   void fill_x_ghosts(long r, double t, double* q, unsigned char* row_nonzero);
   void fill_ghost_row(int axis, int side, int k, int other, double t, double* q, unsigned char* row_nonzero);
-  void sweep_unit(long unit, const double* q, const unsigned char* row_nonzero, RowSink emit, UnitTally& tally);
+  void sweep_unit(long unit, double* q, unsigned char* row_nonzero, RowSink emit, UnitTally& tally);
   // Row flags: index of the x-row through padded cell i (i[0] ignored).
   std::size_t row_index(const core::Index<D>& i) const;
   // First cell of interior x-row number r (rows numbered over y, then z).
@@ -101,6 +101,7 @@ class FluxDivergence {
   std::vector<std::vector<double>> outflow_weights_;        // [ghost layer - 1][interior cell from the boundary]
   double face_time_;
   bool faces_fixed_ = false;
+  bool x_inflow_ = false;  // an x side may take inflow data (filled before the sweep, serially)
   long rows_ = 1, units_ = 1;
   std::size_t padded_rows_ = 1;
   std::vector<double> q_;                        // ghosted copy of y for operator()

@@ -74,6 +74,11 @@ FvSolver<D>::FvSolver(const core::Case<D>& c, FvRunOptions options)
 
   y_ = core::cell_averages<D>(grid_, c.rho0.value, c.quadrature);
   y_.push_back(0.0);  // accumulated outflow
+  if (!adaptive) {
+    fused_ = std::make_unique<FusedRungeKutta<D>>(core::butcher_tableau(c.fv.integrator), *rhs_);
+    fused_->load(std::span<const double>(y_).first(y_.size() - 1), 0.0);
+    return;
+  }
   core::IntegratorOptions io;
   io.rtol = c.fv.rtol;
   io.atol = c.fv.atol;
@@ -82,7 +87,7 @@ FvSolver<D>::FvSolver(const core::Case<D>& c, FvRunOptions options)
   try {
     integrator_ = core::make_time_integrator(c.fv.integrator, f, y_.size(), io);
   } catch (const std::invalid_argument& e) {
-    c.source.fail(adaptive ? "fv.arkode_table" : "fv.integrator", e.what());
+    c.source.fail("fv.arkode_table", e.what());
   }
 }
 
@@ -91,14 +96,24 @@ FvSolver<D>::~FvSolver() = default;
 
 template <int D>
 long FvSolver<D>::stage_evaluations() const {
-  return integrator_->rhs_evaluations();
+  return fused_ ? fused_->rhs_evaluations() : integrator_->rhs_evaluations();
+}
+
+template <int D>
+std::span<const double> FvSolver<D>::density() const {
+  if (y_stale_) {
+    fused_->store(std::span<double>(y_).first(y_.size() - 1));
+    y_.back() = fused_->outflow();
+    y_stale_ = false;
+  }
+  return std::span<const double>(y_).first(y_.size() - 1);
 }
 
 template <int D>
 void FvSolver<D>::advance_to(double t_end) {
   if (t_end < t_) throw std::invalid_argument("FvSolver::advance_to: time runs forward only");
   if (t_end == t_) return;
-  if (integrator_->adaptive()) {
+  if (integrator_) {
     steps_ += integrator_->evolve(y_, t_, t_end);
     t_ = t_end;
     check_finite();
@@ -137,7 +152,8 @@ void FvSolver<D>::advance_to(double t_end) {
       if (last) dt = t_end - t_;
     }
     cfl_used_ = std::max(cfl_used_, dt * rhs_->signal_rate(t_));
-    integrator_->step(y_, t_, dt);
+    fused_->step(t_, dt);
+    y_stale_ = true;
     ++steps_;
     t_ = last ? t_end : (planned ? t_start + (k + 1) * dt_equal : t_ + dt);
     if (check_finite_) check_finite();
@@ -154,6 +170,7 @@ double FvSolver<D>::cfl_time_step() const {
 
 template <int D>
 void FvSolver<D>::check_finite() const {
+  if (fused_ && fused_->finite()) return;
   double s = 0.0;
   const auto rho = density();
   for (double v : rho) s += v;

@@ -15,6 +15,7 @@
 #include "core/samples.hpp"
 #include "core/time_integrator.hpp"
 #include "fv/flux_divergence.hpp"
+#include "fv/fused_runge_kutta.hpp"
 
 namespace masslab::fv {
 
@@ -41,7 +42,7 @@ class FvSolver {
   double mass() const;  // Neumaier sum of rho_bar_i V_i
   // Mass that has left through the domain boundary so far (net, time-integrated with the same Runge-Kutta
   // weights as the cells): mass() + outflow() is conserved to round-off on open domains too.
-  double outflow() const { return y_.back(); }
+  double outflow() const { return fused_ ? fused_->outflow() : y_.back(); }
   // The step the CFL number gives at the current time.
   double cfl_time_step() const;
   double cfl_used() const { return cfl_used_; }  // largest CFL number of any step taken
@@ -49,7 +50,7 @@ class FvSolver {
   const SweepCounters& counters() const { return rhs_->counters(); }
 
   const core::Grid<D>& grid() const { return grid_; }
-  std::span<const double> density() const { return std::span<const double>(y_).first(y_.size() - 1); }
+  std::span<const double> density() const;
   core::Samples<D> samples() const;
   // The solution averaged over the cells of `grid`; the solver's own grid only (exact copy).
   std::vector<double> cell_averages(const core::Grid<D>& grid) const;
@@ -59,8 +60,11 @@ class FvSolver {
   core::Grid<D> grid_;
   FvRunOptions options_;
   std::unique_ptr<FluxDivergence<D>> rhs_;
+  // Native tableaux step fused with the sweep; ARKODE steps the flat vector y_ through TimeIntegrator.
+  std::unique_ptr<FusedRungeKutta<D>> fused_;
   std::unique_ptr<core::TimeIntegrator> integrator_;
-  std::vector<double> y_;  // cell averages, then the accumulated outflow
+  mutable std::vector<double> y_;  // cell averages, then the accumulated outflow (a copy of fused_'s, when stale)
+  mutable bool y_stale_ = false;
   double t_ = 0.0, cfl_ = 0.4, cfl_used_ = 0.0, stability_limit_ = 0.0;
   long steps_ = 0;
   bool steady_ = true, check_finite_ = true;

@@ -1,0 +1,170 @@
+// FusedRungeKutta: stage storage, the row combination and the step.
+#include "fv/fused_runge_kutta.hpp"
+
+#include <algorithm>
+#include <cfloat>
+#include <cmath>
+#include <cstring>
+
+#include "core/parallel_for.hpp"
+
+namespace masslab::fv {
+
+namespace {
+
+constexpr int kMaxFusedTerms = 4;
+
+// dst = base + w_0 k_0 + w_1 k_1 + ..., added left to right in every cell: ExplicitRungeKutta's rounding.
+// dst may be base (the update in place); the k_j are other arrays.
+template <int N>
+void combine_terms(double* dst, const double* base, const double* const* k, const double* w, int n) {
+  for (int m = 0; m < n; ++m) {
+    double v = base[m];
+    for (int j = 0; j < N; ++j) v += w[j] * k[j][m];
+    dst[m] = v;
+  }
+}
+
+}  // namespace
+
+template <int D>
+FusedRungeKutta<D>::FusedRungeKutta(core::ButcherTableau tableau, FluxDivergence<D>& rhs)
+    : tableau_(std::move(tableau)), rhs_(rhs), sparse_(rhs.sparse()), nx_(rhs.grid().cells(0)) {
+  const int s = tableau_.stages();
+  allocate(y_);
+  for (auto& f : stage_) allocate(f);
+  keep_.assign(s, false);
+  k_.resize(s);
+  for (int j = 0; j + 1 < s; ++j) {
+    bool needed = tableau_.b[j] != 0.0;
+    for (int l = j + 2; l < s; ++l) needed |= tableau_.a(l, j) != 0.0;
+    keep_[j] = needed;
+    if (needed) allocate(k_[j]);
+  }
+  terms_.reserve(s);
+  weights_.reserve(s);
+}
+
+template <int D>
+void FusedRungeKutta<D>::allocate(Field& f) const {
+  f.q.assign(rhs_.grid().padded_size(), 0.0);
+  if (sparse_) f.nonzero.assign(rhs_.flag_count(), 0);
+}
+
+template <int D>
+void FusedRungeKutta<D>::load(std::span<const double> cells, double outflow) {
+  core::parallel_for(rhs_.rows(), static_cast<long>(cells.size()), [&](long r) {
+    const double* src = cells.data() + r * nx_;
+    std::memcpy(y_.q.data() + rhs_.row_offset(r), src, sizeof(double) * nx_);
+    if (sparse_) y_.nonzero[rhs_.row_flag(r)] = std::any_of(src, src + nx_, [](double v) { return v != 0.0; });
+  });
+  y_.outflow = outflow;
+}
+
+template <int D>
+void FusedRungeKutta<D>::store(std::span<double> cells) const {
+  core::parallel_for(rhs_.rows(), static_cast<long>(cells.size()), [&](long r) {
+    std::memcpy(cells.data() + r * nx_, y_.q.data() + rhs_.row_offset(r), sizeof(double) * nx_);
+  });
+}
+
+template <int D>
+void FusedRungeKutta<D>::combine_row(long r, const double* L, double w_last, Field& out, Field* keep,
+                                     bool last) const {
+  const int n = nx_;
+  const std::ptrdiff_t o = rhs_.row_offset(r);
+  const std::size_t f = sparse_ ? rhs_.row_flag(r) : 0;
+  if (keep) {
+    double* k = keep->q.data() + o;
+    if (L) std::memcpy(k, L, sizeof(double) * n);
+    else if (!sparse_ || keep->nonzero[f]) std::fill(k, k + n, 0.0);
+    if (sparse_) keep->nonzero[f] = L != nullptr;
+  }
+  const double* base = y_.q.data() + o;
+  double* dst = out.q.data() + o;
+  if (sparse_) {
+    bool any = y_.nonzero[f] || (L && w_last != 0.0);
+    for (int t : terms_) any = any || k_[t].nonzero[f];
+    if (!any) {
+      if (out.nonzero[f]) std::fill(dst, dst + n, 0.0);
+      out.nonzero[f] = 0;
+      return;
+    }
+  }
+  const double* k[kMaxFusedTerms];
+  double w[kMaxFusedTerms];
+  int count = 0;
+  for (std::size_t t = 0; t < terms_.size() && count < kMaxFusedTerms; ++t) {
+    k[count] = k_[terms_[t]].q.data() + o;
+    w[count++] = weights_[t];
+  }
+  const bool with_L = L && w_last != 0.0;
+  if (count + with_L <= kMaxFusedTerms && count == static_cast<int>(terms_.size())) {
+    if (with_L) {
+      k[count] = L;
+      w[count++] = w_last;
+    }
+    switch (count) {
+      case 0: if (dst != base) std::memcpy(dst, base, sizeof(double) * n); break;
+      case 1: combine_terms<1>(dst, base, k, w, n); break;
+      case 2: combine_terms<2>(dst, base, k, w, n); break;
+      case 3: combine_terms<3>(dst, base, k, w, n); break;
+      default: combine_terms<4>(dst, base, k, w, n); break;
+    }
+  } else {
+    // Many terms (Dormand-Prince): term by term over the row, the same additions in the same order.
+    if (dst != base) std::memcpy(dst, base, sizeof(double) * n);
+    for (std::size_t t = 0; t < terms_.size(); ++t) {
+      const double wt = weights_[t];
+      const double* kt = k_[terms_[t]].q.data() + o;
+      for (int m = 0; m < n; ++m) dst[m] += wt * kt[m];
+    }
+    if (with_L)
+      for (int m = 0; m < n; ++m) dst[m] += w_last * L[m];
+  }
+  if (sparse_) out.nonzero[f] = std::any_of(dst, dst + n, [](double v) { return v != 0.0; });
+  if (last) {
+    bool bad = false;
+    for (int m = 0; m < n; ++m) bad |= !(std::abs(dst[m]) <= DBL_MAX);
+    if (bad) bad_.store(true, std::memory_order_relaxed);
+  }
+}
+
+template <int D>
+void FusedRungeKutta<D>::step(double t, double dt) {
+  const int s = tableau_.stages();
+  bad_.store(false, std::memory_order_relaxed);
+  for (int i = 0; i < s; ++i) {
+    const bool last = i + 1 == s;
+    Field& in = i == 0 ? y_ : stage_[(i - 1) % 2];
+    // The last stage updates y in place (each cell reads only its own y); with one stage y is also the sweep's
+    // input, so the update goes to a stage array that then becomes y.
+    Field& out = last ? (s == 1 ? stage_[0] : y_) : stage_[i % 2];
+    auto weight = [&](int j) { return dt * (last ? tableau_.b[j] : tableau_.a(i + 1, j)); };
+    terms_.clear();
+    weights_.clear();
+    for (int j = 0; j < i; ++j)
+      if (const double w = weight(j); w != 0.0) {
+        terms_.push_back(j);
+        weights_.push_back(w);
+      }
+    const double w_last = weight(i);
+    Field* keep = keep_[i] ? &k_[i] : nullptr;
+    const double rate = rhs_.sweep(t + tableau_.c[i] * dt, in.q.data(), sparse_ ? in.nonzero.data() : nullptr,
+                                   [&](long r, const double* L) { combine_row(r, L, w_last, out, keep, last); });
+    if (keep) keep->outflow = rate;
+    double b = y_.outflow;
+    for (std::size_t m = 0; m < terms_.size(); ++m) b += weights_[m] * k_[terms_[m]].outflow;
+    if (w_last != 0.0) b += w_last * rate;
+    out.outflow = b;
+    ++evaluations_;
+  }
+  if (s == 1) std::swap(y_, stage_[0]);
+  finite_ = finite_ && !bad_.load(std::memory_order_relaxed);
+}
+
+template class FusedRungeKutta<1>;
+template class FusedRungeKutta<2>;
+template class FusedRungeKutta<3>;
+
+}  // namespace masslab::fv

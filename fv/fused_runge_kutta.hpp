@@ -1,0 +1,66 @@
+// Explicit Runge-Kutta steps of the finite-volume system with each stage combination folded into the flux sweep:
+//   k_i = L(t_n + c_i dt, Y_i),  Y_{i+1} = y_n + dt sum_{j<=i} a_{i+1,j} k_j,  y_{n+1} = y_n + dt sum_j b_j k_j
+// (Butcher 2016, ch. 3). A row of Y_{i+1} (or of y_{n+1}) is formed as soon as the sweep hands over that row of
+// k_i, while it is in cache, and k_i is stored only where a later stage needs it. The terms are the ones
+// core::ExplicitRungeKutta adds, in the same order, so the result is bit for bit the same, at about a third of the
+// memory traffic (no copy into a ghosted array, no separate combination passes: DESIGN.md section 9).
+// Sparse mode keeps a zero flag per x-row of every array: a row that is zero and stays zero is neither computed
+// nor written.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <span>
+#include <vector>
+
+#include "core/butcher_tableau.hpp"
+#include "fv/flux_divergence.hpp"
+
+namespace masslab::fv {
+
+template <int D>
+class FusedRungeKutta {
+ public:
+  // rhs must outlive the integrator; its grid() fixes the storage layout.
+  FusedRungeKutta(core::ButcherTableau tableau, FluxDivergence<D>& rhs);
+
+  // Interior cell values, x fastest, and the accumulated outflow (FluxDivergence's extra entry).
+  void load(std::span<const double> cells, double outflow);
+  void store(std::span<double> cells) const;
+  double outflow() const { return y_.outflow; }
+
+  void step(double t, double dt);
+  bool finite() const { return finite_; }  // false once a step produced a NaN or an infinity
+  long rhs_evaluations() const { return evaluations_; }
+  const core::ButcherTableau& tableau() const { return tableau_; }
+
+ private:
+  struct Field {
+    std::vector<double> q;               // the layout of rhs.grid(), ghosts included
+    std::vector<unsigned char> nonzero;  // per padded x-row, sparse mode only: 0 = exactly zero
+    double outflow = 0.0;
+  };
+  void allocate(Field& f) const;
+  // out = y + sum_j w_j k_j over the stored k_j of `terms`, then + w_last L; one row of cells.
+  void combine_row(long r, const double* L, double w_last, Field& out, Field* keep, bool last) const;
+
+  core::ButcherTableau tableau_;
+  FluxDivergence<D>& rhs_;
+  bool sparse_;
+  int nx_;
+  Field y_;
+  std::array<Field, 2> stage_;
+  std::vector<Field> k_;     // k_j where keep_[j]
+  std::vector<bool> keep_;
+  std::vector<int> terms_;    // the stored k_j of the current combination, ascending j
+  std::vector<double> weights_;
+  bool finite_ = true;
+  mutable std::atomic<bool> bad_{false};  // set by the sweep's threads
+  long evaluations_ = 0;
+};
+
+extern template class FusedRungeKutta<1>;
+extern template class FusedRungeKutta<2>;
+extern template class FusedRungeKutta<3>;
+
+}  // namespace masslab::fv
