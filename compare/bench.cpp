@@ -44,12 +44,15 @@ FvThroughput fv_throughput(const core::Case<D>& c, long steps, int repeats) {
     if (t.face_rows[a] > 0) ++t.active_axes;
   }
   // Traffic per cell and stage, in doubles, of the fused sweep (FusedRungeKutta): the stage input is read once
-  // (neighbour rows and planes come from cache) and the stage output written once; each combination reads y and
-  // the stored k_j it needs, and k_i is written where a later stage needs it. Averaged over the stages.
+  // (neighbour rows and planes come from cache) and the stage output written once; a two-register form reads y
+  // where it is weighted; a Butcher form reads y and the stored k_j it needs, and writes k_i where a later stage
+  // needs it. Averaged over the stages; write-allocate reads are not counted.
   const auto& tableau = core::butcher_tableau(c.fv.integrator == "arkode" ? c.fv.arkode_table : c.fv.integrator);
   const int s = tableau.stages();
   double doubles = 0;
-  for (int i = 0; i < s; ++i) {
+  for (int i = 0; i < s && !tableau.shu_osher_alpha.empty(); ++i)
+    doubles += 2 + (tableau.shu_osher_alpha[i] != 0.0);  // input, output, and y where it is weighted
+  for (int i = 0; i < s && tableau.shu_osher_alpha.empty(); ++i) {
     const bool last = i + 1 == s;
     doubles += 2;           // stage input, stage output (y itself in the last stage)
     if (i > 0) doubles += 1;  // y, the base of the combination (the input itself in the first stage)

@@ -33,9 +33,15 @@ std::map<std::string, ButcherTableau> build_catalogue() {
   auto add = [&](ButcherTableau t) { m.emplace(t.name, std::move(t)); };
   add(make("euler", 1, {{}}, {1.0}, 1.0));
   // Heun's method in Shu-Osher form is SSPRK(2,2).
-  add(make("ssprk2", 2, {{}, {1.0}}, {0.5, 0.5}, 1.0));
+  ButcherTableau ssprk2 = make("ssprk2", 2, {{}, {1.0}}, {0.5, 0.5}, 1.0);
+  ssprk2.shu_osher_alpha = {0.0, 0.5};
+  ssprk2.shu_osher_beta = {1.0, 0.5};
+  add(ssprk2);
   // Shu & Osher 1988, SSPRK(3,3).
-  add(make("ssprk3", 3, {{}, {1.0}, {0.25, 0.25}}, {1.0 / 6, 1.0 / 6, 2.0 / 3}, 1.0));
+  ButcherTableau ssprk3 = make("ssprk3", 3, {{}, {1.0}, {0.25, 0.25}}, {1.0 / 6, 1.0 / 6, 2.0 / 3}, 1.0);
+  ssprk3.shu_osher_alpha = {0.0, 0.75, 1.0 / 3};
+  ssprk3.shu_osher_beta = {1.0, 0.25, 2.0 / 3};
+  add(ssprk3);
   add(make("rk4", 4, {{}, {0.5}, {0.0, 0.5}, {0.0, 0.0, 1.0}}, {1.0 / 6, 1.0 / 3, 1.0 / 3, 1.0 / 6}, 0.0));
   add(make("heun-euler", 2, {{}, {1.0}}, {0.5, 0.5}, 1.0, 1, {1.0, 0.0}));
   // Bogacki & Shampine 1989, Appl. Math. Lett. 2:321 (FSAL, 3(2)).

@@ -18,6 +18,10 @@ struct ButcherTableau {
   Eigen::VectorXd b, c;
   Eigen::VectorXd b_embedded;  // empty when embedded_order == 0
   double ssp_coefficient = 0;  // 0 when the method is not strong-stability preserving
+  // Two-register (Shu-Osher) form, where the method has one: Y_1 = y_n,
+  // Y_{i+1} = alpha_i y_n + beta_i (Y_i + dt f(t_n + c_i dt, Y_i)), y_{n+1} = Y_{s+1}; empty otherwise.
+  // The same method as (a, b, c), with other rounding and two arrays of storage (Shu & Osher 1988, JCP 77:439).
+  std::vector<double> shu_osher_alpha, shu_osher_beta;
   int stages() const { return static_cast<int>(b.size()); }
 };
 

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <limits>
 
@@ -23,7 +24,7 @@ namespace {
 // All stencils read at most three cells beyond a face, so every scheme gets three ghost layers in memory;
 // the scheme's own radius only decides the fewest cells it accepts.
 constexpr int kGhost = 3;
-constexpr int kChunk = 32;  // rows per block along y and along z
+constexpr int kChunk = 16;  // rows per block along y and along z
 
 // Calls f(Index) for every index with lo[b] <= i[b] < hi[b], x fastest.
 template <int D, class F>
@@ -389,7 +390,7 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
   std::array<double, 3> inv_dx{};
   for (int a = 0; a < D; ++a) inv_dx[a] = 1.0 / grid_.dx()[a];
 
-  double* Fx = scratch_[omp_get_thread_num()].data();
+  double* Fx = scratch_base_ + omp_get_thread_num() * scratch_stride_;
   double* Fy_lo = Fx + nx + 1;
   double* Fy_hi = Fy_lo + nx;
   double* Fz_lo = Fy_hi + nx;  // kChunk rows: the z faces below the rows of the block
@@ -468,17 +469,53 @@ template <int D>
 double FluxDivergence<D>::sweep(double t, double* q, unsigned char* row_nonzero, RowSink emit) {
   const int nx = grid_.cells(0);
   const std::size_t scratch = static_cast<std::size_t>(nx + 1 + 3 * nx + 2 * kChunk * nx);
-  if (scratch_.size() < static_cast<std::size_t>(omp_get_max_threads()))
-    scratch_.assign(omp_get_max_threads(), std::vector<double>(scratch));
+  if (scratch_threads_ < omp_get_max_threads()) {
+    // One block, each thread's part starting on its own cache line with a spare line between: threads writing
+    // neighbouring scratch rows would otherwise share a line and pass it back and forth on every row.
+    constexpr std::size_t kLine = 64 / sizeof(double);
+    scratch_threads_ = omp_get_max_threads();
+    scratch_stride_ = (scratch + kLine - 1) / kLine * kLine + kLine;
+    scratch_.assign(scratch_threads_ * scratch_stride_ + kLine, 0.0);
+    const auto address = reinterpret_cast<std::uintptr_t>(scratch_.data());
+    scratch_base_ = scratch_.data() + (kLine - (address / sizeof(double)) % kLine) % kLine;
+  }
   update_face_velocities(t);
   // x ghosts are read only by the x faces of their own row: sweep_unit fills them just before, while the row is
   // in cache, except where inflow data (serial) may be needed.
+  // Inflow ghosts (serial) first; the periodic, wall and outflow ghost rows of y and z are filled inside the
+  // sweep's parallel region, so a stage forks threads once.
+  bool serial_ghosts[3] = {x_inflow_, false, false};
+  for (int a = 1; a < D; ++a)
+    for (int side = 0; side < 2; ++side)
+      serial_ghosts[a] |= box_.boundary[a][side] == Boundary::kInflow ||
+                          box_.boundary[a][side] == Boundary::kInflowOutflow;
   for (int a = 0; a < D; ++a)
-    if (active_[a] && (a > 0 || x_inflow_)) fill_ghosts(a, t, q, row_nonzero);
-  core::parallel_for(units_, static_cast<long>(grid_.interior_size()), [&](long u) {
-    tallies_[u] = UnitTally{};
-    sweep_unit(u, q, row_nonzero, emit, tallies_[u]);
-  });
+    if (active_[a] && serial_ghosts[a]) fill_ghosts(a, t, q, row_nonzero);
+  auto stage = [&] {
+    for (int a = 1; a < D; ++a) {
+      if (!active_[a] || serial_ghosts[a]) continue;
+      const int other = D == 3 ? grid_.cells(3 - a) : 1;
+      const long count = 2L * kGhost * other;
+#pragma omp for schedule(static)
+      for (long u = 0; u < count; ++u) {
+        const int side = static_cast<int>(u / (kGhost * other));
+        const int k = 1 + static_cast<int>(u / other) % kGhost;
+        fill_ghost_row(a, side, k, static_cast<int>(u % other), t, q, row_nonzero);
+      }  // implied barrier: the sweep reads these rows
+    }
+#pragma omp for schedule(static)
+    for (long u = 0; u < units_; ++u) {
+      UnitTally tally;  // on this thread's stack: neighbouring units belong to other threads
+      sweep_unit(u, q, row_nonzero, emit, tally);
+      tallies_[u] = tally;
+    }
+  };
+  if (static_cast<long>(grid_.interior_size()) >= core::kParallelMinimumWork) {
+#pragma omp parallel
+    stage();
+  } else {
+    stage();  // orphaned worksharing loops run on this thread alone
+  }
   core::NeumaierSum outflow;
   for (int a = 0; a < D; ++a) {
     core::NeumaierSum axis;

@@ -39,6 +39,8 @@ class FluxDivergence {
 
   FluxDivergence(const core::Grid<D>& grid, const core::Box<D>& box, const core::VelocityField<D>& velocity,
                  const SchemeInfo& scheme, InflowData inflow, bool sparse = false);
+  FluxDivergence(const FluxDivergence&) = delete;  // holds a pointer into its own scratch block
+  FluxDivergence& operator=(const FluxDivergence&) = delete;
 
   // Receives the values of L = -div_h F on interior x-row r (rows numbered over y, then z), or nullptr where every
   // face flux touching the row is exactly zero (sparse mode); called once per row, from the thread that made it.
@@ -106,7 +108,10 @@ class FluxDivergence {
   std::size_t padded_rows_ = 1;
   std::vector<double> q_;                        // ghosted copy of y for operator()
   std::vector<unsigned char> row_nonzero_;       // its row flags, sparse mode only
-  std::vector<std::vector<double>> scratch_;     // per thread: face rows and one row of L
+  std::vector<double> scratch_;  // per thread: face rows and one row of L, scratch_stride_ apart from scratch_base_
+  double* scratch_base_ = nullptr;
+  std::size_t scratch_stride_ = 0;
+  int scratch_threads_ = 0;
   std::vector<UnitTally> tallies_;
   SweepCounters counters_;
 };

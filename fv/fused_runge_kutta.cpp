@@ -35,7 +35,7 @@ FusedRungeKutta<D>::FusedRungeKutta(core::ButcherTableau tableau, FluxDivergence
   for (auto& f : stage_) allocate(f);
   keep_.assign(s, false);
   k_.resize(s);
-  for (int j = 0; j + 1 < s; ++j) {
+  for (int j = 0; j + 1 < s && tableau_.shu_osher_alpha.empty(); ++j) {
     bool needed = tableau_.b[j] != 0.0;
     for (int l = j + 2; l < s; ++l) needed |= tableau_.a(l, j) != 0.0;
     keep_[j] = needed;
@@ -123,17 +123,70 @@ void FusedRungeKutta<D>::combine_row(long r, const double* L, double w_last, Fie
       for (int m = 0; m < n; ++m) dst[m] += w_last * L[m];
   }
   if (sparse_) out.nonzero[f] = std::any_of(dst, dst + n, [](double v) { return v != 0.0; });
-  if (last) {
-    bool bad = false;
-    for (int m = 0; m < n; ++m) bad |= !(std::abs(dst[m]) <= DBL_MAX);
-    if (bad) bad_.store(true, std::memory_order_relaxed);
+  if (last) check_row(dst);
+}
+
+template <int D>
+void FusedRungeKutta<D>::check_row(const double* row) const {
+  bool bad = false;
+  for (int m = 0; m < nx_; ++m) bad |= !(std::abs(row[m]) <= DBL_MAX);
+  if (bad) bad_.store(true, std::memory_order_relaxed);
+}
+
+template <int D>
+void FusedRungeKutta<D>::two_register_row(long r, const double* L, double alpha, double beta, double dt,
+                                          const Field& in, Field& out, bool last) const {
+  const int n = nx_;
+  const std::ptrdiff_t o = rhs_.row_offset(r);
+  const std::size_t f = sparse_ ? rhs_.row_flag(r) : 0;
+  const double* y = y_.q.data() + o;
+  const double* q = in.q.data() + o;
+  double* dst = out.q.data() + o;
+  const bool with_y = alpha != 0.0;
+  if (sparse_ && !L && !in.nonzero[f] && !(with_y && y_.nonzero[f])) {
+    if (out.nonzero[f]) std::fill(dst, dst + n, 0.0);
+    out.nonzero[f] = 0;
+    return;
   }
+  if (with_y && L)
+    for (int m = 0; m < n; ++m) dst[m] = alpha * y[m] + beta * (q[m] + dt * L[m]);
+  else if (with_y)
+    for (int m = 0; m < n; ++m) dst[m] = alpha * y[m] + beta * q[m];
+  else if (L)
+    for (int m = 0; m < n; ++m) dst[m] = beta * (q[m] + dt * L[m]);
+  else
+    for (int m = 0; m < n; ++m) dst[m] = beta * q[m];
+  if (sparse_) out.nonzero[f] = std::any_of(dst, dst + n, [](double v) { return v != 0.0; });
+  if (last) check_row(dst);
 }
 
 template <int D>
 void FusedRungeKutta<D>::step(double t, double dt) {
-  const int s = tableau_.stages();
   bad_.store(false, std::memory_order_relaxed);
+  if (tableau_.shu_osher_alpha.empty()) step_butcher(t, dt);
+  else step_two_register(t, dt);
+  finite_ = finite_ && !bad_.load(std::memory_order_relaxed);
+}
+
+template <int D>
+void FusedRungeKutta<D>::step_two_register(double t, double dt) {
+  const int s = tableau_.stages();
+  for (int i = 0; i < s; ++i) {
+    const bool last = i + 1 == s;
+    Field& in = i == 0 ? y_ : stage_[(i - 1) % 2];
+    Field& out = last ? y_ : stage_[i % 2];  // y in place: each cell reads only its own y and input value
+    const double alpha = tableau_.shu_osher_alpha[i], beta = tableau_.shu_osher_beta[i];
+    const double rate =
+        rhs_.sweep(t + tableau_.c[i] * dt, in.q.data(), sparse_ ? in.nonzero.data() : nullptr,
+                   [&](long r, const double* L) { two_register_row(r, L, alpha, beta, dt, in, out, last); });
+    out.outflow = (alpha != 0.0 ? alpha * y_.outflow : 0.0) + beta * (in.outflow + dt * rate);
+    ++evaluations_;
+  }
+}
+
+template <int D>
+void FusedRungeKutta<D>::step_butcher(double t, double dt) {
+  const int s = tableau_.stages();
   for (int i = 0; i < s; ++i) {
     const bool last = i + 1 == s;
     Field& in = i == 0 ? y_ : stage_[(i - 1) % 2];
@@ -160,7 +213,6 @@ void FusedRungeKutta<D>::step(double t, double dt) {
     ++evaluations_;
   }
   if (s == 1) std::swap(y_, stage_[0]);
-  finite_ = finite_ && !bad_.load(std::memory_order_relaxed);
 }
 
 template class FusedRungeKutta<1>;

@@ -4,6 +4,10 @@
 // k_i, while it is in cache, and k_i is stored only where a later stage needs it. The terms are the ones
 // core::ExplicitRungeKutta adds, in the same order, so the result is bit for bit the same, at about a third of the
 // memory traffic (no copy into a ghosted array, no separate combination passes: DESIGN.md section 9).
+// Tableaux with a two-register (Shu-Osher) form, SSPRK2 and SSPRK3, step in that form instead,
+//   Y_{i+1} = alpha_i y_n + beta_i (Y_i + dt L(Y_i)),
+// which reads y_n and the stage input only and stores no k_i: the same method with other rounding (to about 1e-16
+// relative per step), at 10 array passes per SSPRK3 step instead of 17.
 // Sparse mode keeps a zero flag per x-row of every array: a row that is zero and stays zero is neither computed
 // nor written.
 #pragma once
@@ -43,6 +47,12 @@ class FusedRungeKutta {
   void allocate(Field& f) const;
   // out = y + sum_j w_j k_j over the stored k_j of `terms`, then + w_last L; one row of cells.
   void combine_row(long r, const double* L, double w_last, Field& out, Field* keep, bool last) const;
+  // out = alpha y + beta (in + dt L) on one row.
+  void two_register_row(long r, const double* L, double alpha, double beta, double dt, const Field& in, Field& out,
+                        bool last) const;
+  void step_butcher(double t, double dt);
+  void step_two_register(double t, double dt);
+  void check_row(const double* row) const;
 
   core::ButcherTableau tableau_;
   FluxDivergence<D>& rhs_;

@@ -1,6 +1,7 @@
 // The fused Runge-Kutta step (stage combination folded into the flux sweep) against the plain method of lines,
 // core::ExplicitRungeKutta on FluxDivergence::operator(): the same terms added in the same order must give the
-// same bits, for every tableau, dense and sparse, periodic, inflow/outflow and wall boundaries, in 1D, 2D and 3D.
+// same bits, for every Butcher-form tableau, dense and sparse, periodic, inflow/outflow and wall boundaries, in
+// 1D, 2D and 3D. SSPRK2 and SSPRK3 step in their two-register Shu-Osher form: the same method, other rounding.
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -80,11 +81,40 @@ TEMPLATE_TEST_CASE_SIG("The fused Runge-Kutta step gives the bits of the method 
           }
           fused.store(out);
           long differing = 0;
-          for (std::size_t k = 0; k < out.size(); ++k) differing += out[k] != y[k];
-          CHECK(differing == 0);
-          CHECK(fused.outflow() == y.back());
+          double largest = 0, scale = 0;
+          for (std::size_t k = 0; k < out.size(); ++k) {
+            differing += out[k] != y[k];
+            largest = std::max(largest, std::abs(out[k] - y[k]));
+            scale = std::max(scale, std::abs(y[k]));
+          }
+          if (tableau.shu_osher_alpha.empty()) {
+            CHECK(differing == 0);
+            CHECK(fused.outflow() == y.back());
+          } else {
+            // Three steps of rounding: a few ulps of the largest value (measured: at most 4.8e-16 relative).
+            CHECK(largest <= 8 * 2.2e-16 * scale);
+            CHECK(std::abs(fused.outflow() - y.back()) <= 8 * 2.2e-16 * std::max(1.0, std::abs(y.back())));
+          }
           CHECK(fused.finite());
           CHECK(fused.rhs_evaluations() == lines.rhs_evaluations());
         }
+  }
+}
+
+TEST_CASE("The Shu-Osher forms of SSPRK2 and SSPRK3 are their Butcher tableaux", "[unit][fused]") {
+  // Y_{i+1} = alpha_i y + beta_i (Y_i + dt k_i) gives A_{i+1, j} = beta_i (A_{i, j} + delta_ij), b = A_{s+1}.
+  for (const auto& name : {"ssprk2", "ssprk3"}) {
+    INFO(name);
+    const auto& t = core::butcher_tableau(name);
+    const int s = t.stages();
+    REQUIRE(static_cast<int>(t.shu_osher_alpha.size()) == s);
+    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(s + 1, s);
+    for (int i = 0; i < s; ++i) {
+      CHECK(t.shu_osher_alpha[i] + t.shu_osher_beta[i] == Approx(1.0).margin(1e-15));
+      for (int j = 0; j < s; ++j) A(i + 1, j) = t.shu_osher_beta[i] * (A(i, j) + (i == j ? 1.0 : 0.0));
+    }
+    for (int i = 0; i < s; ++i)
+      for (int j = 0; j < s; ++j) CHECK(std::abs(A(i, j) - (i < s ? t.a(i, j) : 0.0)) <= 1e-15);
+    for (int j = 0; j < s; ++j) CHECK(std::abs(A(s, j) - t.b[j]) <= 1e-15);
   }
 }
