@@ -61,7 +61,10 @@ SolverReport run_fv(const core::Case<D>& c, bool keep_snapshots, std::optional<d
       r.snapshots.push_back(std::move(s));
     }
   }
-  const std::vector<double> exact = exact_at(c.t_end);
+  // The snapshot at t_end already holds the exact averages: quadrature of the exact solution is the costliest
+  // part of a short run.
+  const bool at_end = !r.snapshots.empty() && r.snapshots.back().t == c.t_end;
+  const std::vector<double> exact = at_end ? r.snapshots.back().rho_exact : exact_at(c.t_end);
   r.norms = error_norms(solver.density(), exact, grid.volume(), grid.domain_volume());
   r.mass = solver.mass();
   r.mass_drift = mass_drift(r.mass, r.mass0, scale);

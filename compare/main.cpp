@@ -151,7 +151,7 @@ int cmd_converge(const Common& o, const std::vector<int>& levels, std::optional<
 
 struct BenchOptions {
   bool throughput = false;
-  long steps = 10;
+  long steps = 20;
   int repeats = 3;
   std::vector<std::string> schemes{"plm-mc", "ppm", "weno5z"};
   std::vector<int> levels;

@@ -1,6 +1,8 @@
 // Gauss-Legendre tensor rules and GSL adaptive quadrature for cell averages.
 #include "core/quadrature.hpp"
 
+#include <exception>
+
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_integration.h>
 
@@ -60,19 +62,36 @@ double adaptive_average_1d(const std::function<double(double)>& f, double a, dou
 template <int D>
 std::vector<double> cell_averages(const Grid<D>& grid, const std::function<double(const Vec<D>&)>& f,
                                   const QuadratureSpec& spec) {
-  std::vector<double> out;
-  out.reserve(grid.interior_size());
+  const long n = static_cast<long>(grid.interior_size());
+  std::vector<double> out(n);
   const GaussLegendre rule(spec.points);
-  grid.for_each_cell([&](const Index<D>& i) {
-    const Vec<D> lo = grid.cell_lo(i), hi = lo + grid.dx();
-    if constexpr (D == 1) {
-      if (spec.adaptive) {
-        out.push_back(adaptive_average_1d([&](double x) { return f(Vec<1>(x)); }, lo[0], hi[0], spec.tolerance));
-        return;
-      }
+  // Over cells in parallel (f must be safe to call from several OpenMP threads: profiles, exact solutions and
+  // expressions are); the 1D adaptive rule switches GSL's global error handler, so it stays serial.
+  const bool adaptive = D == 1 && spec.adaptive;
+  std::exception_ptr error;
+#pragma omp parallel for schedule(static) if (!adaptive && n >= 4096)
+  for (long k = 0; k < n; ++k) {
+    Index<D> i;
+    long r = k;
+    for (int a = 0; a < D; ++a) {
+      i[a] = static_cast<int>(r % grid.cells(a));
+      r /= grid.cells(a);
     }
-    out.push_back(cell_average<D>(f, lo, hi, rule));
-  });
+    const Vec<D> lo = grid.cell_lo(i), hi = lo + grid.dx();
+    try {
+      if constexpr (D == 1) {
+        if (adaptive) {
+          out[k] = adaptive_average_1d([&](double x) { return f(Vec<1>(x)); }, lo[0], hi[0], spec.tolerance);
+          continue;
+        }
+      }
+      out[k] = cell_average<D>(f, lo, hi, rule);
+    } catch (...) {
+#pragma omp critical(masslab_cell_averages)
+      if (!error) error = std::current_exception();
+    }
+  }
+  if (error) std::rethrow_exception(error);
   return out;
 }
 

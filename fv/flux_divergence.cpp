@@ -24,7 +24,16 @@ namespace {
 // All stencils read at most three cells beyond a face, so every scheme gets three ghost layers in memory;
 // the scheme's own radius only decides the fewest cells it accepts.
 constexpr int kGhost = 3;
-constexpr int kChunk = 16;  // rows per block along y and along z
+constexpr int kChunk = 16;       // most rows per block along y and along z
+constexpr int kMinChunk = 4;     // fewest, when a small grid is split further
+constexpr int kTargetUnits = 16;  // blocks enough for load balance on a few threads
+
+// Block starts along an axis of n cells: `count` near-equal blocks, bounds[0] = 0, bounds[count] = n.
+std::vector<int> split(int n, int count) {
+  std::vector<int> bounds(count + 1);
+  for (int c = 0; c <= count; ++c) bounds[c] = static_cast<int>(static_cast<long>(c) * n / count);
+  return bounds;
+}
 
 // Calls f(Index) for every index with lo[b] <= i[b] < hi[b], x fastest.
 template <int D, class F>
@@ -76,10 +85,25 @@ FluxDivergence<D>::FluxDivergence(const core::Grid<D>& grid, const core::Box<D>&
   for (int side = 0; side < 2; ++side)
     x_inflow_ |= box_.boundary[0][side] == Boundary::kInflow || box_.boundary[0][side] == Boundary::kInflowOutflow;
   rows_ = static_cast<long>(grid_.interior_size() / grid_.cells(0));
-  for (int b = 1; b < D; ++b) {
-    padded_rows_ *= static_cast<std::size_t>(grid_.padded(b));
-    units_ *= (grid_.cells(b) + kChunk - 1) / kChunk;
+  for (long r = 0; r < rows_; ++r) {
+    row_offsets_.push_back(grid_.offset(row_start(r)));
+    row_flags_.push_back(row_index(row_start(r)));
   }
+  for (int b = 1; b < D; ++b) padded_rows_ *= static_cast<std::size_t>(grid_.padded(b));
+  // Blocks of at most kChunk rows along y and z; a small grid is split further (down to kMinChunk rows) until
+  // there are kTargetUnits blocks. The split depends on the grid only, never on the thread count, so that the
+  // per-block outflow sums, added in block order, are the same on any number of threads.
+  const int ny = D >= 2 ? grid_.cells(std::min(1, D - 1)) : 1, nz = D >= 3 ? grid_.cells(std::min(2, D - 1)) : 1;
+  int cy = (ny + kChunk - 1) / kChunk, cz = (nz + kChunk - 1) / kChunk;
+  while (cy * cz < kTargetUnits) {
+    const bool z_can = D >= 3 && nz / (cz + 1) >= kMinChunk, y_can = D >= 2 && ny / (cy + 1) >= kMinChunk;
+    if (z_can && (!y_can || nz / cz >= ny / cy)) ++cz;
+    else if (y_can) ++cy;
+    else break;
+  }
+  y_bounds_ = split(ny, cy);
+  z_bounds_ = split(nz, cz);
+  units_ = static_cast<long>(cy) * cz;
   tallies_.resize(units_);
   if (velocity_.time_factor) {
     // Separable field: the shape once, at t = 0 where g = 1.
@@ -381,9 +405,9 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
                                    UnitTally& tally) {
   const int nx = grid_.cells(0);
   const int ny = D >= 2 ? grid_.cells(1) : 1, nz = D >= 3 ? grid_.cells(2) : 1;
-  const int ychunks = (ny + kChunk - 1) / kChunk;
-  const int y0 = static_cast<int>(unit % ychunks) * kChunk, y1 = std::min(ny, y0 + kChunk);
-  const int z0 = static_cast<int>(unit / ychunks) * kChunk, z1 = std::min(nz, z0 + kChunk);
+  const long ychunks = static_cast<long>(y_bounds_.size()) - 1;
+  const int y0 = y_bounds_[unit % ychunks], y1 = y_bounds_[unit % ychunks + 1];
+  const int z0 = z_bounds_[unit / ychunks], z1 = z_bounds_[unit / ychunks + 1];
   const bool ax = active_[0], ay = D >= 2 && active_[1], az = D >= 3 && active_[2];
   const std::array<bool, 3> open{!box_.periodic(0), D >= 2 && !box_.periodic(std::min(1, D - 1)),
                                  D >= 3 && !box_.periodic(std::min(2, D - 1))};

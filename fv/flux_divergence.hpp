@@ -63,8 +63,8 @@ class FluxDivergence {
   bool sparse() const { return sparse_; }
   const core::Grid<D>& grid() const { return grid_; }  // with the ghost layer: the storage layout of sweep()
   long rows() const { return rows_; }
-  std::ptrdiff_t row_offset(long r) const { return grid_.offset(row_start(r)); }  // first interior cell of row r
-  std::size_t row_flag(long r) const { return row_index(row_start(r)); }
+  std::ptrdiff_t row_offset(long r) const { return row_offsets_[r]; }  // first interior cell of row r
+  std::size_t row_flag(long r) const { return row_flags_[r]; }
   std::size_t flag_count() const { return padded_rows_; }
   const SweepCounters& counters() const { return counters_; }
 
@@ -105,6 +105,9 @@ class FluxDivergence {
   bool faces_fixed_ = false;
   bool x_inflow_ = false;  // an x side may take inflow data (filled before the sweep, serially)
   long rows_ = 1, units_ = 1;
+  std::vector<std::ptrdiff_t> row_offsets_;  // per interior row: storage offset of its first cell
+  std::vector<std::size_t> row_flags_;       // per interior row: index of its flag
+  std::vector<int> y_bounds_, z_bounds_;  // block starts along y and z (units: y blocks fastest)
   std::size_t padded_rows_ = 1;
   std::vector<double> q_;                        // ghosted copy of y for operator()
   std::vector<unsigned char> row_nonzero_;       // its row flags, sparse mode only
