@@ -92,7 +92,10 @@ inline constexpr double kTrajectoryExactTolerance = 1e-8;
 namespace masslab::tests {
 // [issue 3] gaussian_3d (width 0.1, u = (1,1,1), t = 1): L1 order between 32^3 and 64^3.
 inline constexpr double kGaussian3dWenoOrder = 4.5;  // with dt ~ dx^(5/3)
-// Issue 3 asks 1.8 for PLM-MC; measured 1.75 here and 1.74 for the same Gaussian in 1D at CFL 0.4 (pre-asymptotic:
-// 1.83 between 128 and 256 in 1D). The test asserts what the scheme does, 1.7; see the issue note.
+// Issue 3 asks 1.8 for PLM-MC between 32^3 and 64^3; measured 1.75 there at any CFL (0.2, 0.4, 0.8: the error is
+// spatial) and 1.74 for the same Gaussian in 1D: pre-asymptotic extremum clipping with 3.2 cells per width
+// (unlimited PLM, Fromm, gives 2.01 there). Between 64^3 and 128^3 MC measures 1.84, so 1.8 is asserted there and
+// what the scheme does, 1.7, on the coarse pair.
 inline constexpr double kGaussian3dMcOrder = 1.7;
+inline constexpr double kGaussian3dMcAsymptoticOrder = 1.8;
 }  // namespace masslab::tests

@@ -61,11 +61,14 @@ TEMPLATE_TEST_CASE_SIG("A 1D profile advected along x, y or z gives bit-identica
   CHECK(x.norms.L1 > 0);
 }
 
-TEST_CASE("gaussian_3d: WENO5-Z fifth order and PLM-MC second order between 32^3 and 64^3", "[verification][multid]") {
+TEST_CASE("gaussian_3d: WENO5-Z fifth order between 32^3 and 64^3, PLM-MC second order up to 128^3",
+          "[verification][multid]") {
   const auto weno = compare::converge_fv(tests::load<3>("gaussian_3d", {"fv.scheme=weno5z"}), {32, 64}, 1.6667);
   CHECK(*weno.levels.back().order_L1 >= tests::kGaussian3dWenoOrder);
-  const auto mc = compare::converge_fv(tests::load<3>("gaussian_3d", {"fv.scheme=plm-mc"}), {32, 64}, std::nullopt);
-  CHECK(*mc.levels.back().order_L1 >= tests::kGaussian3dMcOrder);
+  const auto mc =
+      compare::converge_fv(tests::load<3>("gaussian_3d", {"fv.scheme=plm-mc"}), {32, 64, 128}, std::nullopt);
+  CHECK(*mc.levels[1].order_L1 >= tests::kGaussian3dMcOrder);            // measured 1.75
+  CHECK(*mc.levels[2].order_L1 >= tests::kGaussian3dMcAsymptoticOrder);  // measured 1.84
 }
 
 TEST_CASE("The deformation field keeps a uniform density uniform to 1e-13 over its full period",
