@@ -276,7 +276,8 @@ void FluxDivergence<D>::fill_x_ghosts(long r, double t, double* q, unsigned char
   const Index<D> first = row_start(r);
   const int n = grid_.cells(0);
   double* p = q + grid_.offset(first);
-  if (box_.periodic(0)) {  // the common case, inline
+  if (box_.periodic(0)) {  // the common case, inline; zero rows keep stale ghosts that nothing reads (below)
+    if (row_nonzero && !row_nonzero[row_index(first)]) return;
     for (int k = 1; k <= kGhost; ++k) {
       p[-k] = p[n - k];
       p[n - 1 + k] = p[k - 1];
