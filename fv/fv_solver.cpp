@@ -9,6 +9,7 @@
 
 #include "core/make_time_integrator.hpp"
 #include "core/quadrature.hpp"
+#include "core/step_plan.hpp"
 #include "core/summation.hpp"
 #include "fv/stability_limit.hpp"
 
@@ -131,34 +132,19 @@ void FvSolver<D>::advance_to(double t_end) {
     if (rate > 0) dt = std::min(dt, cfl_ / rate);
     return dt;
   };
-  // Steady fields: equal steps that land on t_end; otherwise clip the last step.
-  long planned = 0;
-  double dt_equal = 0;
-  if (options_.fixed_dt || steady_) {
-    const double dt = options_.fixed_dt ? *options_.fixed_dt : cfl_dt(t_);
-    planned = std::max(1L, static_cast<long>(std::ceil((t_end - t_) / dt * (1 - 1e-12))));
-    dt_equal = (t_end - t_) / planned;
-  }
-  const double t_start = t_;
-  for (long k = 0;; ++k) {
-    double dt;
-    bool last;
-    if (planned) {
-      dt = dt_equal;
-      last = k + 1 == planned;
-    } else {
-      dt = cfl_dt(t_);
-      last = t_ + dt >= t_end - 1e-12 * std::max(1.0, std::abs(t_end));
-      if (last) dt = t_end - t_;
-    }
-    cfl_used_ = std::max(cfl_used_, dt * rhs_->signal_rate(t_));
-    fused_->step(t_, dt);
+  // Steady fields and fixed steps: equal steps that land on t_end; otherwise clip the last step.
+  const bool equal_steps = options_.fixed_dt || steady_;
+  core::StepPlan plan(t_, t_end, equal_steps ? (options_.fixed_dt ? *options_.fixed_dt : cfl_dt(t_)) : 0.0);
+  while (!plan.done()) {
+    const double t = plan.time();
+    const double dt = plan.next(plan.planned() ? 0.0 : cfl_dt(t));
+    cfl_used_ = std::max(cfl_used_, dt * rhs_->signal_rate(t));
+    fused_->step(t, dt);
     y_stale_ = true;
     ++steps_;
-    t_ = last ? t_end : (planned ? t_start + (k + 1) * dt_equal : t_ + dt);
+    t_ = plan.time();
     if (check_finite_) check_finite();
     if (options_.progress && steps_ % options_.progress_every == 0) options_.progress(t_, steps_);
-    if (last) break;
   }
 }
 

@@ -15,7 +15,7 @@
 #include "core/summation.hpp"
 #include "sph/density.hpp"
 #include "sph/projection.hpp"
-#include "sph/step_plan.hpp"
+#include "core/step_plan.hpp"
 
 namespace masslab::sph {
 namespace {
@@ -280,7 +280,7 @@ void SphSolver<D>::advance_to(double t_end) {
     const double v = max_speed(t);
     return v > 0 ? cfl_ * min_spacing_ / v : t_end - t;
   };
-  StepPlan plan(t_, t_end, velocity_.steady ? cfl_dt(t_) : 0.0);
+  core::StepPlan plan(t_, t_end, velocity_.steady ? cfl_dt(t_) : 0.0);
   while (!plan.done()) {
     const double t = plan.time();
     const double dt = plan.next(velocity_.steady ? 0.0 : cfl_dt(t));

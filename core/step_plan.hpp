@@ -1,12 +1,12 @@
 // Time steps from t0 to t_end for method-of-lines stepping: with a steady field, equal steps that land exactly on
 // t_end (the CFL step taken once); otherwise the CFL step of the current time, the last one clipped to t_end.
-// FvSolver plans its steps the same way; this helper could move to core/ and serve both.
+// FvSolver and SphSolver both step with it.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
 
-namespace masslab::sph {
+namespace masslab::core {
 
 class StepPlan {
  public:
@@ -19,6 +19,7 @@ class StepPlan {
     finished_ = !(t_end > t0);
   }
   bool done() const { return finished_; }
+  bool planned() const { return count_ > 0; }  // equal steps: next() ignores its argument
   double time() const { return t_; }
   // The size of the step that starts at time(), given the CFL step there (unused for planned steps); time()
   // moves to the step's end.
@@ -44,4 +45,4 @@ class StepPlan {
   bool finished_ = false;
 };
 
-}  // namespace masslab::sph
+}  // namespace masslab::core
