@@ -418,9 +418,9 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
   double* Fx = scratch_base_ + omp_get_thread_num() * scratch_stride_;
   double* Fy_lo = Fx + nx + 1;
   double* Fy_hi = Fy_lo + nx;
-  double* Fz_lo = Fy_hi + nx;  // kChunk rows: the z faces below the rows of the block
-  double* Fz_hi = Fz_lo + kChunk * nx;
-  double* L = Fz_hi + kChunk * nx;
+  double* L = Fy_hi + nx;
+  double* Fz_lo = D == 3 ? L + nx : nullptr;  // 3D: kChunk rows, the z faces below the rows of the block
+  double* Fz_hi = D == 3 ? Fz_lo + kChunk * nx : nullptr;
   std::array<bool, kChunk> z_lo_nonzero{}, z_hi_nonzero{};
 
   auto cell = [](int x, int y, int z) {
@@ -469,8 +469,8 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
       if (open[0] && x_nonzero) tally.outflow[0] += Fx[nx] - Fx[0];
       const bool y_hi_nonzero = ay && faces(std::min(1, D - 1), cell(0, y + 1, z), nx, Fy_hi);
       if (open[1] && y + 1 == ny && y_hi_nonzero) tally.outflow[1] += row_sum(Fy_hi, nx);
-      double* fz_lo = Fz_lo + (y - y0) * nx;
-      double* fz_hi = Fz_hi + (y - y0) * nx;
+      double* fz_lo = az ? Fz_lo + (y - y0) * nx : nullptr;
+      double* fz_hi = az ? Fz_hi + (y - y0) * nx : nullptr;
       if (az) {
         z_hi_nonzero[y - y0] = faces(std::min(2, D - 1), cell(0, y, z + 1), nx, fz_hi);
         if (open[2] && z + 1 == nz && z_hi_nonzero[y - y0]) tally.outflow[2] += row_sum(fz_hi, nx);
@@ -493,7 +493,8 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
 template <int D>
 double FluxDivergence<D>::sweep(double t, double* q, unsigned char* row_nonzero, RowSink emit) {
   const int nx = grid_.cells(0);
-  const std::size_t scratch = static_cast<std::size_t>(nx + 1 + 3 * nx + 2 * kChunk * nx);
+  // Fx (nx + 1), two y face rows, L, and in 3D two blocks of z face rows.
+  const std::size_t scratch = static_cast<std::size_t>(nx + 1 + 3 * nx + (D == 3 ? 2 * kChunk * nx : 0));
   if (scratch_threads_ < omp_get_max_threads()) {
     // One block, each thread's part starting on its own cache line with a spare line between: threads writing
     // neighbouring scratch rows would otherwise share a line and pass it back and forth on every row.
