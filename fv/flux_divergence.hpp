@@ -1,16 +1,16 @@
 // The weak-form right-hand side d(rho_bar_i)/dt = -(1/V_i) sum_faces F_f A_f on a uniform grid (DESIGN.md section 1),
-// in one fused pass per evaluation: each unit of work (a block of x-rows) walks its rows and computes the x faces
-// of a row, the y faces above it (rows of x-contiguous faces) and the z faces above it, keeping the faces below
-// from the previous row or plane, so each face flux is computed once (once more at block edges), the field is
-// read once from memory, and the caller receives L on each row while it is in cache (RowSink), which is where
-// the Runge-Kutta combination is folded in (FusedRungeKutta). OpenMP over blocks, no allocation per call. Face velocities: normal components at face centres, or, for
-// divergence-free fields, face averages from the stream function (2D: psi differences at the face's corners) or
-// the vector potential (3D: circulation of A around the face, Stokes), so a uniform density stays uniform to
-// round-off. Steady fields: face velocities once; separable fields u = g(t) u(x, 0): once, scaled by g(t).
-// Axes with zero velocity are skipped; a uniform velocity is a number. Sparse mode skips rows whose cells and
-// stencil neighbours are all exactly zero (bit-identical to the dense sweep). Outflow ghosts extrapolate the
-// interior cell averages with a polynomial of the reconstruction's degree (constant for donor, linear for PLM,
-// quartic for PPM and WENO5), so an outflow boundary does not cost order.
+// in one pass per evaluation: each block of x-rows walks its rows and computes the x faces of a row, the y faces
+// above it (a row of x-contiguous faces) and the z faces above it, keeping the faces below from the previous row
+// or plane. Each face flux is computed once (once more at block edges), the field is read once from memory, and
+// the caller receives L row by row while it is in cache (RowSink): FusedRungeKutta forms the next stage there.
+// OpenMP over blocks, one parallel region per evaluation, no allocation per call.
+// Face velocities: normal components at face centres, or, for divergence-free fields, face averages from the
+// stream function (2D: psi differences at the face's corners) or the vector potential (3D: circulation of A around
+// the face, Stokes), so a uniform density stays uniform to round-off. Steady fields: face velocities once;
+// separable fields u = g(t) u(x, 0): once, scaled by g(t). Axes with zero velocity are skipped; a uniform velocity
+// is a number. Sparse mode skips rows whose cells and stencil neighbours are all exactly zero (bit-identical to the
+// dense sweep). Outflow ghosts extrapolate the interior cell averages with a polynomial of the reconstruction's
+// degree (constant for donor, linear for PLM, quartic for PPM and WENO5), so an outflow boundary does not cost order.
 #pragma once
 
 #include <array>
