@@ -1,6 +1,6 @@
-// Time steps from t0 to t_end for method-of-lines stepping: with a steady field, equal steps that land exactly on
-// t_end (the CFL step taken once); otherwise the CFL step of the current time, the last one clipped to t_end.
-// FvSolver and SphSolver both step with it.
+// Time steps from t0 to t_end for method-of-lines stepping: with a steady field, equal steps that land
+// exactly on t_end (the CFL step taken once); otherwise the CFL step of the current time, the last one
+// clipped to t_end. FvSolver and SphSolver both step with it.
 #pragma once
 
 #include <algorithm>

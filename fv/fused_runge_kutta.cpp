@@ -56,7 +56,8 @@ void FusedRungeKutta<D>::load(std::span<const double> cells, double outflow) {
   core::parallel_for(rhs_.rows(), static_cast<long>(cells.size()), [&](long r) {
     const double* src = cells.data() + r * nx_;
     std::memcpy(y_.q.data() + rhs_.row_offset(r), src, sizeof(double) * nx_);
-    if (sparse_) y_.nonzero[rhs_.row_flag(r)] = std::any_of(src, src + nx_, [](double v) { return v != 0.0; });
+    if (sparse_)
+      y_.nonzero[rhs_.row_flag(r)] = std::any_of(src, src + nx_, [](double v) { return v != 0.0; });
   });
   y_.outflow = outflow;
 }
@@ -76,8 +77,10 @@ void FusedRungeKutta<D>::combine_row(long r, const double* L, double w_last, Fie
   const std::size_t f = sparse_ ? rhs_.row_flag(r) : 0;
   if (keep) {
     double* k = keep->q.data() + o;
-    if (L) std::memcpy(k, L, sizeof(double) * n);
-    else if (!sparse_ || keep->nonzero[f]) std::fill(k, k + n, 0.0);
+    if (L)
+      std::memcpy(k, L, sizeof(double) * n);
+    else if (!sparse_ || keep->nonzero[f])
+      std::fill(k, k + n, 0.0);
     if (sparse_) keep->nonzero[f] = L != nullptr;
   }
   const double* base = y_.q.data() + o;
@@ -105,11 +108,21 @@ void FusedRungeKutta<D>::combine_row(long r, const double* L, double w_last, Fie
       w[count++] = w_last;
     }
     switch (count) {
-      case 0: if (dst != base) std::memcpy(dst, base, sizeof(double) * n); break;
-      case 1: combine_terms<1>(dst, base, k, w, n); break;
-      case 2: combine_terms<2>(dst, base, k, w, n); break;
-      case 3: combine_terms<3>(dst, base, k, w, n); break;
-      default: combine_terms<4>(dst, base, k, w, n); break;
+      case 0:
+        if (dst != base) std::memcpy(dst, base, sizeof(double) * n);
+        break;
+      case 1:
+        combine_terms<1>(dst, base, k, w, n);
+        break;
+      case 2:
+        combine_terms<2>(dst, base, k, w, n);
+        break;
+      case 3:
+        combine_terms<3>(dst, base, k, w, n);
+        break;
+      default:
+        combine_terms<4>(dst, base, k, w, n);
+        break;
     }
   } else {
     // Many terms (Dormand-Prince): term by term over the row, the same additions in the same order.
@@ -163,8 +176,10 @@ void FusedRungeKutta<D>::two_register_row(long r, const double* L, double alpha,
 template <int D>
 void FusedRungeKutta<D>::step(double t, double dt) {
   bad_.store(false, std::memory_order_relaxed);
-  if (tableau_.shu_osher_alpha.empty()) step_butcher(t, dt);
-  else step_two_register(t, dt);
+  if (tableau_.shu_osher_alpha.empty())
+    step_butcher(t, dt);
+  else
+    step_two_register(t, dt);
   finite_ = finite_ && !bad_.load(std::memory_order_relaxed);
 }
 
@@ -190,8 +205,8 @@ void FusedRungeKutta<D>::step_butcher(double t, double dt) {
   for (int i = 0; i < s; ++i) {
     const bool last = i + 1 == s;
     Field& in = i == 0 ? y_ : stage_[(i - 1) % 2];
-    // The last stage updates y in place (each cell reads only its own y); with one stage y is also the sweep's
-    // input, so the update goes to a stage array that then becomes y.
+    // The last stage updates y in place (each cell reads only its own y); with one stage y is also the
+    // sweep's input, so the update goes to a stage array that then becomes y.
     Field& out = last ? (s == 1 ? stage_[0] : y_) : stage_[i % 2];
     auto weight = [&](int j) { return dt * (last ? tableau_.b[j] : tableau_.a(i + 1, j)); };
     terms_.clear();
@@ -203,8 +218,9 @@ void FusedRungeKutta<D>::step_butcher(double t, double dt) {
       }
     const double w_last = weight(i);
     Field* keep = keep_[i] ? &k_[i] : nullptr;
-    const double rate = rhs_.sweep(t + tableau_.c[i] * dt, in.q.data(), sparse_ ? in.nonzero.data() : nullptr,
-                                   [&](long r, const double* L) { combine_row(r, L, w_last, out, keep, last); });
+    const double rate =
+        rhs_.sweep(t + tableau_.c[i] * dt, in.q.data(), sparse_ ? in.nonzero.data() : nullptr,
+                   [&](long r, const double* L) { combine_row(r, L, w_last, out, keep, last); });
     if (keep) keep->outflow = rate;
     double b = y_.outflow;
     for (std::size_t m = 0; m < terms_.size(); ++m) b += weights_[m] * k_[terms_[m]].outflow;

@@ -1,15 +1,16 @@
-// Explicit Runge-Kutta steps of the finite-volume system with each stage combination folded into the flux sweep:
-//   k_i = L(t_n + c_i dt, Y_i),  Y_{i+1} = y_n + dt sum_{j<=i} a_{i+1,j} k_j,  y_{n+1} = y_n + dt sum_j b_j k_j
-// (Butcher 2016, ch. 3). A row of Y_{i+1} (or of y_{n+1}) is formed as soon as the sweep hands over that row of
-// k_i, while it is in cache, and k_i is stored only where a later stage needs it. The terms are the ones
-// core::ExplicitRungeKutta adds, in the same order, so the result is bit for bit the same, at about a third of the
-// memory traffic (no copy into a ghosted array, no separate combination passes: DESIGN.md section 9).
+// Explicit Runge-Kutta steps of the finite-volume system with each stage combination folded into the flux
+// sweep:
+//   k_i = L(t_n + c_i dt, Y_i),  Y_{i+1} = y_n + dt sum_{j<=i} a_{i+1,j} k_j,  y_{n+1} = y_n + dt sum_j b_j
+//   k_j
+// (Butcher 2016, ch. 3). A row of Y_{i+1} (or of y_{n+1}) is formed as soon as the sweep hands over that row
+// of k_i, while it is in cache, and k_i is stored only where a later stage needs it. The terms are the ones
+// core::ExplicitRungeKutta adds, in the same order, so the result is bit for bit the same, at about a third
+// of the memory traffic (no copy into a ghosted array, no separate combination passes: DESIGN.md section 9).
 // Tableaux with a two-register (Shu-Osher) form, SSPRK2 and SSPRK3, step in that form instead,
 //   Y_{i+1} = alpha_i y_n + beta_i (Y_i + dt L(Y_i)),
-// which reads y_n and the stage input only and stores no k_i: the same method with other rounding (to about 1e-16
-// relative per step), at 10 array passes per SSPRK3 step instead of 17.
-// Sparse mode keeps a zero flag per x-row of every array: a row that is zero and stays zero is neither computed
-// nor written.
+// which reads y_n and the stage input only and stores no k_i: the same method with other rounding (to about
+// 1e-16 relative per step), at 10 array passes per SSPRK3 step instead of 17. Sparse mode keeps a zero flag
+// per x-row of every array: a row that is zero and stays zero is neither computed nor written.
 #pragma once
 
 #include <array>
@@ -48,8 +49,8 @@ class FusedRungeKutta {
   // out = y + sum_j w_j k_j over the stored k_j of `terms`, then + w_last L; one row of cells.
   void combine_row(long r, const double* L, double w_last, Field& out, Field* keep, bool last) const;
   // out = alpha y + beta (in + dt L) on one row.
-  void two_register_row(long r, const double* L, double alpha, double beta, double dt, const Field& in, Field& out,
-                        bool last) const;
+  void two_register_row(long r, const double* L, double alpha, double beta, double dt, const Field& in,
+                        Field& out, bool last) const;
   void step_butcher(double t, double dt);
   void step_two_register(double t, double dt);
   void check_row(const double* row) const;
@@ -60,9 +61,9 @@ class FusedRungeKutta {
   int nx_;
   Field y_;
   std::array<Field, 2> stage_;
-  std::vector<Field> k_;     // k_j where keep_[j]
+  std::vector<Field> k_;  // k_j where keep_[j]
   std::vector<bool> keep_;
-  std::vector<int> terms_;    // the stored k_j of the current combination, ascending j
+  std::vector<int> terms_;  // the stored k_j of the current combination, ascending j
   std::vector<double> weights_;
   bool finite_ = true;
   mutable std::atomic<bool> bad_{false};  // set by the sweep's threads

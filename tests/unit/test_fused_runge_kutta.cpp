@@ -1,9 +1,9 @@
-// The fused Runge-Kutta step (stage combination folded into the flux sweep) against the plain method of lines,
-// core::ExplicitRungeKutta on FluxDivergence::operator(): the same terms added in the same order must give the
-// same bits, for every Butcher-form tableau, dense and sparse, periodic, inflow/outflow and wall boundaries, in
-// 1D, 2D and 3D. SSPRK2 and SSPRK3 step in their two-register Shu-Osher form: the same method, other rounding.
+// The fused Runge-Kutta step (stage combination folded into the flux sweep) against the plain method of
+// lines, core::ExplicitRungeKutta on FluxDivergence::operator(): the same terms added in the same order must
+// give the same bits, for every Butcher-form tableau, dense and sparse, periodic, inflow/outflow and wall
+// boundaries, in 1D, 2D and 3D. SSPRK2 and SSPRK3 step in their two-register Shu-Osher form: the same method,
+// other rounding.
 #include <catch2/catch.hpp>
-
 #include <cmath>
 
 #include "core/butcher_tableau.hpp"
@@ -23,7 +23,8 @@ core::VelocityField<D> compressible_field() {
   core::VelocityField<D> v;
   v.u = [](const Vec<D>& x, double t) {
     Vec<D> u;
-    for (int a = 0; a < D; ++a) u[a] = (a == 1 ? -1.0 : 1.0) * (1.5 + std::sin(2 * M_PI * x[(a + 1) % D]) + t);
+    for (int a = 0; a < D; ++a)
+      u[a] = (a == 1 ? -1.0 : 1.0) * (1.5 + std::sin(2 * M_PI * x[(a + 1) % D]) + t);
     u[0] = 2 + std::sin(2 * M_PI * x[0]) * (1 + t);
     return u;
   };
@@ -66,8 +67,10 @@ TEMPLATE_TEST_CASE_SIG("The fused Runge-Kutta step gives the bits of the method 
         for (const bool sparse : {false, true}) {
           INFO(scheme << " " << name << (sparse ? " sparse" : " dense") << (open ? " open" : " periodic"));
           const auto& tableau = core::butcher_tableau(name);
-          fv::FluxDivergence<D> op_fused(grid, box, compressible_field<D>(), fv::scheme_info(scheme), inflow, sparse);
-          fv::FluxDivergence<D> op_lines(grid, box, compressible_field<D>(), fv::scheme_info(scheme), inflow, sparse);
+          fv::FluxDivergence<D> op_fused(grid, box, compressible_field<D>(), fv::scheme_info(scheme), inflow,
+                                         sparse);
+          fv::FluxDivergence<D> op_lines(grid, box, compressible_field<D>(), fv::scheme_info(scheme), inflow,
+                                         sparse);
           fv::FusedRungeKutta<D> fused(tableau, op_fused);
           core::ExplicitRungeKutta lines(
               tableau, [&](double t, std::span<const double> y, std::span<double> d) { op_lines(t, y, d); },
