@@ -1,5 +1,7 @@
-// Core types: grid geometry and storage offsets, periodic wrap, compensated sums, quadrature exactness.
+// Core types: grid geometry and storage offsets, periodic wrap, compensated sums, quadrature exactness, and cell
+// averages of a user expression computed in parallel.
 #include <catch2/catch.hpp>
+#include <omp.h>
 
 #include <cmath>
 #include <numbers>
@@ -7,6 +9,7 @@
 
 #include "core/box.hpp"
 #include "core/cell_field.hpp"
+#include "core/expression.hpp"
 #include "core/grid.hpp"
 #include "core/quadrature.hpp"
 #include "core/summation.hpp"
@@ -76,4 +79,26 @@ TEST_CASE("Gauss-Legendre with n points integrates degree 2n-1 exactly, and adap
   // A step at x = 1/3: the average over [0, 1] of H(x - 1/3) is 2/3.
   const double a = adaptive_average_1d([](double x) { return x < 1.0 / 3 ? 0.0 : 1.0; }, 0.0, 1.0, 1e-13);
   CHECK(a == Approx(2.0 / 3).margin(1e-12));
+}
+
+TEST_CASE("Cell averages of an expression are the same on one thread and on several", "[unit][quadrature]") {
+  // muparser evaluates in place: each OpenMP thread has its own parser, else threads overwrite each other's x.
+  const Expression e("exp(-20*((x-0.5)^2 + (y-0.3)^2)) * (1 + z)");
+  const Grid<3> g(Vec<3>::Zero(), Vec<3>::Ones(), {24, 20, 18});  // 8640 cells: the parallel path
+  auto f = [&](const Vec<3>& x) { return e(x[0], x[1], x[2], 0.0); };
+  const QuadratureSpec spec{3};
+  const int before = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const auto serial = cell_averages<3>(g, f, spec);
+  omp_set_num_threads(4);  // more threads than cores: the shared last slot as well
+  const auto parallel = cell_averages<3>(g, f, spec);
+  omp_set_num_threads(before);
+  REQUIRE(serial.size() == parallel.size());
+  long differing = 0;
+  for (std::size_t k = 0; k < serial.size(); ++k) differing += serial[k] != parallel[k];
+  CHECK(differing == 0);
+  // And a cell's entry is its average (an 8-point rule agrees with the 3-point one to 1e-9 on this smooth function).
+  const Index<3> i{5, 7, 2};
+  const std::size_t k = 5 + 24 * (7 + 20 * 2);
+  CHECK(parallel[k] == Approx(cell_average<3>(f, g.cell_lo(i), g.cell_lo(i) + g.dx(), GaussLegendre(8))).epsilon(1e-9));
 }
