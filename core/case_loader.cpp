@@ -240,20 +240,37 @@ Case<D> build_case(Reader& top, Context& ctx, const std::string& name, const std
   auto vel = top.table("velocity");
   if (!vel) top.fail("velocity", "required table is missing");
   if (vel->has("field") == vel->has("expr")) vel->fail("field", "give exactly one of velocity.field and velocity.expr");
-  if (vel->has("expr")) {
-    const toml::node* n = vel->get("expr");
-    const std::string where = vel->where("expr", n);
-    std::vector<std::string> comps;
-    if (n->is_string()) comps.push_back(*n->value<std::string>());
+  // A string or a list of strings: expressions in x, y, z, t.
+  auto expressions = [&](const std::string& key) {
+    const toml::node* n = vel->get(key);
+    std::vector<std::string> out;
+    if (n->is_string()) out.push_back(*n->value<std::string>());
     else if (const toml::array* a = n->as_array()) {
       for (const auto& e : *a) {
-        if (!e.is_string()) vel->fail("expr", "expected a list of strings, one per axis");
-        comps.push_back(*e.value<std::string>());
+        if (!e.is_string()) vel->fail(key, "expected a list of strings");
+        out.push_back(*e.value<std::string>());
       }
     } else {
-      vel->fail("expr", "expected a string or a list of strings");
+      vel->fail(key, "expected a string or a list of strings");
     }
-    c.velocity = make_expression_velocity<D>(comps, where);
+    return out;
+  };
+  const char* potential_key = vel->has("stream_function") ? "stream_function" : "vector_potential";
+  const bool has_potential = vel->has("stream_function") || vel->has("vector_potential");
+  if (has_potential && !vel->has("expr"))
+    vel->fail(potential_key, "goes with velocity.expr (catalogue fields carry their own potential)");
+  if (vel->has("stream_function") && vel->has("vector_potential"))
+    vel->fail("vector_potential", "give one of velocity.stream_function (2D) and velocity.vector_potential (3D)");
+  if (vel->has("expr")) {
+    c.velocity = make_expression_velocity<D>(expressions("expr"), vel->where("expr", vel->raw().get("expr")));
+    if (has_potential) {
+      if ((D == 2) != (std::string(potential_key) == "stream_function") || D == 1)
+        vel->fail(potential_key, D == 3 ? "dim = 3 takes velocity.vector_potential"
+                                        : (D == 2 ? "dim = 2 takes velocity.stream_function"
+                                                  : "a potential belongs to dim = 2 or 3"));
+      attach_expression_potential<D>(c.velocity, expressions(potential_key), c.box, c.t_end,
+                                     vel->where(potential_key, vel->raw().get(potential_key)));
+    }
   } else {
     const std::string vname = *vel->text("field");
     Params params = to_params(*vel, "params");

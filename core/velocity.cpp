@@ -240,11 +240,96 @@ VelocityField<D> make_expression_velocity(const std::vector<std::string>& compon
   return v;
 }
 
+template <int D>
+void attach_expression_potential(VelocityField<D>& v, const std::vector<std::string>& components, const Box<D>& box,
+                                 double t_end, const std::string& where) {
+  const std::string key = D == 2 ? "velocity.stream_function" : "velocity.vector_potential";
+  if constexpr (D != 2 && D != 3) {
+    throw InputError(where, "velocity.stream_function", components.empty() ? "" : components[0],
+                     "a potential belongs to dim = 2 (stream_function) or dim = 3 (vector_potential)");
+  } else {
+    if (components.size() != (D == 2 ? 1u : 3u))
+      throw InputError(where, key, std::to_string(components.size()) + " expressions",
+                       D == 2 ? "needs one expression psi(x, y, t)" : "needs three expressions, A_x, A_y, A_z");
+    std::vector<Expression> e;
+    for (const auto& text : components) {
+      try {
+        e.emplace_back(text);
+      } catch (const std::invalid_argument& err) {
+        throw InputError(where, key, "\"" + text + "\"", std::string("malformed expression: ") + err.what());
+      }
+    }
+    // u from the potential by muparser's numerical derivative: 2D u = d psi/dy, v = -d psi/dx; 3D u = curl A.
+    auto from_potential = [e](const Vec<D>& x, double t) {
+      const double z = D == 3 ? x[D - 1] : 0.0;
+      auto d = [&](int comp, int var) { return e[comp].derivative(var, x[0], x[1], z, t); };
+      Vec<D> u;
+      if constexpr (D == 2) {
+        u[0] = d(0, 1);
+        u[1] = -d(0, 0);
+      } else {
+        u[0] = d(2, 1) - d(1, 2);
+        u[1] = d(0, 2) - d(2, 0);
+        u[2] = d(1, 0) - d(0, 1);
+      }
+      return u;
+    };
+    // The potential must give the field velocity.expr states: checked on a 5^D lattice of the box at the start,
+    // middle and end of the run, to the accuracy of the numerical derivative.
+    std::vector<double> times{0.0};
+    if (!v.steady) times = {0.0, 0.5 * t_end, t_end};
+    double scale = 0.0;
+    std::vector<std::pair<Vec<D>, double>> points;
+    Index<D> k{};
+    for (;;) {
+      Vec<D> x;
+      for (int a = 0; a < D; ++a) x[a] = box.lo[a] + (0.1 + 0.2 * k[a]) * box.length(a);
+      for (double t : times) {
+        points.push_back({x, t});
+        scale = std::max(scale, v.u(x, t).template lpNorm<Eigen::Infinity>());
+      }
+      int a = 0;
+      while (a < D && ++k[a] == 5) k[a++] = 0;
+      if (a == D) break;
+    }
+    for (const auto& [x, t] : points) {
+      const Vec<D> want = v.u(x, t), got = from_potential(x, t);
+      if ((got - want).template lpNorm<Eigen::Infinity>() > 1e-6 * std::max(scale, 1e-300)) {
+        std::string at, a_txt, b_txt;
+        for (int a = 0; a < D; ++a) {
+          at += (a ? ", " : "") + std::to_string(x[a]);
+          a_txt += (a ? ", " : "") + std::to_string(got[a]);
+          b_txt += (a ? ", " : "") + std::to_string(want[a]);
+        }
+        std::string text;
+        for (const auto& c : components) text += (text.empty() ? "\"" : ", \"") + c + "\"";
+        throw InputError(where, key, text,
+                         "does not give the velocity.expr field: at x = (" + at + "), t = " + std::to_string(t) +
+                             " it gives u = (" + a_txt + ") against (" + b_txt + ")");
+      }
+    }
+    if constexpr (D == 2) {
+      v.stream_function = [e](const Vec<D>& x, double t) { return e[0](x[0], x[1], 0.0, t); };
+    } else {
+      v.vector_potential = [e](const Vec<D>& x, double t) {
+        return Vec<D>(e[0](x[0], x[1], x[2], t), e[1](x[0], x[1], x[2], t), e[2](x[0], x[1], x[2], t));
+      };
+    }
+    v.div = [](const Vec<D>&, double) { return 0.0; };  // divergence-free by construction
+  }
+}
+
 template VelocityField<1> make_velocity<1>(const std::string&, Params&, const std::string&);
 template VelocityField<2> make_velocity<2>(const std::string&, Params&, const std::string&);
 template VelocityField<3> make_velocity<3>(const std::string&, Params&, const std::string&);
 template VelocityField<1> make_expression_velocity<1>(const std::vector<std::string>&, const std::string&);
 template VelocityField<2> make_expression_velocity<2>(const std::vector<std::string>&, const std::string&);
 template VelocityField<3> make_expression_velocity<3>(const std::vector<std::string>&, const std::string&);
+template void attach_expression_potential<1>(VelocityField<1>&, const std::vector<std::string>&, const Box<1>&, double,
+                                             const std::string&);
+template void attach_expression_potential<2>(VelocityField<2>&, const std::vector<std::string>&, const Box<2>&, double,
+                                             const std::string&);
+template void attach_expression_potential<3>(VelocityField<3>&, const std::vector<std::string>&, const Box<3>&, double,
+                                             const std::string&);
 
 }  // namespace masslab::core

@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "core/params.hpp"
+#include "core/box.hpp"
 #include "core/vec.hpp"
 
 namespace masslab::core {
@@ -40,6 +41,13 @@ VelocityField<D> make_velocity(const std::string& name, Params& params, const st
 // One muparser expression per component, in x, y, z, t; the divergence by numerical differentiation.
 template <int D>
 VelocityField<D> make_expression_velocity(const std::vector<std::string>& components, const std::string& where);
+
+// A user potential for an expression field: 2D stream function psi(x, y, t) (one expression), 3D vector potential
+// A(x, y, z, t) (three). It must reproduce u (checked at sample points of the box up to t_end, else InputError
+// naming `where`); the FV face fluxes then come from it and the field is divergence-free.
+template <int D>
+void attach_expression_potential(VelocityField<D>& v, const std::vector<std::string>& components, const Box<D>& box,
+                                 double t_end, const std::string& where);
 
 std::vector<std::string> velocity_names();
 

@@ -81,3 +81,31 @@ TEST_CASE("Bad case input names file, line, key and value", "[unit][case]") {
   CHECK_THAT(error_of("name = \"x\"\ndim = 4\nt_end = 1.0\n"), Catch::Contains("dim = 4"));
   CHECK_THAT(error_of("name = \"x\"\ndim = [1\n"), Catch::Contains("malformed TOML"));
 }
+
+TEST_CASE("An expression field's own potential must reproduce it and suit the dimension", "[unit][case]") {
+  const std::string swirl = R"toml(name = "t"
+dim = 2
+t_end = 1.0
+[domain]
+lo = [0.0, 0.0]
+hi = [1.0, 1.0]
+boundary = "periodic"
+[initial]
+expr = "1"
+[velocity]
+expr = ["sin(_pi*x)^2*sin(2*_pi*y)*cos(_pi*t)", "-sin(_pi*y)^2*sin(2*_pi*x)*cos(_pi*t)"]
+)toml";
+  CHECK(error_of(swirl + "stream_function = \"sin(_pi*x)^2*sin(_pi*y)^2/_pi*cos(_pi*t)\"\n").empty());
+  // Wrong sign: the field runs the other way.
+  const auto wrong = error_of(swirl + "stream_function = \"-sin(_pi*x)^2*sin(_pi*y)^2/_pi*cos(_pi*t)\"\n");
+  CHECK_THAT(wrong, Catch::Contains("velocity.stream_function") && Catch::Contains("does not give the velocity.expr"));
+  // Right at t = 0 only: the check samples the middle and the end of the run as well.
+  CHECK_THAT(error_of(swirl + "stream_function = \"sin(_pi*x)^2*sin(_pi*y)^2/_pi\"\n"),
+             Catch::Contains("t = 0.5"));
+  CHECK_THAT(error_of(swirl + "vector_potential = [\"0\", \"0\", \"0\"]\n"),
+             Catch::Contains("velocity.vector_potential") && Catch::Contains("dim = 2 takes velocity.stream_function"));
+  CHECK_THAT(error_of(swirl + "stream_function = \"x +\"\n"), Catch::Contains("malformed expression"));
+  std::string catalogue = kMinimal;
+  catalogue += "stream_function = \"x\"\n";
+  CHECK_THAT(error_of(catalogue), Catch::Contains("goes with velocity.expr"));
+}

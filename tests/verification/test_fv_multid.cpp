@@ -87,6 +87,49 @@ TEST_CASE("The deformation field keeps a uniform density uniform to 1e-13 over i
   CHECK(sphere.norms.rel_L1 < 1.5);
 }
 
+namespace {
+
+// A cellular flow as user expressions, psi = sin(2 pi x) sin(4 pi y) / (8 pi), in 2D, or in 3D with w = 0 and
+// A = (0, 0, psi), with or without its own potential. (A product psi = f(x) f(y) would not do: its point velocities
+// at face centres telescope exactly on a square grid.)
+std::string cellular_expression_case(int dim, bool potential) {
+  std::string text = "name = \"cellular_expr\"\ndim = " + std::to_string(dim) + "\nt_end = 0.5\n[domain]\n";
+  text += dim == 2 ? "lo = [0.0, 0.0]\nhi = [1.0, 1.0]\n" : "lo = [0.0, 0.0, 0.0]\nhi = [1.0, 1.0, 1.0]\n";
+  text += "boundary = \"periodic\"\n[initial]\nexpr = \"2\"\n[velocity]\n";
+  const std::string u = "\"sin(2*_pi*x)*cos(4*_pi*y)/2\", \"-cos(2*_pi*x)*sin(4*_pi*y)/4\"";
+  const std::string psi = "\"sin(2*_pi*x)*sin(4*_pi*y)/(8*_pi)\"";
+  text += "expr = [" + u + (dim == 3 ? ", \"0\"]\n" : "]\n");
+  if (potential) text += dim == 2 ? "stream_function = " + psi + "\n" : "vector_potential = [\"0\", \"0\", " + psi + "]\n";
+  text += "[exact]\nquadrature = 1\n[fv]\ncells = " + std::string(dim == 2 ? "[32, 32]" : "[16, 16, 4]") +
+          "\nscheme = \"weno5z\"\n[output]\nsnapshots = [0.5]\n";
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("masslab_cellular_expr_" + std::to_string(::getpid()) + "_" + std::to_string(dim) +
+                     (potential ? "p" : "") + ".toml");
+  std::ofstream(path) << text;
+  return path.string();
+}
+
+template <int D>
+double largest_departure_from_two(bool potential) {
+  const auto c = std::get<core::Case<D>>(core::load_case(cellular_expression_case(D, potential)));
+  fv::FvSolver<D> s(c);
+  s.advance_to(c.t_end);
+  double worst = 0;
+  for (double v : s.density()) worst = std::max(worst, std::abs(v - 2.0));
+  return worst;
+}
+
+}  // namespace
+
+TEMPLATE_TEST_CASE_SIG("An expression field with its own potential keeps a uniform density uniform",
+                       "[verification][multid][divergence]", ((int D), D), 2, 3) {
+  // Face fluxes from psi (2D) or A = (0, 0, psi) (3D): the discrete divergence vanishes to round-off. Point
+  // velocities at face centres do not telescope for this field (measured departure 1.5e-2 at 32^2, 5.2e-2 at
+  // 16 x 16 x 4).
+  CHECK(largest_departure_from_two<D>(true) <= 1e-13);
+  CHECK(largest_departure_from_two<D>(false) > 1e-6);
+}
+
 TEST_CASE("Limited schemes keep the slotted disk and the swirled bell within [0, 1] at 128^2",
           "[verification][multid][bounds]") {
   for (const std::string name : {"zalesak_2d", "swirl_2d"}) {
