@@ -4,6 +4,7 @@ add_library(masslab_compare
   convergence.cpp
   fv_run.cpp
   output.cpp
+  gnuplot.cpp
   bench.cpp
   vtk_writer.cpp
   sph_run.cpp

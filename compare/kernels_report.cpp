@@ -1,6 +1,8 @@
 // The kernel table and Figure 2 (three chunks and their summed density), with gnuplot when installed.
 #include "compare/kernels_report.hpp"
 
+#include "compare/gnuplot.hpp"
+
 #include <unistd.h>
 
 #include <cstdio>
@@ -75,25 +77,21 @@ int run_kernels_command(int dim, const std::string& out_dir) {
   write_file_atomic(csv, chunks_figure_csv());
   std::fprintf(stdout, "\nFigure 2 (three chunks m = %g, %g, %g at x = %g, %g, %g, cubic, h = %g): %s\n", kChunks[0].m,
                kChunks[1].m, kChunks[2].m, kChunks[0].x, kChunks[1].x, kChunks[2].x, kChunkH, csv.string().c_str());
-  if (std::system("command -v gnuplot >/dev/null 2>&1") != 0) {
+  if (!gnuplot_available()) {
     std::fputs("gnuplot is not installed: wrote the CSV only\n", stdout);
     return 0;
   }
-  const std::string png_tmp = fmt::format("kernels_figure2.png.tmp{}", static_cast<long>(::getpid()));
   const std::string script = fmt::format(
-      "set terminal pngcairo size 1000,600 noenhanced\nset output '{}'\nset datafile separator ','\n"
+      "set terminal pngcairo size 1000,600 noenhanced\nset output {}\nset datafile separator ','\n"
       "set key top right\nset xlabel 'x'\nset ylabel 'density'\nset style fill transparent solid 0.35 noborder\n"
       "set title 'rho(x) = sum_j m_j W(x - x_j, h): three chunks and their sum (cubic M4)'\n"
       "plot 'kernels_figure2.csv' using 1:2 with filledcurves y1=0 title 'chunk 1 (m = 0.4)', "
       "'' using 1:3 with filledcurves y1=0 title 'chunk 2 (m = 0.3)', "
       "'' using 1:4 with filledcurves y1=0 title 'chunk 3 (m = 0.3)', "
       "'' using 1:5 with lines lw 3 lc 'black' title 'sum = rho(x)'\n",
-      png_tmp);
-  write_file_atomic(dir / "kernels_figure2.gp", script);
-  const std::string cmd = "cd '" + dir.string() + "' && gnuplot kernels_figure2.gp >/dev/null 2>&1";
-  if (std::system(cmd.c_str()) == 0 && std::filesystem::exists(dir / png_tmp)) {
-    std::filesystem::rename(dir / png_tmp, dir / "kernels_figure2.png");
-    std::fprintf(stdout, "plot: %s\n", (dir / "kernels_figure2.png").string().c_str());
+      gnuplot_quote(gnuplot_temporary("kernels_figure2")));
+  if (const auto png = plot_png(dir, "kernels_figure2", script); !png.empty()) {
+    std::fprintf(stdout, "plot: %s\n", png.string().c_str());
   } else {
     std::fputs("gnuplot failed: wrote the CSV only\n", stdout);
   }

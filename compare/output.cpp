@@ -3,12 +3,12 @@
 
 #include <unistd.h>
 
-#include <cstdlib>
 #include <fstream>
 #include <stdexcept>
 
 #include <fmt/format.h>
 
+#include "compare/gnuplot.hpp"
 #include "compare/json_writer.hpp"
 #include "compare/vtk_writer.hpp"
 
@@ -103,21 +103,20 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c, con
         const std::string name = fmt::format("{}_t{:.6f}.csv", r.solver, s.t);
         put(name, csv);
         report += fmt::format("- t = {:g}: [{}]({})\n", s.t, name, name);
-        plots += fmt::format("{}'{}' using 1:2 with linespoints pt 7 ps 0.4 title '{} t={:g}', '{}' using 1:3 with lines "
-                             "dt 2 lw 2 title 'exact t={:g}'",
-                             plots.empty() ? "" : ", ", name, r.solver, s.t, name, s.t);
+        plots += fmt::format("{}{} using 1:2 with linespoints pt 7 ps 0.4 title {}, {} using 1:3 with lines "
+                             "dt 2 lw 2 title {}",
+                             plots.empty() ? "" : ", ", gnuplot_quote(name),
+                             gnuplot_quote(fmt::format("{} t={:g}", r.solver, s.t)), gnuplot_quote(name),
+                             gnuplot_quote(fmt::format("exact t={:g}", s.t)));
       }
-    if (!plots.empty() && std::system("command -v gnuplot >/dev/null 2>&1") == 0) {
-      const std::string png = fmt::format("profiles.png.tmp{}", static_cast<long>(::getpid()));
+    if (!plots.empty()) {
       const std::string script = fmt::format(
-          "set terminal pngcairo size 1000,600 noenhanced\nset output '{}'\nset datafile separator ','\nset key outside\n"
-          "set xlabel 'x'\nset ylabel 'rho'\nset title '{}'\nplot {}\n",
-          png, c.name, plots);
-      put("profiles.gp", script);
-      const std::string cmd = "cd '" + dir.string() + "' && gnuplot profiles.gp >/dev/null 2>&1";
-      if (std::system(cmd.c_str()) == 0 && std::filesystem::exists(dir / png)) {
-        std::filesystem::rename(dir / png, dir / "profiles.png");
-        written.push_back(dir / "profiles.png");
+          "set terminal pngcairo size 1000,600 noenhanced\nset output {}\nset datafile separator ','\nset key outside\n"
+          "set xlabel 'x'\nset ylabel 'rho'\nset title {}\nplot {}\n",
+          gnuplot_quote(gnuplot_temporary("profiles")), gnuplot_quote(c.name), plots);
+      written.push_back(dir / "profiles.gp");
+      if (const auto png = plot_png(dir, "profiles", script); !png.empty()) {
+        written.push_back(png);
         report += "\n![profiles](profiles.png)\n";
       }
     }

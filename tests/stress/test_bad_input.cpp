@@ -12,6 +12,7 @@
 #include <sstream>
 #include <string>
 
+#include "compare/gnuplot.hpp"
 #include "tests/case_path.hpp"
 
 #ifndef MASSLAB_EXECUTABLE
@@ -121,4 +122,34 @@ TEST_CASE("A run that blows up exits 1 naming step, time and cell, and leaves no
   CHECK(lines(r.output) == 1);
   CHECK_THAT(r.output, Catch::Contains("non-finite density") && Catch::Contains("step") && Catch::Contains("cell"));
   CHECK_FALSE(std::filesystem::exists(out / "summary.json"));
+}
+
+TEST_CASE("A quote in the output folder or the case name runs no command (gnuplot without a shell)",
+          "[stress][input]") {
+  // Before: the plot step ran `cd '<dir>' && gnuplot ...` through a shell, so this folder name created PWNED.
+  const auto base = scratch() / "inject";
+  std::filesystem::remove_all(base);
+  std::filesystem::create_directories(base);
+  const std::string hostile = "x'; touch PWNED; echo '";
+  const auto out = base / hostile;
+  // The test's own shell sees the name inside double quotes: it holds no ", $, ` or \.
+  const auto r = run("run " + masslab::tests::case_path("sine_1d") + " --set fv.cells=[40] --out \"" + out.string() +
+                     "\"");
+  INFO(r.output);
+  CHECK(r.code == 0);
+  CHECK(std::filesystem::exists(out / "summary.json"));
+  // A name that would close a gnuplot string and call system() there: quoted with gnuplot's own escape.
+  const auto out2 = base / "named";
+  const auto r2 = run("run " + masslab::tests::case_path("sine_1d") +
+                      " --set fv.cells=[40] --set \"name=n'.system('touch PWNED2').'\" --out \"" + out2.string() + "\"");
+  INFO(r2.output);
+  CHECK(r2.code == 0);
+  for (const auto& dir : {base, out, out2, std::filesystem::current_path()}) {
+    CHECK_FALSE(std::filesystem::exists(dir / "PWNED"));
+    CHECK_FALSE(std::filesystem::exists(dir / "PWNED2"));
+  }
+  if (masslab::compare::gnuplot_available()) {
+    CHECK(std::filesystem::exists(out / "profiles.png"));
+    CHECK(std::filesystem::exists(out2 / "profiles.png"));
+  }
 }
