@@ -2,6 +2,7 @@
 #include "compare/gnuplot.hpp"
 
 #include <fcntl.h>
+#include <fmt/format.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -9,8 +10,6 @@
 #include <cstdlib>
 #include <sstream>
 #include <system_error>
-
-#include <fmt/format.h>
 
 #include "compare/output.hpp"
 
@@ -20,7 +19,8 @@ bool gnuplot_available() {
   const char* path = std::getenv("PATH");
   std::stringstream dirs(path ? path : "/usr/bin:/bin");
   for (std::string d; std::getline(dirs, d, ':');) {
-    const std::filesystem::path p = (d.empty() ? std::filesystem::path(".") : std::filesystem::path(d)) / "gnuplot";
+    const std::filesystem::path p =
+        (d.empty() ? std::filesystem::path(".") : std::filesystem::path(d)) / "gnuplot";
     if (::access(p.c_str(), X_OK) == 0) return true;
   }
   return false;
@@ -63,7 +63,8 @@ std::string gnuplot_temporary(const std::string& stem) {
   return fmt::format("{}.png.tmp{}", stem, static_cast<long>(::getpid()));
 }
 
-std::filesystem::path plot_png(const std::filesystem::path& dir, const std::string& stem, const std::string& script) {
+std::filesystem::path plot_png(const std::filesystem::path& dir, const std::string& stem,
+                               const std::string& script) {
   write_file_atomic(dir / (stem + ".gp"), script);
   if (!gnuplot_available()) return {};
   const std::filesystem::path tmp = dir / gnuplot_temporary(stem), png = dir / (stem + ".png");

@@ -1,9 +1,9 @@
 // Native explicit Runge-Kutta stepping from a Butcher tableau.
 #include "core/time_integrator.hpp"
 
-#include "core/parallel_for.hpp"
-
 #include <stdexcept>
+
+#include "core/parallel_for.hpp"
 
 namespace masslab::core {
 
@@ -12,15 +12,19 @@ long TimeIntegrator::evolve(std::span<double>, double, double) {
 }
 
 ExplicitRungeKutta::ExplicitRungeKutta(ButcherTableau tableau, RhsFunction rhs, std::size_t size)
-    : tableau_(std::move(tableau)), rhs_(std::move(rhs)),
-      k_(tableau_.stages(), std::vector<double>(size)), stage_(size) {
+    : tableau_(std::move(tableau)),
+      rhs_(std::move(rhs)),
+      k_(tableau_.stages(), std::vector<double>(size)),
+      stage_(size) {
   terms_.reserve(tableau_.stages());
   weights_.reserve(tableau_.stages());
 }
 
-void ExplicitRungeKutta::combine(const double* base, const auto& weight_of, int count, double dt, double* out) {
-  // out = base + dt sum_j w_j k_j in one fused, threaded pass; the terms are added in the order of a sequence of
-  // axpys, so the result does not depend on the thread count.
+void ExplicitRungeKutta::combine(const double* base, const auto& weight_of, int count, double dt,
+                                 double* out) {
+  // out = base + dt sum_j w_j k_j in one fused, threaded pass: the increment is summed first, left to right,
+  // and added to base once (one rounding at the size of y per stage keeps many-stage methods' mass drift at
+  // round-off); the result does not depend on the thread count.
   terms_.clear();
   weights_.clear();
   for (int j = 0; j < count; ++j) {
@@ -34,9 +38,13 @@ void ExplicitRungeKutta::combine(const double* base, const auto& weight_of, int 
   const double* const* tk = terms_.data();
   const double* tw = weights_.data();
   parallel_for(n, n, [=](long m) {
-    double v = base[m];
-    for (int j = 0; j < nt; ++j) v += tw[j] * tk[j][m];
-    out[m] = v;
+    if (nt == 0) {
+      out[m] = base[m];
+      return;
+    }
+    double inc = tw[0] * tk[0][m];
+    for (int j = 1; j < nt; ++j) inc += tw[j] * tk[j][m];
+    out[m] = base[m] + inc;
   });
 }
 
@@ -45,13 +53,15 @@ void ExplicitRungeKutta::step(std::span<double> y, double t, double dt) {
   for (int i = 0; i < s; ++i) {
     std::span<const double> input = y;
     if (i > 0) {
-      combine(y.data(), [&](int j) { return tableau_.a(i, j); }, i, dt, stage_.data());
+      combine(
+          y.data(), [&](int j) { return tableau_.a(i, j); }, i, dt, stage_.data());
       input = stage_;
     }
     rhs_(t + tableau_.c[i] * dt, input, k_[i]);
     ++evaluations_;
   }
-  combine(y.data(), [&](int j) { return tableau_.b[j]; }, s, dt, y.data());
+  combine(
+      y.data(), [&](int j) { return tableau_.b[j]; }, s, dt, y.data());
 }
 
 }  // namespace masslab::core
