@@ -2,12 +2,12 @@
 add_library(masslab_compare
   metrics.cpp
   convergence.cpp
-  fv_run.cpp
+  measure.cpp
+  solver_registry.cpp
   output.cpp
   gnuplot.cpp
   bench.cpp
   vtk_writer.cpp
-  sph_run.cpp
   kernels_report.cpp
   sph_bench.cpp
 )

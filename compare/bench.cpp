@@ -16,7 +16,7 @@ namespace masslab::compare {
 template <int D>
 FvThroughput fv_throughput(const core::Case<D>& c, long steps, int repeats) {
   fv::FvSolver<D> solver(c);
-  const double dt = solver.cfl_time_step();
+  const double dt = *solver.cfl_time_step();
   const double dt_step = std::isfinite(dt) ? dt : c.t_end / (steps * repeats + 1);
   solver.advance_to(dt_step);  // warm-up: first touch of every array, face velocities
   const long evals0 = solver.stage_evaluations();
@@ -74,7 +74,7 @@ std::vector<WorkPrecisionPoint> work_precision(const core::Case<D>& c, const std
   for (const auto& s : schemes) {
     core::Case<D> base = c;
     base.fv.scheme = s;
-    const auto table = converge_fv(base, levels, dt_power);
+    const auto table = converge(solver_entry("fv"), base, levels, dt_power);
     for (const auto& l : table.levels) out.push_back({s, l.N, l.rel_L1, l.wall_s, l.steps});
     if (!table.levels.empty() && table.levels.back().wall_s > budget_s) break;
   }

@@ -5,7 +5,9 @@
 #include <string>
 #include <vector>
 
-#include "compare/fv_run.hpp"
+#include "compare/measure.hpp"
+#include "core/butcher_tableau.hpp"
+#include "fv/fv_solver.hpp"
 #include "core/case.hpp"
 
 namespace masslab::compare {

@@ -15,10 +15,11 @@
 
 #include "compare/bench.hpp"
 #include "compare/json_writer.hpp"
-#include "compare/fv_run.hpp"
+#include "compare/gnuplot.hpp"
+#include "compare/measure.hpp"
 #include "compare/kernels_report.hpp"
 #include "compare/sph_bench.hpp"
-#include "compare/sph_run.hpp"
+#include "compare/solver_registry.hpp"
 #include "compare/output.hpp"
 #include "core/case.hpp"
 #include "core/parallel_for.hpp"
@@ -38,6 +39,7 @@ struct Common {
   bool allow_unstable = false;
   bool progress = false;
   std::string solver = "fv";
+  std::vector<std::string> solvers;  // compare, converge: several solvers
 };
 
 // A progress line on stderr, at most twice a second; in place on a terminal, one line each otherwise.
@@ -66,14 +68,9 @@ class ProgressLine {
 };
 
 ml::core::AnyCase load(const Common& o) {
-  std::vector<std::string> sets = o.sets;
-  if (o.allow_unstable) sets.push_back("fv.allow_unstable=true");
-  return ml::core::load_case(o.case_file, sets);
-}
-
-void check_solver(const std::string& s) {
-  if (s != "fv" && s != "sph")
-    throw ml::core::InputError("command line", "--solver", s, "unknown solver (available: fv, sph)");
+  auto any = ml::core::load_case(o.case_file, o.sets);
+  std::visit([](const auto& c) { ml::compare::validate_solver_tables(c); }, any);
+  return any;
 }
 
 int cmd_cases(const std::string& dir) {
@@ -89,61 +86,146 @@ int cmd_cases(const std::string& dir) {
   return 0;
 }
 
-// Threads the FV sweeps actually use: small grids run on one (core::parallel_for).
-int fv_threads(long cells) { return cells >= ml::core::kParallelMinimumWork ? omp_get_max_threads() : 1; }
+// The solvers named by --solvers (default: every registered one), checked against the registry.
+std::vector<const ml::compare::SolverEntry*> chosen_solvers(const Common& o, bool all_by_default) {
+  std::vector<const ml::compare::SolverEntry*> out;
+  if (o.solvers.empty() && all_by_default)
+    for (const auto& e : ml::compare::solver_registry()) out.push_back(&e);
+  else if (o.solvers.empty())
+    out.push_back(&ml::compare::solver_entry(o.solver));
+  for (const auto& n : o.solvers) out.push_back(&ml::compare::solver_entry(n, "command line", "--solvers"));
+  return out;
+}
+
+std::filesystem::path output_dir(const std::string& out, const std::string& case_dir, const std::string& sub = "") {
+  return out.empty() ? std::filesystem::path(case_dir) / sub : std::filesystem::path(out);
+}
+
+// The lines `run` and `compare` print for one solver.
+void print_report(const ml::compare::SolverReport& r) {
+  fmt::print("{}: {} on grid {} ({} {})\n", r.solver, r.settings, fmt::join(r.grid_cells, "x"), r.samples,
+             r.native_kind == "cell averages" ? "cells" : "samples");
+  if (r.native_norms)
+    fmt::print("  native ({} against exact point values): L1 {:.4e}  L2 {:.4e}  Linf {:.4e}\n", r.native_kind,
+               r.native_norms->L1, r.native_norms->L2, r.native_norms->Linf);
+  const auto& n = r.reference_norms ? *r.reference_norms : r.norms;
+  fmt::print("  {}: L1 {:.4e}  L2 {:.4e}  Linf {:.4e}  (relative L1 {:.3e})\n",
+             r.reference_norms ? "on the reference grid" : "cell averages", n.L1, n.L2, n.Linf, n.rel_L1);
+  fmt::print("  mass drift {:.3e}  min {:.6g}  max {:.6g}\n", r.mass_drift, r.min, r.max);
+  if (r.open_domain)
+    fmt::print("  open boundary: outflow {:.6g}, mass balance (M + outflow - M0) / M0 {:.3e}\n", r.outflow,
+               r.mass_balance);
+  fmt::print("  {} steps in {:.3f} s: {:.3e} {}/s\n", r.steps, r.wall_s, r.throughput, r.work_unit);
+}
 
 int cmd_run(const Common& o, const std::string& out) {
-  check_solver(o.solver);
   const auto any = load(o);
   ProgressLine progress(o.progress || ::isatty(2));
   return std::visit(
       [&](const auto& c) {
-        const auto report = o.solver == "sph" ? ml::compare::run_sph(c, true, progress.callback())
-                                              : ml::compare::run_fv(c, true, std::nullopt, progress.callback());
-        const std::filesystem::path dir = out.empty() ? std::filesystem::path(c.output.dir) : std::filesystem::path(out);
+        constexpr int D = std::decay_t<decltype(c)>::kDim;
+        ml::compare::MeasureOptions<D> mo;
+        mo.keep_snapshots = true;
+        mo.history = 200;
+        mo.solver.allow_unstable = o.allow_unstable;
+        mo.progress = progress.callback();
+        const auto report = ml::compare::measure(ml::compare::solver_entry(o.solver), c, mo);
+        const auto dir = output_dir(out, c.output.dir);
         const auto files = ml::compare::write_run_outputs(c, {report}, dir);
-        if (report.particle_norms)
-          fmt::print("{}: {} with {} particles (projected on {} cells), t = {:g}\n", c.name, report.settings,
-                     report.particles, report.cells, c.t_end);
-        else
-          fmt::print("{}: {} on {} cells, t = {:g}\n", c.name, report.settings, report.cells, c.t_end);
-        if (report.particle_norms)
-          fmt::print("  particles: L1 {:.4e}  L2 {:.4e}  Linf {:.4e}; volume consistency {:.3e}; pair interactions/s "
-                     "{:.3e}\n  projected on the grid:\n",
-                     report.particle_norms->L1, report.particle_norms->L2, report.particle_norms->Linf,
-                     report.volume_consistency.value_or(0.0), report.pair_interactions_per_s);
-        fmt::print("  L1 {:.4e}  L2 {:.4e}  Linf {:.4e}  (relative L1 {:.3e})\n", report.norms.L1, report.norms.L2,
-                   report.norms.Linf, report.norms.rel_L1);
-        fmt::print("  mass drift {:.3e}  min {:.6g}  max {:.6g}\n", report.mass_drift, report.min, report.max);
-        if (report.open_domain)
-          fmt::print("  open boundary: outflow {:.6g}, mass balance (M + outflow - M0) / M0 {:.3e}\n", report.outflow,
-                     report.mass_balance);
-        if (report.particle_norms)
-          fmt::print("  {} steps in {:.3f} s ({} threads)\n", report.steps, report.wall_s, omp_get_max_threads());
-        else
-          fmt::print("  {} steps in {:.3f} s: {:.3e} cell-stage updates/s ({:.3e} cell updates/s, {} thread{})\n",
-                     report.steps, report.wall_s, report.cell_stage_updates_per_s, report.cell_updates_per_s,
-                     fv_threads(report.cells), fv_threads(report.cells) == 1 ? "" : "s");
+        fmt::print("{}: t = {:g}, {} threads\n", c.name, c.t_end, omp_get_max_threads());
+        print_report(report);
         fmt::print("  wrote {} files to {}\n", files.size(), dir.string());
         return 0;
       },
       any);
 }
 
-int cmd_converge(const Common& o, const std::vector<int>& levels, std::optional<double> dt_power,
-                 const std::string& format) {
-  check_solver(o.solver);
+int cmd_compare(const Common& o, const std::string& out) {
   const auto any = load(o);
   ProgressLine progress(o.progress || ::isatty(2));
   return std::visit(
       [&](const auto& c) {
-        if (o.solver == "sph" && dt_power)
-          throw ml::core::InputError("command line", "--dt-power", fmt::format("{}", *dt_power),
-                                     "applies to fv only (SPH steps follow the case's CFL)");
-        const auto table = o.solver == "sph" ? ml::compare::converge_sph(c, levels, progress.callback())
-                                             : ml::compare::converge_fv(c, levels, dt_power, progress.callback());
-        const std::string text = ml::compare::format_table(table, format);
-        fmt::print("{}", text);
+        constexpr int D = std::decay_t<decltype(c)>::kDim;
+        const auto reference = ml::compare::make_reference_grid(c, c.fv.cells);
+        std::vector<ml::compare::SolverReport> reports;
+        for (const auto* e : chosen_solvers(o, true)) {
+          ml::compare::MeasureOptions<D> mo;
+          mo.keep_snapshots = true;
+          mo.history = 200;
+          mo.solver.allow_unstable = o.allow_unstable;
+          mo.reference = &reference;
+          mo.progress = progress.callback();
+          reports.push_back(ml::compare::measure(*e, c, mo));
+        }
+        const auto dir = output_dir(out, c.output.dir);
+        const auto files = ml::compare::write_run_outputs(c, reports, dir, &reference);
+        fmt::print("{}: t = {:g}; every method measured on the reference grid {}\n", c.name, c.t_end,
+                   fmt::join(c.fv.cells, "x"));
+        fmt::print("{:<8} {:>11} {:>11} {:>11} {:>11} {:>8} {:>9}  {}\n", "solver", "L1", "Linf", "rel L1",
+                   "mass drift", "steps", "wall s", "settings");
+        for (const auto& r : reports)
+          fmt::print("{:<8} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.2e} {:>8} {:>9.3g}  {}\n", r.solver,
+                     r.reference_norms->L1, r.reference_norms->Linf, r.reference_norms->rel_L1, r.mass_drift, r.steps,
+                     r.wall_s, r.settings);
+        fmt::print("wrote {} files to {} (open report.md)\n", files.size(), dir.string());
+        return 0;
+      },
+      any);
+}
+
+// A log-log picture of error against N for every table, with the fitted slopes in the legend.
+void write_convergence_plot(const std::string& case_name, const std::vector<ml::compare::ConvergenceTable>& tables,
+                            const std::filesystem::path& dir) {
+  std::string curves;
+  for (const auto& t : tables) {
+    std::string csv = "N,L1\n";
+    for (const auto& l : t.levels) csv += fmt::format("{},{:.6e}\n", l.N, l.L1);
+    const std::string name = fmt::format("convergence_{}.csv", t.solver);
+    ml::compare::write_file_atomic(dir / name, csv);
+    const std::string slope = t.fitted_L1 ? fmt::format("{:.2f}", *t.fitted_L1) : std::string("-");
+    curves += fmt::format("{}{} using 1:2 with linespoints lw 2 pt 7 title {}", curves.empty() ? "" : ", ",
+                          ml::compare::gnuplot_quote(name),
+                          ml::compare::gnuplot_quote(fmt::format("{} (fitted L1 order {}): {}", t.solver, slope,
+                                                                 t.settings)));
+  }
+  const std::string script = fmt::format(
+      "set terminal pngcairo size 1100,650 noenhanced font ',10'\nset output {}\nset datafile separator ','\n"
+      "set logscale xy\nset format y '%.0e'\nset key bottom left\nset grid\nset xlabel 'N (cells or particles per "
+      "axis)'\nset ylabel 'L1 error'\nset title {}\nplot {}\n",
+      ml::compare::gnuplot_quote(ml::compare::gnuplot_temporary("convergence")),
+      ml::compare::gnuplot_quote(case_name + ": L1 error against resolution"), curves);
+  ml::compare::plot_png(dir, "convergence", script);
+}
+
+int cmd_converge(const Common& o, const std::vector<int>& levels, std::optional<double> dt_power,
+                 const std::string& format, const std::string& out) {
+  const auto any = load(o);
+  ProgressLine progress(o.progress || ::isatty(2));
+  return std::visit(
+      [&](const auto& c) {
+        std::vector<ml::compare::ConvergenceTable> tables;
+        for (const auto* e : chosen_solvers(o, false)) {
+          tables.push_back(ml::compare::converge(*e, c, levels, dt_power, progress.callback()));
+          const std::string text = ml::compare::format_table(tables.back(), format);
+          fmt::print("{}{}", tables.size() > 1 && format == "md" ? "\n" : "", text);
+        }
+        if (tables.size() > 1 && format == "md") {
+          std::string combined = "\nL1 error against N (each method's native error)\n\n| N |";
+          for (const auto& t : tables) combined += fmt::format(" {} | order |", t.solver);
+          combined += "\n| ---: |";
+          for (std::size_t k = 0; k < tables.size(); ++k) combined += " ---: | ---: |";
+          combined += "\n";
+          for (std::size_t i = 0; i < levels.size(); ++i) {
+            combined += fmt::format("| {} |", levels[i]);
+            for (const auto& t : tables)
+              combined += fmt::format(" {:.3e} | {} |", t.levels[i].L1,
+                                      t.levels[i].order_L1 ? fmt::format("{:.2f}", *t.levels[i].order_L1) : "-");
+            combined += "\n";
+          }
+          fmt::print("{}", combined);
+        }
+        const auto dir = output_dir(out, c.output.dir, "converge");
+        write_convergence_plot(c.name, tables, dir);
         return 0;
       },
       any);
@@ -161,7 +243,6 @@ struct BenchOptions {
 };
 
 int cmd_bench(const Common& o, const BenchOptions& b) {
-  check_solver(o.solver);
   const auto any = load(o);
   return std::visit(
       [&](const auto& c) {
@@ -229,7 +310,7 @@ int main(int argc, char** argv) {
   auto add_common = [&](CLI::App* sub) {
     sub->add_option("case", common.case_file, "case file (TOML)")->required();
     sub->add_option("--set", common.sets, "override a case key, e.g. --set fv.scheme=ppm (repeatable)");
-    sub->add_option("--solver", common.solver, "solver: fv or sph");
+    sub->add_option("--solver", common.solver, "solver: " + ml::compare::solver_names() + " (default fv)");
     sub->add_flag("--allow-unstable", common.allow_unstable, "run above the linear stability limit of the CFL number");
     sub->add_flag("--progress", common.progress, "progress lines on stderr even when it is not a terminal");
   };
@@ -246,8 +327,15 @@ int main(int argc, char** argv) {
   std::vector<int> levels;
   std::optional<double> dt_power;
   std::string format = "md";
+  auto* compare = app.add_subcommand("compare", "run several solvers on one case side by side: one report, one table");
+  add_common(compare);
+  compare->add_option("--solvers", common.solvers, "comma-separated (default: all)")->delimiter(',');
+  compare->add_option("--out", out, "output directory (default: the case's output.dir)");
+
   auto* converge = app.add_subcommand("converge", "convergence table over resolutions, with observed orders");
   add_common(converge);
+  converge->add_option("--solvers", common.solvers, "several solvers, comma-separated: one table each")->delimiter(',');
+  converge->add_option("--out", out, "where the PNG goes (default: the case's output.dir/converge)");
   converge->add_option("--levels", levels, "cells per axis at each level, e.g. 40,80,160")->delimiter(',')->required();
   converge->add_option("--dt-power", dt_power, "dt = dt_coarsest (dx/dx_coarsest)^P; without it every level runs at the CFL number");
   converge->add_option("--format", format, "md, csv, tex or json")->check(CLI::IsMember({"md", "csv", "tex", "json"}));
@@ -291,12 +379,13 @@ int main(int argc, char** argv) {
     if (*bench) return cmd_bench(common, bench_options);
     if (*kernels) return ml::compare::run_kernels_command(kernel_dim, kernels_out);
     if (*run) return cmd_run(common, out);
+    if (*compare) return cmd_compare(common, out);
     if (*converge) {
       for (int n : levels)
         if (n < 1) throw ml::core::InputError("command line", "--levels", std::to_string(n), "levels must be >= 1");
       if (dt_power && !(*dt_power > 0))
         throw ml::core::InputError("command line", "--dt-power", fmt::format("{}", *dt_power), "must be > 0");
-      return cmd_converge(common, levels, dt_power, format);
+      return cmd_converge(common, levels, dt_power, format, out);
     }
   } catch (const ml::core::InputError& e) {
     std::cerr << "masslab: error: " << e.what() << "\n";

@@ -1,8 +1,10 @@
-// Output files, each written atomically.
+// Output files, each written atomically; pictures through compare/gnuplot (no shell).
 #include "compare/output.hpp"
 
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <stdexcept>
 
@@ -30,127 +32,286 @@ void write_file_atomic(const std::filesystem::path& path, const std::string& con
   std::filesystem::rename(tmp, path);
 }
 
-std::string summary_json(const std::string& case_name, const std::vector<SolverReport>& reports) {
+namespace {
+
+void norms_fields(JsonWriter& w, const ErrorNorms& n) {
+  w.field("L1", n.L1).field("L2", n.L2).field("Linf", n.Linf);
+  w.field("rel_L1", n.rel_L1).field("rel_L2", n.rel_L2).field("rel_Linf", n.rel_Linf);
+}
+
+// "cell-stage updates" -> "cell_stage_updates_per_s"
+std::string rate_key(const std::string& unit) {
+  std::string k;
+  for (char ch : unit) k += (ch == ' ' || ch == '-') ? '_' : ch;
+  return k + "_per_s";
+}
+
+// The throughput as the report prints it: "2.0e+08 cell-stage updates/s".
+std::string throughput_text(const SolverReport& r) { return fmt::format("{:.3g} {}/s", r.throughput, r.work_unit); }
+
+}  // namespace
+
+std::string summary_json(const std::string& case_name, const std::vector<SolverReport>& reports,
+                         const std::vector<int>& reference_cells) {
   JsonWriter w;
-  w.begin_object().field("case", case_name).key("solvers").begin_object();
+  w.begin_object().field("case", case_name);
+  if (!reference_cells.empty()) {
+    w.key("reference_grid").begin_array();
+    for (int n : reference_cells) w.value(n);
+    w.end_array();
+  }
+  w.key("solvers").begin_object();
   for (const auto& r : reports) {
     w.key(r.solver).begin_object();
-    w.field("settings", r.settings)
-        .field("L1", r.norms.L1)
-        .field("L2", r.norms.L2)
-        .field("Linf", r.norms.Linf)
-        .field("rel_L1", r.norms.rel_L1)
-        .field("rel_L2", r.norms.rel_L2)
-        .field("rel_Linf", r.norms.rel_Linf)
-        .field("mass_drift", r.mass_drift)
-        .field("outflow", r.outflow)
-        .field("mass_balance", r.mass_balance)
-        .field("min", r.min)
-        .field("max", r.max)
-        .field("steps", r.steps)
-        .field("cells", r.cells)
-        .field("stage_evaluations", r.stage_evaluations)
-        .field("wall_s", r.wall_s)
-        .field("cell_updates_per_s", r.cell_updates_per_s)
-        .field("cell_stage_updates_per_s", r.cell_stage_updates_per_s)
-        .field("cfl_used", r.cfl_used)
-        .field("cfl_stability_limit", r.stability_limit);
-    if (r.particle_norms) {
-      w.key("particle").begin_object();
-      w.field("L1", r.particle_norms->L1).field("L2", r.particle_norms->L2).field("Linf", r.particle_norms->Linf);
-      w.field("rel_L1", r.particle_norms->rel_L1).field("rel_L2", r.particle_norms->rel_L2);
-      w.field("rel_Linf", r.particle_norms->rel_Linf).end_object();
-      w.field("particles", r.particles).field("pair_interactions_per_s", r.pair_interactions_per_s);
+    w.field("settings", r.settings).field("native_samples", r.native_kind);
+    w.field("norms_measured_as", "cell averages on the solver's own grid against exact cell averages");
+    norms_fields(w, r.norms);
+    w.field("mass_drift", r.mass_drift).field("mass0", r.mass0).field("mass", r.mass);
+    if (r.open_domain) w.field("outflow", r.outflow).field("mass_balance", r.mass_balance);
+    w.field("min", r.min).field("max", r.max).field("steps", r.steps).field("stage_evaluations", r.stage_evaluations);
+    w.key("grid").begin_array();
+    for (int n : r.grid_cells) w.value(n);
+    w.end_array();
+    w.field("samples", r.samples).field("wall_s", r.wall_s).field("throughput_unit", r.work_unit + "/s");
+    w.field(rate_key(r.work_unit), r.throughput);
+    if (r.work_unit == "cell-stage updates")
+      w.field("cell_updates_per_s", r.wall_s > 0 ? static_cast<double>(r.cells) * r.steps / r.wall_s : 0.0);
+    for (const auto& e : r.extras) w.field(e.key, e.value);
+    if (r.native_norms) {
+      w.key("native").begin_object().field("measured_as", r.native_kind + " against exact point values");
+      norms_fields(w, *r.native_norms);
+      w.end_object();
     }
-    if (r.volume_consistency) w.field("volume_consistency", *r.volume_consistency);
-    if (r.particle_mass_drift) w.field("particle_mass_drift", *r.particle_mass_drift);
+    if (r.reference_norms) {
+      w.key("reference").begin_object().field("measured_as", "cell averages on the reference grid");
+      norms_fields(w, *r.reference_norms);
+      w.end_object();
+    }
+    if (r.interrupted) w.field("interrupted", true);
     w.end_object();
   }
   w.end_object().end_object();
   return w.str() + "\n";
 }
 
+namespace {
+
+// gnuplot preamble: PNG of the given size written to the temporary name of `stem`.
+std::string png_header(const std::string& stem, int width, int height) {
+  return fmt::format("set terminal pngcairo size {},{} noenhanced font ',10'\nset output {}\nset datafile separator ','\n",
+                     width, height, gnuplot_quote(gnuplot_temporary(stem)));
+}
+
+// A mid-plane slice (z = middle for 3D) of a field on a grid with cells n, as gnuplot matrix rows "x,y,value".
+template <int D>
+std::string slice_csv(const std::vector<int>& n, const core::Box<D>& box, const std::vector<double>& v) {
+  std::string s = "x,y,value\n";
+  const int nx = n[0], ny = D > 1 ? n[1] : 1, k = D == 3 ? n[2] / 2 : 0;
+  for (int j = 0; j < ny; ++j) {
+    for (int i = 0; i < nx; ++i) {
+      const double x = box.lo[0] + (i + 0.5) * (box.hi[0] - box.lo[0]) / nx;
+      const double y = D > 1 ? box.lo[1] + (j + 0.5) * (box.hi[1] - box.lo[1]) / ny : 0.0;
+      s += fmt::format("{:.9g},{:.9g},{:.9g}\n", x, y, v[static_cast<std::size_t>(k) * nx * ny + j * nx + i]);
+    }
+    s += "\n";
+  }
+  return s;
+}
+
+}  // namespace
+
 template <int D>
 std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c, const std::vector<SolverReport>& reports,
-                                                     const std::filesystem::path& dir) {
+                                                     const std::filesystem::path& dir,
+                                                     const ReferenceGrid<D>* reference) {
   std::vector<std::filesystem::path> written;
   auto put = [&](const std::string& name, const std::string& content) {
     write_file_atomic(dir / name, content);
     written.push_back(dir / name);
   };
-  put("summary.json", summary_json(c.name, reports));
+  auto plot = [&](const std::string& stem, const std::string& script) {
+    written.push_back(dir / (stem + ".gp"));
+    const auto png = plot_png(dir, stem, script);
+    if (!png.empty()) written.push_back(png);
+    return !png.empty();
+  };
+  std::vector<int> ref_cells;
+  if (reference)
+    for (int a = 0; a < D; ++a) ref_cells.push_back(reference->grid.cells(a));
+  put("summary.json", summary_json(c.name, reports, ref_cells));
 
-  std::string mass = "t,solver,mass,mass_drift\n";
+  std::string mass = "t,solver,mass,mass_drift,outflow,mass_balance\n";
   for (const auto& r : reports)
-    for (const auto& m : r.mass_series) mass += fmt::format("{:.17g},{},{:.17g},{:.6e}\n", m.t, r.solver, m.mass, m.drift);
+    for (const auto& m : r.mass_series)
+      mass += fmt::format("{:.17g},{},{:.17g},{:.6e},{:.17g},{:.6e}\n", m.t, r.solver, m.mass, m.drift, m.outflow,
+                          m.balance);
   put("mass.csv", mass);
 
+  // report.md: the case, the side-by-side table, the pictures, the settings.
   std::string report = fmt::format("# {}\n\n{}\n\n", c.name, c.description);
-  report += "| solver | settings | L1 | L2 | Linf | rel L1 | mass drift | steps | wall s | cell-stage updates/s |\n";
-  report += "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n";
-  for (const auto& r : reports)
-    report += fmt::format("| {} | {} | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {:.1e} | {} | {:.3g} | {:.3g} |\n", r.solver,
-                          r.settings, r.norms.L1, r.norms.L2, r.norms.Linf, r.norms.rel_L1, r.mass_drift, r.steps,
-                          r.wall_s, r.cell_stage_updates_per_s);
+  report += fmt::format("Dimension {}, domain [{}] to [{}], t_end = {:g}. ", D,
+                        fmt::join(std::vector<double>(c.box.lo.data(), c.box.lo.data() + D), ", "),
+                        fmt::join(std::vector<double>(c.box.hi.data(), c.box.hi.data() + D), ", "), c.t_end);
+  report += reference ? fmt::format("Every method is measured on the same reference grid ({} cells per axis): its "
+                                    "density averaged over those cells against the exact cell averages (finite "
+                                    "volumes: conservative remap; strong form: a cubic interpolant of its point "
+                                    "values; SPH: its kernel interpolant). Native errors follow below.\n\n",
+                                    fmt::join(ref_cells, " x "))
+                      : std::string("Errors: the solver's cell averages on its own grid against exact cell "
+                                    "averages.\n\n");
+  report += "| solver | L1 | L2 | Linf | rel L1 | mass drift | min | max | steps | wall s | throughput |\n";
+  report += "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n";
+  for (const auto& r : reports) {
+    const ErrorNorms& n = r.reference_norms ? *r.reference_norms : r.norms;
+    report += fmt::format("| {} | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {:.2e} | {:.6g} | {:.6g} | {} | {:.3g} | {} |\n",
+                          r.solver, n.L1, n.L2, n.Linf, n.rel_L1, r.mass_drift, r.min, r.max, r.steps, r.wall_s,
+                          throughput_text(r));
+  }
+  report += "\nMass drift (M(t) - M(0)) / M(0): finite volumes and the strong form sum their cells or points; SPH "
+            "sums its kernel interpolant over its grid (the particle masses themselves are constant by "
+            "construction: see particle_mass_drift in summary.json).\n";
+  bool any_native = false;
+  for (const auto& r : reports) any_native = any_native || r.native_norms;
+  if (any_native) {
+    report += "\nNative errors (point values against exact point values at the solver's own points or particles):\n\n"
+              "| solver | L1 | L2 | Linf | rel L1 |\n| --- | ---: | ---: | ---: | ---: |\n";
+    for (const auto& r : reports)
+      if (r.native_norms)
+        report += fmt::format("| {} | {:.3e} | {:.3e} | {:.3e} | {:.3e} |\n", r.solver, r.native_norms->L1,
+                              r.native_norms->L2, r.native_norms->Linf, r.native_norms->rel_L1);
+  }
+  if (c.box.all_periodic() == false) {
+    report += "\nOpen boundary: outflow and mass balance (M(t) + outflow - M(0)) / M(0):\n\n";
+    for (const auto& r : reports)
+      report += fmt::format("- {}: outflow {:.6g}, balance {:.2e}\n", r.solver, r.outflow, r.mass_balance);
+  }
+
+  // |mass drift| against time, one line per solver.
+  {
+    std::string curves;
+    for (const auto& r : reports) {
+      std::string csv = "t,abs_drift\n";
+      for (const auto& m : r.mass_series)
+        if (m.t > 0) csv += fmt::format("{:.9g},{:.6e}\n", m.t, std::max(std::abs(m.drift), 1e-17));
+      const std::string name = fmt::format("mass_{}.csv", r.solver);
+      put(name, csv);
+      curves += fmt::format("{}{} using 1:2 with lines lw 2 title {}", curves.empty() ? "" : ", ", gnuplot_quote(name),
+                            gnuplot_quote(r.solver + " (" + r.settings + ")"));
+    }
+    const std::string script = png_header("mass_drift", 1000, 500) +
+                               fmt::format("set logscale y\nset format y '%.0e'\nset key bottom right\n"
+                                           "set xlabel 't'\nset ylabel '|M(t) - M(0)| / M(0)'\n"
+                                           "set title {}\nset yrange [1e-17:*]\nplot {}\n",
+                                           gnuplot_quote(c.name + ": mass drift of each method (1e-17 = exact)"),
+                                           curves);
+    if (plot("mass_drift", script)) report += "\n![mass drift](mass_drift.png)\n";
+  }
+
   if constexpr (D == 1) {
-    report += "\nProfiles (cell averages against exact cell averages):\n\n";
-    std::string plots;  // gnuplot commands, one curve pair per snapshot
+    report += "\nProfiles: each method's own samples (FV cell averages, strong-form point values, SPH particles) "
+              "against the exact solution, and the error:\n\n";
+    std::string top, bottom;
     for (const auto& r : reports)
       for (const auto& s : r.snapshots) {
-        std::string csv = "x,rho,rho_exact\n";
+        std::string csv = "x,rho,rho_exact,error\n";
         for (std::size_t i = 0; i < s.x.size(); ++i)
-          csv += fmt::format("{:.17g},{:.17g},{:.17g}\n", s.x[i], s.rho[i], s.rho_exact[i]);
+          csv += fmt::format("{:.17g},{:.17g},{:.17g},{:.6e}\n", s.x[i], s.rho[i], s.rho_exact[i],
+                             s.rho[i] - s.rho_exact[i]);
         const std::string name = fmt::format("{}_t{:.6f}.csv", r.solver, s.t);
         put(name, csv);
-        report += fmt::format("- t = {:g}: [{}]({})\n", s.t, name, name);
-        plots += fmt::format("{}{} using 1:2 with linespoints pt 7 ps 0.4 title {}, {} using 1:3 with lines "
-                             "dt 2 lw 2 title {}",
-                             plots.empty() ? "" : ", ", gnuplot_quote(name),
-                             gnuplot_quote(fmt::format("{} t={:g}", r.solver, s.t)), gnuplot_quote(name),
-                             gnuplot_quote(fmt::format("exact t={:g}", s.t)));
+        report += fmt::format("- {} t = {:g}: [{}]({})\n", r.solver, s.t, name, name);
+        if (s.t != c.t_end) continue;  // the pictures show the final time
+        top += fmt::format("{}{} using 1:2 with points pt 7 ps 0.5 title {}", top.empty() ? "" : ", ",
+                           gnuplot_quote(name), gnuplot_quote(r.solver + ": " + r.native_kind));
+        if (bottom.empty())
+          top += fmt::format(", {} using 1:3 with lines lw 2 lc 'black' dt 2 title 'exact'", gnuplot_quote(name));
+        bottom += fmt::format("{}{} using 1:4 with linespoints pt 7 ps 0.3 title {}", bottom.empty() ? "" : ", ",
+                              gnuplot_quote(name), gnuplot_quote(r.solver));
       }
-    if (!plots.empty()) {
-      const std::string script = fmt::format(
-          "set terminal pngcairo size 1000,600 noenhanced\nset output {}\nset datafile separator ','\nset key outside\n"
-          "set xlabel 'x'\nset ylabel 'rho'\nset title {}\nplot {}\n",
-          gnuplot_quote(gnuplot_temporary("profiles")), gnuplot_quote(c.name), plots);
-      written.push_back(dir / "profiles.gp");
-      if (const auto png = plot_png(dir, "profiles", script); !png.empty()) {
-        written.push_back(png);
-        report += "\n![profiles](profiles.png)\n";
-      }
+    if (!top.empty()) {
+      const std::string script =
+          png_header("profiles", 1000, 800) +
+          fmt::format("set multiplot layout 2,1 title {}\nset key outside right\nset xlabel 'x'\nset ylabel 'rho'\n"
+                      "set title 'density at t = {:g}'\nplot {}\nset ylabel 'rho - rho_exact'\n"
+                      "set title 'error (each against the exact value of its own kind)'\nplot {}\nunset multiplot\n",
+                      gnuplot_quote(c.name), c.t_end, top, bottom);
+      if (plot("profiles", script)) report += "\n![profiles](profiles.png)\n";
     }
   } else {
-    // 2D/3D: VTK ImageData per snapshot and a ParaView time series (.pvd).
+    // VTK per solver on its own grid, and mid-plane slices at t_end.
     for (const auto& r : reports) {
-      // FV fields live on the FV cells; SPH snapshots are projected on sph.grid.
       core::Index<D> n;
-      for (int a = 0; a < D; ++a) n[a] = r.solver == "sph" ? c.sph.grid[a] : c.fv.cells[a];
+      for (int a = 0; a < D; ++a) n[a] = r.grid_cells[a];
       const core::Grid<D> grid(c.box.lo, c.box.hi, n);
       std::vector<std::pair<double, std::string>> series;
       for (const auto& s : r.snapshots) {
-        std::vector<double> error(s.rho.size());
-        for (std::size_t i = 0; i < error.size(); ++i) error[i] = s.rho[i] - s.rho_exact[i];
+        std::vector<double> error(s.grid_rho.size());
+        for (std::size_t i = 0; i < error.size(); ++i) error[i] = s.grid_rho[i] - s.grid_exact[i];
         const std::string name = fmt::format("{}_t{:.6f}.vti", r.solver, s.t);
-        put(name, vti_document<D>(grid, {{"rho", s.rho}, {"rho_exact", s.rho_exact}, {"error", error}}, s.t));
+        put(name, vti_document<D>(grid, {{"rho", s.grid_rho}, {"rho_exact", s.grid_exact}, {"error", error}}, s.t));
         series.emplace_back(s.t, name);
       }
       if (!series.empty()) {
         put(r.solver + ".pvd", pvd_document(series));
-        report += fmt::format("\nFields: [{0}.pvd]({0}.pvd) (open in ParaView: rho, rho_exact, error per cell)\n",
+        report += fmt::format("\nFields of {0}: [{0}.pvd]({0}.pvd) (ParaView: rho, rho_exact, error per cell)\n",
                               r.solver);
       }
     }
+    std::string panels;
+    int rows = 0;
+    for (const auto& r : reports) {
+      if (r.snapshots.empty() || r.snapshots.back().t != c.t_end) continue;
+      const Snapshot& s = r.snapshots.back();
+      const bool on_ref = reference && !s.ref_rho.empty();
+      const std::vector<int> cells = on_ref ? ref_cells : r.grid_cells;
+      const std::vector<double>& rho = on_ref ? s.ref_rho : s.grid_rho;
+      const std::vector<double>& exact = on_ref ? reference->exact.at(c.t_end) : s.grid_exact;
+      std::vector<double> error(rho.size());
+      for (std::size_t i = 0; i < rho.size(); ++i) error[i] = rho[i] - exact[i];
+      const std::string base = fmt::format("slice_{}", r.solver);
+      put(base + "_rho.csv", slice_csv<D>(cells, c.box, rho));
+      put(base + "_exact.csv", slice_csv<D>(cells, c.box, exact));
+      put(base + "_error.csv", slice_csv<D>(cells, c.box, error));
+      for (const auto& [what, label] : {std::pair<std::string, std::string>{"rho", "density"},
+                                        {"exact", "exact"},
+                                        {"error", "error"}})
+        panels += fmt::format("set title {}\n{}splot {} using 1:2:3 with pm3d notitle\n",
+                              gnuplot_quote(fmt::format("{}: {}{}", r.solver, label, what == "error" ? " (rho - exact)" : "")),
+                              what == "error" ? "set palette defined (-1 'blue', 0 'white', 1 'red')\n"
+                                              : "set palette rgbformulae 33,13,10\n",
+                              gnuplot_quote(base + "_" + what + ".csv"));
+      ++rows;
+    }
+    if (rows > 0) {
+      const std::string where = D == 3 ? "mid-plane z slice" : "the plane";
+      const std::string script =
+          png_header("slices", 1200, 380 * rows) +
+          fmt::format("set view map\nset size ratio -1\nset xlabel 'x'\nset ylabel 'y'\nunset key\n"
+                      "set multiplot layout {},3 title {}\n{}unset multiplot\n",
+                      rows, gnuplot_quote(fmt::format("{}: {} at t = {:g}", c.name, where, c.t_end)), panels);
+      if (plot("slices", script)) report += fmt::format("\n![slices](slices.png)\n\nSlices: {} at t = {:g}; one row per method: its density, the exact cell averages, the error.\n", where, c.t_end);
+    }
   }
+
+  report += "\n## Settings\n\n";
+  for (const auto& r : reports) {
+    report += fmt::format("- **{}**: {}; grid {}; {} steps, {} stage evaluations", r.solver, r.settings,
+                          fmt::join(r.grid_cells, " x "), r.steps, r.stage_evaluations);
+    for (const auto& e : r.extras) report += fmt::format("; {} {:.4g}", e.key, e.value);
+    report += "\n";
+  }
+  report += "\nFiles: summary.json (every number above), mass.csv (mass history of every method), the CSV or VTK "
+            "fields, and the gnuplot scripts (*.gp) that drew the pictures.\n";
   put("report.md", report);
   return written;
 }
 
-template std::vector<std::filesystem::path> write_run_outputs<1>(const core::Case<1>&, const std::vector<SolverReport>&,
-                                                                 const std::filesystem::path&);
-template std::vector<std::filesystem::path> write_run_outputs<2>(const core::Case<2>&, const std::vector<SolverReport>&,
-                                                                 const std::filesystem::path&);
-template std::vector<std::filesystem::path> write_run_outputs<3>(const core::Case<3>&, const std::vector<SolverReport>&,
-                                                                 const std::filesystem::path&);
+#define MASSLAB_INSTANTIATE(D)                                                                                  \
+  template std::vector<std::filesystem::path> write_run_outputs<D>(                                          \
+      const core::Case<D>&, const std::vector<SolverReport>&, const std::filesystem::path&, const ReferenceGrid<D>*);
+MASSLAB_INSTANTIATE(1)
+MASSLAB_INSTANTIATE(2)
+MASSLAB_INSTANTIATE(3)
+#undef MASSLAB_INSTANTIATE
 
 }  // namespace masslab::compare

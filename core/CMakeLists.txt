@@ -8,10 +8,12 @@ add_library(masslab_core
   velocity.cpp
   exact_solution.cpp
   quadrature.cpp
+  remap.cpp
   butcher_tableau.cpp
   time_integrator.cpp
   arkode_integrator.cpp
   make_time_integrator.cpp
+  settings_reader.cpp
   case_loader.cpp
 )
 add_library(masslab::core ALIAS masslab_core)

@@ -14,14 +14,10 @@
 #include "core/exact_solution.hpp"
 #include "core/profile.hpp"
 #include "core/quadrature.hpp"
+#include "core/settings_reader.hpp"
 #include "core/velocity.hpp"
 
 namespace masslab::core {
-
-struct SourceLocation {
-  std::string where;  // "file:line" or "command line (--set key=value)"
-  std::string text;   // the value as written
-};
 
 struct FvSettings {
   std::vector<int> cells;
@@ -58,28 +54,9 @@ struct OutputSettings {
   std::vector<double> snapshots;
 };
 
-class CaseSource {
- public:
-  void record(const std::string& key, SourceLocation loc) { map_[key] = std::move(loc); }
-  SourceLocation at(const std::string& key) const {
-    auto it = map_.find(key);
-    return it == map_.end() ? SourceLocation{file_, ""} : it->second;
-  }
-  void set_file(std::string f) { file_ = std::move(f); }
-  const std::string& file() const { return file_; }
-  // An InputError about a setting, at the place it was written.
-  [[noreturn]] void fail(const std::string& key, const std::string& why) const {
-    const auto loc = at(key);
-    throw InputError(loc.where, key, loc.text, why);
-  }
-
- private:
-  std::string file_;
-  std::map<std::string, SourceLocation> map_;
-};
-
 template <int D>
 struct Case {
+  static constexpr int kDim = D;
   std::string name, description;
   double t_end = 1.0;
   Box<D> box;
@@ -92,6 +69,14 @@ struct Case {
   SphSettings sph;
   OutputSettings output;
   CaseSource source;
+  // Every other top-level table, raw, by name ([strong], and [fv] and [sph] too): each solver reads its own
+  // (SolverTable::reader); compare/ rejects a table that no registered solver reads.
+  std::map<std::string, SolverTable> solver_tables;
+  // The table `name`, or an empty one when the case has none.
+  SolverTable solver_table(const std::string& name) const {
+    auto it = solver_tables.find(name);
+    return it == solver_tables.end() ? SolverTable(name, nullptr, source.file(), {}) : it->second;
+  }
 };
 
 using AnyCase = std::variant<Case<1>, Case<2>, Case<3>>;

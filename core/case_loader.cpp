@@ -10,133 +10,12 @@
 #include <sstream>
 
 #include "core/case.hpp"
+#include "core/settings_reader.hpp"
 
 namespace masslab::core {
 namespace {
 
-// The value as a user would write it: strings quoted, floats in their shortest round-trip form.
-std::string node_text(const toml::node& n) {
-  if (n.is_string()) {
-    std::string s(1, '"');
-    s.append(*n.value<std::string>());
-    s.push_back('"');
-    return s;
-  }
-  if (n.is_floating_point()) return fmt::format("{}", *n.value<double>());
-  if (const toml::array* a = n.as_array()) {
-    std::string s = "[";
-    for (std::size_t i = 0; i < a->size(); ++i) s += (i ? ", " : "") + node_text((*a)[i]);
-    return s + "]";
-  }
-  std::ostringstream os;
-  n.visit([&](auto&& v) { os << v; });
-  std::string s = os.str();
-  std::replace(s.begin(), s.end(), '\n', ' ');  // messages stay on one line
-  return s;
-}
-
-struct Context {
-  std::string file;
-  std::map<std::string, std::string> overridden;  // dotted key -> "command line (--set ...)"
-  CaseSource* source;
-};
-
-// Reads one table; remembers which keys were read so finish() can reject the rest.
-class Reader {
- public:
-  Reader(const toml::table& t, std::string prefix, Context& ctx) : t_(t), prefix_(std::move(prefix)), ctx_(ctx) {}
-
-  std::string key(const std::string& k) const { return prefix_.empty() ? k : prefix_ + "." + k; }
-  std::string where(const std::string& k, const toml::node* n) const {
-    auto it = ctx_.overridden.find(key(k));
-    if (it != ctx_.overridden.end()) return it->second;
-    if (n && n->source().begin.line > 0) return ctx_.file + ":" + std::to_string(n->source().begin.line);
-    return ctx_.file;
-  }
-  [[noreturn]] void fail(const std::string& k, const std::string& why) const {
-    const toml::node* n = t_.get(k);
-    throw InputError(where(k, n), key(k), n ? node_text(*n) : "", why);
-  }
-  const toml::node* get(const std::string& k) {
-    const toml::node* n = t_.get(k);
-    if (!n) return nullptr;
-    used_.insert(k);
-    ctx_.source->record(key(k), {where(k, n), node_text(*n)});
-    return n;
-  }
-  bool has(const std::string& k) const { return t_.get(k) != nullptr; }
-
-  std::optional<double> number(const std::string& k) {
-    const toml::node* n = get(k);
-    if (!n) return std::nullopt;
-    if (!n->is_number()) fail(k, "expected a number");
-    const double v = *n->value<double>();
-    if (!std::isfinite(v)) fail(k, "must be finite");
-    return v;
-  }
-  double number(const std::string& k, double fallback) { return number(k).value_or(fallback); }
-  double required_number(const std::string& k) {
-    auto v = number(k);
-    if (!v) fail(k, "required key is missing");
-    return *v;
-  }
-  std::optional<long> integer(const std::string& k) {
-    const toml::node* n = get(k);
-    if (!n) return std::nullopt;
-    if (!n->is_integer()) fail(k, "expected an integer");
-    return *n->value<int64_t>();
-  }
-  std::optional<std::string> text(const std::string& k) {
-    const toml::node* n = get(k);
-    if (!n) return std::nullopt;
-    if (!n->is_string()) fail(k, "expected a string");
-    return *n->value<std::string>();
-  }
-  std::string text(const std::string& k, const std::string& fallback) { return text(k).value_or(fallback); }
-  std::optional<bool> boolean(const std::string& k) {
-    const toml::node* n = get(k);
-    if (!n) return std::nullopt;
-    if (!n->is_boolean()) fail(k, "expected true or false");
-    return *n->value<bool>();
-  }
-  // A list of numbers, or one number broadcast to `size` entries.
-  std::optional<std::vector<double>> numbers(const std::string& k, std::size_t size) {
-    const toml::node* n = get(k);
-    if (!n) return std::nullopt;
-    if (n->is_number()) return std::vector<double>(size, *n->value<double>());
-    const toml::array* a = n->as_array();
-    if (!a) fail(k, "expected a number or a list of numbers");
-    if (size && a->size() != size) fail(k, "expected " + std::to_string(size) + " values (one per axis)");
-    std::vector<double> out;
-    for (const auto& e : *a) {
-      if (!e.is_number()) fail(k, "expected a list of numbers");
-      out.push_back(*e.value<double>());
-    }
-    return out;
-  }
-  std::optional<Reader> table(const std::string& k) {
-    const toml::node* n = get(k);
-    if (!n) return std::nullopt;
-    if (!n->is_table()) fail(k, "expected a table");
-    return Reader(*n->as_table(), key(k), ctx_);
-  }
-  const toml::table& raw() const { return t_; }
-
-  void finish() const {
-    for (auto&& [k, v] : t_) {
-      const std::string name(k.str());
-      if (!used_.count(name)) throw InputError(where(name, &v), key(name), node_text(v), "unknown key");
-    }
-  }
-
- private:
-  const toml::table& t_;
-  std::string prefix_;
-  Context& ctx_;
-  std::set<std::string> used_;
-};
-
-Params to_params(Reader& parent, const std::string& k) {
+Params to_params(SettingsReader& parent, const std::string& k) {
   Params p(parent.key(k) + ".", "");
   auto r = parent.table(k);
   if (!r) return Params(parent.key(k) + ".", parent.where(k, nullptr));
@@ -161,7 +40,7 @@ Params to_params(Reader& parent, const std::string& k) {
   return p;
 }
 
-Boundary parse_boundary(Reader& r, const std::string& k, const std::string& s) {
+Boundary parse_boundary(SettingsReader& r, const std::string& k, const std::string& s) {
   if (s == "periodic") return Boundary::kPeriodic;
   if (s == "inflow") return Boundary::kInflow;
   if (s == "outflow") return Boundary::kOutflow;
@@ -171,7 +50,7 @@ Boundary parse_boundary(Reader& r, const std::string& k, const std::string& s) {
 }
 
 template <int D>
-std::array<std::array<Boundary, 2>, D> read_boundaries(Reader& r) {
+std::array<std::array<Boundary, 2>, D> read_boundaries(SettingsReader& r) {
   std::array<std::array<Boundary, 2>, D> b;
   const toml::node* n = r.get("boundary");
   if (!n) r.fail("boundary", "required key is missing");
@@ -202,9 +81,9 @@ std::array<std::array<Boundary, 2>, D> read_boundaries(Reader& r) {
 }
 
 template <int D>
-Case<D> build_case(Reader& top, Context& ctx, const std::string& name, const std::string& description,
+Case<D> build_case(SettingsReader& top, SettingsContext& ctx, const std::string& name, const std::string& description,
                    double t_end) {
-  Case<D> c{name, description, t_end, {}, {}, {}, ExactSolution<D>({}, {}, {}), {}, {}, {}, {}, {}, {}};
+  Case<D> c{name, description, t_end, {}, {}, {}, ExactSolution<D>({}, {}, {}), {}, {}, {}, {}, {}, {}, {}};
   c.source = *ctx.source;
 
   // [domain]
@@ -298,25 +177,11 @@ Case<D> build_case(Reader& top, Context& ctx, const std::string& name, const std
   }
   c.exact = ExactSolution<D>(c.box, c.rho0, c.velocity, method);
 
-  // Cell and particle counts: one positive integer, or one per axis.
-  auto counts = [&](Reader& r, const std::string& key, std::vector<int>& out) {
-    const toml::node* n = r.get(key);
-    if (!n) return;
-    out.clear();
-    if (n->is_integer()) out.assign(D, static_cast<int>(*n->value<int64_t>()));
-    else if (const toml::array* a = n->as_array(); a && a->size() == static_cast<std::size_t>(D)) {
-      for (const auto& e : *a) {
-        if (!e.is_integer()) r.fail(key, "expected a positive integer or one per axis");
-        out.push_back(static_cast<int>(*e.value<int64_t>()));
-      }
-    } else {
-      r.fail(key, "expected a positive integer or one per axis");
-    }
-    for (int v : out)
-      if (v < 1 || v > (1 << 24)) r.fail(key, "each count must be in 1..16777216");
+  auto counts = [&](SettingsReader& r, const std::string& key, std::vector<int>& out) {
+    if (auto v = r.counts(key, D)) out = *v;
   };
   // The time-step keys both solvers share: CFL number and the ARKODE tolerances.
-  auto stepping = [](Reader& r, double& cfl, double& rtol, double& atol) {
+  auto stepping = [](SettingsReader& r, double& cfl, double& rtol, double& atol) {
     cfl = r.number("cfl", cfl);
     if (!(cfl > 0)) r.fail("cfl", "the CFL number must be > 0");
     rtol = r.number("rtol", rtol);
@@ -375,12 +240,22 @@ Case<D> build_case(Reader& top, Context& ctx, const std::string& name, const std
     }
     out->finish();
   }
+  // Solver tables: every other top-level table, kept raw for its solver.
+  static const std::set<std::string> kCommon = {"name", "description", "dim", "t_end", "domain", "initial",
+                                                 "velocity", "exact", "output"};
+  for (auto&& [k, v] : top.raw()) {
+    const std::string key(k.str());
+    if (kCommon.count(key) || !v.is_table()) continue;
+    top.get(key);
+    c.solver_tables.emplace(key, SolverTable(key, std::make_shared<const toml::table>(*v.as_table()), ctx.file,
+                                             ctx.overridden));
+  }
   top.finish();
   c.source = *ctx.source;
   return c;
 }
 
-void apply_override(toml::table& root, const std::string& item, Context& ctx) {
+void apply_override(toml::table& root, const std::string& item, SettingsContext& ctx) {
   const auto eq = item.find('=');
   if (eq == std::string::npos || eq == 0)
     throw InputError("command line", "--set", item, "expected key=value, e.g. --set fv.scheme=ppm");
@@ -419,9 +294,9 @@ AnyCase load_case(const std::string& path, const std::vector<std::string>& overr
   toml::table root = parse_file(path);
   CaseSource source;
   source.set_file(path);
-  Context ctx{path, {}, &source};
+  SettingsContext ctx{path, {}, &source};
   for (const auto& o : overrides) apply_override(root, o, ctx);
-  Reader top(root, "", ctx);
+  SettingsReader top(root, "", ctx);
   const auto name = top.text("name");
   if (!name) top.fail("name", "required key is missing");
   const std::string description = top.text("description", "");

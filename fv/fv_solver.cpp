@@ -9,6 +9,7 @@
 
 #include "core/make_time_integrator.hpp"
 #include "core/quadrature.hpp"
+#include "core/remap.hpp"
 #include "core/step_plan.hpp"
 #include "core/summation.hpp"
 #include "fv/stability_limit.hpp"
@@ -30,8 +31,16 @@ core::Grid<D> make_grid(const core::Case<D>& c) {
 }  // namespace
 
 template <int D>
+std::string fv_settings(const core::Case<D>& c) {
+  std::string s = fmt::format("fv {}, {}", c.fv.scheme, c.fv.integrator);
+  if (c.fv.integrator == "arkode") s += fmt::format(" {} rtol {:g} atol {:g}", c.fv.arkode_table, c.fv.rtol, c.fv.atol);
+  else s += fmt::format(", CFL {:g}", c.fv.cfl);
+  return s;
+}
+
+template <int D>
 FvSolver<D>::FvSolver(const core::Case<D>& c, FvRunOptions options)
-    : grid_(make_grid(c)), options_(std::move(options)), cfl_(c.fv.cfl), steady_(c.velocity.steady),
+    : settings_(fv_settings(c)), grid_(make_grid(c)), options_(std::move(options)), cfl_(c.fv.cfl), steady_(c.velocity.steady),
       check_finite_(c.fv.check_finite) {
   const SchemeInfo* scheme = nullptr;
   try {
@@ -149,7 +158,7 @@ void FvSolver<D>::advance_to(double t_end) {
 }
 
 template <int D>
-double FvSolver<D>::cfl_time_step() const {
+std::optional<double> FvSolver<D>::cfl_time_step() const {
   const double rate = rhs_->signal_rate(t_);
   return rate > 0 ? cfl_ / rate : std::numeric_limits<double>::infinity();
 }
@@ -187,14 +196,52 @@ core::Samples<D> FvSolver<D>::samples() const {
 
 template <int D>
 std::vector<double> FvSolver<D>::cell_averages(const core::Grid<D>& grid) const {
-  for (int a = 0; a < D; ++a)
-    if (grid.cells(a) != grid_.cells(a) || grid.lo()[a] != grid_.lo()[a] || grid.hi()[a] != grid_.hi()[a])
-      throw std::invalid_argument("FvSolver::cell_averages: only the solver's own grid is supported");
-  return std::vector<double>(density().begin(), density().end());
+  return core::remap_cell_averages<D>(grid_, density(), grid);
 }
 
-template class FvSolver<1>;
-template class FvSolver<2>;
-template class FvSolver<3>;
+template <int D>
+std::vector<core::SolverExtra> FvSolver<D>::extras() const {
+  return {{"cfl_used", cfl_used_}, {"cfl_stability_limit", stability_limit_}};
+}
+
+template <int D>
+std::unique_ptr<core::Solver<D>> FvMethod::make(const core::Case<D>& c, const core::SolverOptions& o) {
+  FvRunOptions options;
+  options.fixed_dt = o.fixed_dt;
+  options.progress = o.progress;
+  if (!o.resolution && !o.allow_unstable) return std::make_unique<FvSolver<D>>(c, std::move(options));
+  core::Case<D> copy = c;
+  if (o.resolution) copy.fv.cells.assign(D, *o.resolution);
+  copy.fv.allow_unstable = copy.fv.allow_unstable || o.allow_unstable;
+  return std::make_unique<FvSolver<D>>(copy, std::move(options));
+}
+
+template <int D>
+void FvMethod::validate(const core::Case<D>& c) {
+  // Names and limits are checked where the solver is built; the keys and ranges by the case loader. Building the
+  // operator is cheap next to the exact averages, which the constructor computes: check without them.
+  try {
+    (void)scheme_info(c.fv.scheme);
+  } catch (const std::invalid_argument& e) {
+    c.source.fail("fv.scheme", e.what());
+  }
+  if (c.fv.integrator != "arkode") {
+    try {
+      (void)core::butcher_tableau(c.fv.integrator);
+    } catch (const std::out_of_range&) {
+      c.source.fail("fv.integrator", "unknown integrator (known: euler, ssprk2, ssprk3, rk4, arkode)");
+    }
+  }
+}
+
+#define MASSLAB_INSTANTIATE(D)                                                                             \
+  template class FvSolver<D>;                                                                             \
+  template std::string fv_settings<D>(const core::Case<D>&);                                              \
+  template std::unique_ptr<core::Solver<D>> FvMethod::make<D>(const core::Case<D>&, const core::SolverOptions&); \
+  template void FvMethod::validate<D>(const core::Case<D>&);
+MASSLAB_INSTANTIATE(1)
+MASSLAB_INSTANTIATE(2)
+MASSLAB_INSTANTIATE(3)
+#undef MASSLAB_INSTANTIATE
 
 }  // namespace masslab::fv

@@ -13,6 +13,7 @@
 #include "core/case.hpp"
 #include "core/grid.hpp"
 #include "core/samples.hpp"
+#include "core/solver.hpp"
 #include "core/time_integrator.hpp"
 #include "fv/flux_divergence.hpp"
 #include "fv/fused_runge_kutta.hpp"
@@ -26,37 +27,43 @@ struct FvRunOptions {
 };
 
 template <int D>
-class FvSolver {
+class FvSolver final : public core::Solver<D> {
  public:
   // Validates the case's fv settings (scheme, integrator, cells, CFL against the stability limit) and throws
   // InputError naming the file, key and value of the offending setting.
   FvSolver(const core::Case<D>& c, FvRunOptions options = {});
-  ~FvSolver();
+  ~FvSolver() override;
 
-  void advance_to(double t);
-  double time() const { return t_; }
-  long steps() const { return steps_; }
-  long stage_evaluations() const;
+  void advance_to(double t) override;
+  double time() const override { return t_; }
+  long steps() const override { return steps_; }
+  long stage_evaluations() const override;
   // Cell-stage updates so far: cells times right-hand-side evaluations.
   double cell_stage_updates() const { return static_cast<double>(grid_.interior_size()) * stage_evaluations(); }
-  double mass() const;  // Neumaier sum of rho_bar_i V_i
+  double mass() const override;  // order-independent sum of rho_bar_i V_i
   // Mass that has left through the domain boundary so far (net, time-integrated with the same Runge-Kutta
   // weights as the cells): mass() + outflow() is conserved to round-off on open domains too.
-  double outflow() const { return fused_ ? fused_->outflow() : y_.back(); }
+  double outflow() const override { return fused_ ? fused_->outflow() : y_.back(); }
   // The step the CFL number gives at the current time.
-  double cfl_time_step() const;
+  std::optional<double> cfl_time_step() const override;
   double cfl_used() const { return cfl_used_; }  // largest CFL number of any step taken
   double stability_limit() const { return stability_limit_; }
   const SweepCounters& counters() const { return rhs_->counters(); }
 
-  const core::Grid<D>& grid() const { return grid_; }
+  const core::Grid<D>& grid() const override { return grid_; }
   std::span<const double> density() const;
-  core::Samples<D> samples() const;
-  // The solution averaged over the cells of `grid`; the solver's own grid only (exact copy).
-  std::vector<double> cell_averages(const core::Grid<D>& grid) const;
+  core::Samples<D> samples() const override;
+  core::SampleKind sample_kind() const override { return core::SampleKind::kCellAverages; }
+  // The cell averages remapped conservatively onto the cells of any grid on the box (own grid: an exact copy).
+  std::vector<double> cell_averages(const core::Grid<D>& grid) const override;
+  std::string settings() const override { return settings_; }
+  double work() const override { return cell_stage_updates(); }
+  std::string work_unit() const override { return "cell-stage updates"; }
+  std::vector<core::SolverExtra> extras() const override;
 
  private:
   void check_finite() const;
+  std::string settings_;
   core::Grid<D> grid_;
   FvRunOptions options_;
   std::unique_ptr<FluxDivergence<D>> rhs_;
@@ -69,6 +76,22 @@ class FvSolver {
   long steps_ = 0;
   bool steady_ = true, check_finite_ = true;
 };
+
+// The registry's entry for the weak form (compare/solver_registry.cpp): a solver of the case's [fv] settings
+// with the options' resolution (cells per axis), fixed step and stability waiver; and the check of the [fv]
+// names (scheme, integrator, ARKODE table, CFL against the stability limit) without building a solver.
+struct FvMethod {
+  static constexpr const char* kName = "fv";
+  static constexpr const char* kSummary = "weak form: finite volumes, one upwind flux per face";
+  template <int D>
+  static std::unique_ptr<core::Solver<D>> make(const core::Case<D>& c, const core::SolverOptions& o);
+  template <int D>
+  static void validate(const core::Case<D>& c);
+};
+
+// One line naming the scheme, integrator and CFL of a case's fv settings.
+template <int D>
+std::string fv_settings(const core::Case<D>& c);
 
 extern template class FvSolver<1>;
 extern template class FvSolver<2>;

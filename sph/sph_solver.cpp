@@ -72,7 +72,7 @@ DensityMethod case_density_method(const core::Case<D>& c) {
 
 template <int D>
 SphSolver<D>::SphSolver(const core::Case<D>& c, SphRunOptions options)
-    : box_(c.box), velocity_(c.velocity), grid_(projection_grid(c)), options_(std::move(options)) {
+    : settings_(sph_settings(c)), box_(c.box), velocity_(c.velocity), grid_(projection_grid(c)), options_(std::move(options)) {
   kernel_ = case_kernel(c);
   method_ = case_density_method(c);
   variable_h_ = c.sph.variable_h;
@@ -160,10 +160,66 @@ SphSolver<D>::SphSolver(const core::Case<D>& c, SphRunOptions options)
     c.source.fail("sph.integrator", e.what());
   }
   compute_output_density();
+  particle_mass0_ = particle_mass();
+  total_mass0_ = total_mass();
 }
 
 template <int D>
 SphSolver<D>::~SphSolver() = default;
+
+template <int D>
+std::string sph_settings(const core::Case<D>& c) {
+  const auto& s = c.sph;
+  std::string out = fmt::format("sph {}, h/dx {:g}, {}", s.kernel, s.h_over_dx, s.density);
+  if (s.variable_h) out += fmt::format(", variable h (eta {:g})", s.eta > 0 ? s.eta : s.h_over_dx);
+  if (s.shepard) out += ", Shepard";
+  if (s.dehnen_aly) out += ", Dehnen-Aly";
+  if (s.jitter > 0) out += fmt::format(", jitter {:g} (seed {})", s.jitter, s.seed);
+  if (s.integrator == "arkode") out += fmt::format(", arkode rtol {:g} atol {:g}", s.rtol, s.atol);
+  else out += fmt::format(", {}, CFL {:g}", s.integrator, s.cfl);
+  return out;
+}
+
+template <int D>
+std::vector<double> SphSolver<D>::exact_at_samples() const {
+  const auto in = inside_mask();
+  const auto e = exact_density();
+  std::vector<double> out;
+  for (std::size_t i = 0; i < n_; ++i)
+    if (in[i]) out.push_back(e[i]);
+  return out;
+}
+
+template <int D>
+std::vector<core::SolverExtra> SphSolver<D>::extras() const {
+  const bool open = !box_.all_periodic();
+  const double drift = open ? (total_mass() - total_mass0_) / total_mass0_
+                            : (particle_mass() - particle_mass0_) / particle_mass0_;
+  return {{"particles", static_cast<double>(n_)},
+          {"volume_consistency", volume_consistency()},
+          {"particle_mass_drift", drift},
+          {"pair_interactions_per_s", pair_seconds_ > 0 ? pairs_ / pair_seconds_ : 0.0}};
+}
+
+template <int D>
+std::unique_ptr<core::Solver<D>> SphMethod::make(const core::Case<D>& c, const core::SolverOptions& o) {
+  SphRunOptions options;
+  options.progress = o.progress;
+  if (!o.resolution) return std::make_unique<SphSolver<D>>(c, std::move(options));
+  core::Case<D> copy = c;
+  copy.sph.particles.assign(D, *o.resolution);
+  copy.sph.grid.assign(D, *o.resolution);
+  return std::make_unique<SphSolver<D>>(copy, std::move(options));
+}
+
+template <int D>
+void SphMethod::validate(const core::Case<D>& c) {
+  (void)case_kernel(c);
+  (void)case_density_method(c);
+  const std::string& i = c.sph.integrator;
+  if (i != "euler" && i != "ssprk2" && i != "ssprk3" && i != "rk4" && i != "arkode")
+    c.source.fail("sph.integrator", "unknown integrator (known: euler, ssprk2, ssprk3, rk4, arkode)");
+}
 
 template <int D>
 long SphSolver<D>::neighbour_builds() const {
@@ -376,6 +432,11 @@ std::vector<char> SphSolver<D>::inside_mask() const {
 
 template <int D>
 double SphSolver<D>::mass() const {
+  return core::neumaier_sum(cell_averages(grid_), grid_.volume());
+}
+
+template <int D>
+double SphSolver<D>::particle_mass() const {
   const auto in = inside_mask();
   core::NeumaierSum s;
   for (std::size_t i = 0; i < n_; ++i)
@@ -421,7 +482,7 @@ core::Samples<D> SphSolver<D>::samples() const {
     for (int a = 0; a < D; ++a) x[a] = y_[i * D + a];
     s.positions.push_back(x);
     s.values.push_back(rho_out_[i]);
-    s.volumes.push_back(m_[i] / rho_out_[i]);
+    s.volumes.push_back(cell_volume_ * std::exp(y_[n_ * D + i]));  // V0 J_j: positive where rho_j is 0 too
   }
   return s;
 }
@@ -433,9 +494,15 @@ std::vector<double> SphSolver<D>::cell_averages(const core::Grid<D>& grid) const
   return project_to_grid<D>(kernel_, box_, grid, x, m_, h);
 }
 
-template class SphSolver<1>;
-template class SphSolver<2>;
-template class SphSolver<3>;
+#define MASSLAB_INSTANTIATE(D)                                                                             \
+  template class SphSolver<D>;                                                                            \
+  template std::string sph_settings<D>(const core::Case<D>&);                                             \
+  template std::unique_ptr<core::Solver<D>> SphMethod::make<D>(const core::Case<D>&, const core::SolverOptions&); \
+  template void SphMethod::validate<D>(const core::Case<D>&);
+MASSLAB_INSTANTIATE(1)
+MASSLAB_INSTANTIATE(2)
+MASSLAB_INSTANTIATE(3)
+#undef MASSLAB_INSTANTIATE
 template KernelKind case_kernel<1>(const core::Case<1>&);
 template KernelKind case_kernel<2>(const core::Case<2>&);
 template KernelKind case_kernel<3>(const core::Case<3>&);

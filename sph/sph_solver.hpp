@@ -14,6 +14,7 @@
 #include "core/case.hpp"
 #include "core/grid.hpp"
 #include "core/samples.hpp"
+#include "core/solver.hpp"
 #include "core/time_integrator.hpp"
 #include "sph/kernel.hpp"
 #include "sph/neighbours.hpp"
@@ -32,7 +33,7 @@ struct SphRunOptions {
 inline constexpr double kSkinFraction = 0.2;
 
 template <int D>
-class SphSolver {
+class SphSolver final : public core::Solver<D> {
  public:
   // Validates the case's sph settings (kernel, density, integrator names; Dehnen-Aly only with Wendland kernels in
   // 3D and summation density; the support against the periodic lengths) and throws InputError naming the file,
@@ -42,25 +43,40 @@ class SphSolver {
   // supports deep plus the inflow until t_end; only particles inside the box count for mass, samples and norms.
   // Walls get no image particles: the density next to a wall has the one-sided deficiency of an open boundary.
   explicit SphSolver(const core::Case<D>& c, SphRunOptions options = {});
-  ~SphSolver();
+  ~SphSolver() override;
   SphSolver(const SphSolver&) = delete;
   SphSolver& operator=(const SphSolver&) = delete;
 
-  void advance_to(double t);
-  double time() const { return t_; }
-  long steps() const { return steps_; }
-  long stage_evaluations() const { return integrator_->rhs_evaluations(); }
+  void advance_to(double t) override;
+  double time() const override { return t_; }
+  long steps() const override { return steps_; }
+  long stage_evaluations() const override { return integrator_->rhs_evaluations(); }
 
+  // The mass of the SPH interpolant on grid() (DESIGN.md section 7: sum m_j is exact by construction, so the
+  // drift is measured on a grid projection).
+  double mass() const override;
   // Neumaier sum of m_j over the particles inside the box: with no open axis, constant to the last bit.
-  double mass() const;
+  double particle_mass() const;
+  // Particle mass that has left the box (open domains).
+  double outflow() const override { return particle_mass0_ - particle_mass(); }
   // All particles, reservoir included: constant to the last bit on every case.
   double total_mass() const;
-  // Particles inside the box: positions (wrapped), density, volume m_j / rho_j.
-  core::Samples<D> samples() const;
+  // Particles inside the box: positions (wrapped), density, and the material volume V0 J_j each stands for (the
+  // weights of the particle norms; m_j / rho_j would be undefined where rho_j = 0).
+  core::Samples<D> samples() const override;
+  core::SampleKind sample_kind() const override { return core::SampleKind::kPointValues; }
+  // The exact density along each trajectory, rho0(x_j(0)) / J_j, of the particles inside the box.
+  std::vector<double> exact_at_samples() const override;
   // The SPH interpolant sum_j m_j W(x - x_j, h_j) averaged over the cells of `grid` (project_to_grid).
-  std::vector<double> cell_averages(const core::Grid<D>& grid) const;
+  std::vector<double> cell_averages(const core::Grid<D>& grid) const override;
   // The projection grid of the case (sph.grid cells over the box).
-  const core::Grid<D>& grid() const { return grid_; }
+  const core::Grid<D>& grid() const override { return grid_; }
+  std::string settings() const override { return settings_; }
+  double work() const override { return static_cast<double>(n_) * stage_evaluations(); }
+  std::string work_unit() const override { return "particle-stage updates"; }
+  // particles, volume_consistency, particle_mass_drift (sum m_j inside the box, relative; with open sides all
+  // particles, reservoir included: 0 to the last bit), pair_interactions_per_s.
+  std::vector<core::SolverExtra> extras() const override;
 
   // All particles (reservoir included), in particle order.
   std::size_t particle_count() const { return m_.size(); }
@@ -96,6 +112,7 @@ class SphSolver {
   void check_finite() const;
   double max_speed(double t);
 
+  std::string settings_;
   core::Box<D> box_;
   core::VelocityField<D> velocity_;
   core::Grid<D> grid_;
@@ -111,13 +128,28 @@ class SphSolver {
   std::vector<double> h_scratch_;
   std::unique_ptr<NeighbourList<D>> list_;
   std::unique_ptr<core::TimeIntegrator> integrator_;
-  double t_ = 0, pairs_ = 0, pair_seconds_ = 0;
+  double t_ = 0, pairs_ = 0, pair_seconds_ = 0, particle_mass0_ = 0, total_mass0_ = 0;
   long steps_ = 0;
 };
 
 extern template class SphSolver<1>;
 extern template class SphSolver<2>;
 extern template class SphSolver<3>;
+
+// The registry's entry for SPH (compare/solver_registry.cpp): resolution = particles per axis, and the
+// projection grid follows; validate checks the kernel, density and integrator names.
+struct SphMethod {
+  static constexpr const char* kName = "sph";
+  static constexpr const char* kSummary = "smoothed particle hydrodynamics: mass on particles, spread by a kernel";
+  template <int D>
+  static std::unique_ptr<core::Solver<D>> make(const core::Case<D>& c, const core::SolverOptions& o);
+  template <int D>
+  static void validate(const core::Case<D>& c);
+};
+
+// One line naming kernel, h/dx, density method, integrator, CFL and options of a case's sph settings.
+template <int D>
+std::string sph_settings(const core::Case<D>& c);
 
 // Parses sph.kernel and sph.density of a case (InputError naming file, key and value when unknown).
 template <int D>

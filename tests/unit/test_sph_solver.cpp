@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <string>
 
-#include "compare/sph_run.hpp"
+#include "compare/measure.hpp"
 #include "core/errors.hpp"
 #include "sph/sph_solver.hpp"
 #include "tests/case_path.hpp"
@@ -90,17 +90,17 @@ TEST_CASE("sum(m) is constant to the last bit over a run, volume consistency and
     INFO(density);
     const auto c = tests::load<1>("compressible_sph_1d", {"sph.particles=64", "sph.density=" + density});
     sph::SphSolver<1> solver(c);
-    const double m0 = solver.mass();
+    const double m0 = solver.particle_mass();
     solver.advance_to(0.5 * c.t_end);
-    CHECK(solver.mass() == m0);
+    CHECK(solver.particle_mass() == m0);
     solver.advance_to(c.t_end);
-    CHECK(solver.mass() == m0);
-    const auto r = compare::run_sph(c, false);
-    CHECK(*r.particle_mass_drift == 0.0);
-    CHECK(std::abs(*r.volume_consistency) < 0.05);  // about the density error at 64 particles, ~2e-2
+    CHECK(solver.particle_mass() == m0);
+    const auto r = compare::run_solver("sph", c, false);
+    CHECK(*r.extra("particle_mass_drift") == 0.0);
+    CHECK(std::abs(*r.extra("volume_consistency")) < 0.05);  // about the density error at 64 particles, ~2e-2
     CHECK(std::abs(r.mass_drift) < 1e-14);  // the projection hands out every particle's mass
-    CHECK(r.particle_norms->L2 < 0.02);
-    CHECK(r.pair_interactions_per_s > 0);
+    CHECK(r.native_norms->L2 < 0.02);
+    CHECK(*r.extra("pair_interactions_per_s") > 0);
   }
 }
 
@@ -134,9 +134,9 @@ TEST_CASE("Every case of the catalogue runs with its [sph] settings", "[unit][sp
           auto c = c0;
           c.t_end = 0.05 * c0.t_end;
           c.output.snapshots = {c.t_end};
-          const auto r = compare::run_sph(c, false);
+          const auto r = compare::run_solver("sph", c, false);
           CHECK(std::isfinite(r.norms.L1));
-          CHECK(std::isfinite(r.particle_norms->L2));
+          CHECK(std::isfinite(r.native_norms->L2));
           ++ran;
         },
         any);

@@ -5,7 +5,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "compare/fv_run.hpp"
+#include "compare/measure.hpp"
+#include "fv/fv_solver.hpp"
 #include "core/arkode_integrator.hpp"
 #include "core/quadrature.hpp"
 #include "fv/flux_divergence.hpp"

@@ -4,7 +4,8 @@
 #include <filesystem>
 #include <limits>
 
-#include "compare/fv_run.hpp"
+#include "compare/measure.hpp"
+#include "fv/fv_solver.hpp"
 #include "core/butcher_tableau.hpp"
 #include "fv/scheme.hpp"
 #include "fv/stability_limit.hpp"
@@ -44,7 +45,7 @@ TEST_CASE("Every scheme and integrator conserves mass within 100 steps eps on ev
         auto c = tests::load(name, {"fv.cells=64", "fv.scheme=" + scheme, "fv.integrator=" + integrator,
                                     "fv.cfl=0.2", "fv.allow_unstable=true"});
         c.t_end = std::min(c.t_end, 0.5);
-        const auto r = compare::run_fv(c, false);
+        const auto r = compare::run_solver("fv", c, false);
         const double bound = tests::kConservationC * static_cast<double>(std::max(r.steps, 1L)) * eps;
         CHECK(std::abs(r.mass_drift) <= bound);
         if (name == "compressible_sine_1d") CHECK(std::abs(r.mass_drift) < tests::kCompressibleMassDrift);
@@ -62,7 +63,7 @@ TEST_CASE(
       const auto c = tests::load("compressible_sine_1d",
                                  {"fv.cells=256", "fv.scheme=" + scheme, "fv.integrator=" + integrator,
                                   "fv.cfl=0.3", "fv.allow_unstable=true", "fv.check_finite=false"});
-      const auto r = compare::run_fv(c, false);
+      const auto r = compare::run_solver("fv", c, false);
       CHECK(std::abs(r.mass_drift) < tests::kCompressibleMassDrift);
     }
   }
@@ -78,7 +79,7 @@ TEST_CASE(
       const auto c =
           tests::load("expansion_1d", {"fv.cells=64", "fv.scheme=" + scheme, "fv.integrator=" + integrator,
                                        "fv.cfl=0.2", "fv.allow_unstable=true"});
-      const auto r = compare::run_fv(c, false);
+      const auto r = compare::run_solver("fv", c, false);
       CHECK(r.open_domain);
       CHECK(r.outflow > 0.1);  // a real test: a sizeable part of the mass leaves
       CHECK(std::abs(r.mass_balance) <= tests::kConservationC * static_cast<double>(r.steps) * eps);
@@ -101,7 +102,7 @@ TEST_CASE(
       INFO(scheme << " " << integrator);
       auto c = tests::load("square_1d", {"fv.cells=200", "fv.scheme=" + scheme, "fv.integrator=" + integrator,
                                          "fv.cfl=0.4", "t_end=200", "output.snapshots=[0.0]"});
-      const auto r = compare::run_fv(c, false);
+      const auto r = compare::run_solver("fv", c, false);
       CHECK(r.steps == 50000);
       // Superbee keeps a plateau at exactly 1 and shows the absorption bias described above, in every
       // integrator.

@@ -9,7 +9,8 @@
 #include <filesystem>
 #include <fstream>
 
-#include "compare/fv_run.hpp"
+#include "compare/measure.hpp"
+#include "fv/fv_solver.hpp"
 #include "tests/case_path.hpp"
 #include "tests/thresholds.hpp"
 
@@ -40,7 +41,7 @@ std::string axis_case(int dim, int axis) {
 
 template <int D>
 compare::SolverReport run_axis(int axis) {
-  return compare::run_fv(std::get<core::Case<D>>(core::load_case(axis_case(D, axis))), false);
+  return compare::run_solver("fv", std::get<core::Case<D>>(core::load_case(axis_case(D, axis))), false);
 }
 
 }  // namespace
@@ -63,10 +64,10 @@ TEMPLATE_TEST_CASE_SIG("A 1D profile advected along x, y or z gives bit-identica
 
 TEST_CASE("gaussian_3d: WENO5-Z fifth order between 32^3 and 64^3, PLM-MC second order up to 128^3",
           "[verification][multid]") {
-  const auto weno = compare::converge_fv(tests::load<3>("gaussian_3d", {"fv.scheme=weno5z"}), {32, 64}, 1.6667);
+  const auto weno = compare::converge(compare::solver_entry("fv"), tests::load<3>("gaussian_3d", {"fv.scheme=weno5z"}), {32, 64}, 1.6667);
   CHECK(*weno.levels.back().order_L1 >= tests::kGaussian3dWenoOrder);
   const auto mc =
-      compare::converge_fv(tests::load<3>("gaussian_3d", {"fv.scheme=plm-mc"}), {32, 64, 128}, std::nullopt);
+      compare::converge(compare::solver_entry("fv"), tests::load<3>("gaussian_3d", {"fv.scheme=plm-mc"}), {32, 64, 128}, std::nullopt);
   CHECK(*mc.levels[1].order_L1 >= tests::kGaussian3dMcOrder);            // measured 1.75
   CHECK(*mc.levels[2].order_L1 >= tests::kGaussian3dMcAsymptoticOrder);  // measured 1.84
 }
@@ -80,7 +81,7 @@ TEST_CASE("The deformation field keeps a uniform density uniform to 1e-13 over i
   s.advance_to(c.t_end);
   for (double v : s.density()) REQUIRE(std::abs(v - 2.0) <= 1e-13);
   // The sphere: mass conserved within C steps eps, and the solution at T compared with the initial one.
-  const auto sphere = compare::run_fv(tests::load<3>("deformation_3d", {"fv.cells=24", "output.snapshots=[3.0]"}), false);
+  const auto sphere = compare::run_solver("fv", tests::load<3>("deformation_3d", {"fv.cells=24", "output.snapshots=[3.0]"}), false);
   CHECK(std::abs(sphere.mass_drift) <=
         tests::kConservationC * sphere.steps * std::numeric_limits<double>::epsilon());
   CHECK(sphere.norms.rel_L1 > 0);  // measured against rho0 (the closed form at t = T), not trivially zero
@@ -135,7 +136,7 @@ TEST_CASE("Limited schemes keep the slotted disk and the swirled bell within [0,
   for (const std::string name : {"zalesak_2d", "swirl_2d"}) {
     for (const std::string scheme : {"donor", "plm-minmod", "plm-mc", "plm-vanleer", "plm-superbee"}) {
       INFO(name << " " << scheme);
-      const auto r = compare::run_fv(tests::load<2>(name, {"fv.scheme=" + scheme, "output.snapshots=[]"}), false);
+      const auto r = compare::run_solver("fv", tests::load<2>(name, {"fv.scheme=" + scheme, "output.snapshots=[]"}), false);
       CHECK(r.min >= -1e-12);
       CHECK(r.max <= 1 + 1e-12);
       CHECK(r.norms.L1 > 0);

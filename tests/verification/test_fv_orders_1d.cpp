@@ -1,7 +1,8 @@
 // Orders of accuracy and reference errors of the 1D weak-form FV solver, against ../shared/reference/fv_1d.md.
 #include <catch2/catch.hpp>
 
-#include "compare/fv_run.hpp"
+#include "compare/measure.hpp"
+#include "fv/fv_solver.hpp"
 #include "tests/case_path.hpp"
 #include "tests/thresholds.hpp"
 
@@ -14,7 +15,7 @@ const compare::Level& last(const compare::ConvergenceTable& t) { return t.levels
 
 compare::ConvergenceTable converge(const std::string& name, const std::vector<std::string>& sets,
                                    const std::vector<int>& levels, std::optional<double> dt_power = std::nullopt) {
-  return compare::converge_fv(load(name, sets), levels, dt_power);
+  return compare::converge(compare::solver_entry("fv"), load(name, sets), levels, dt_power);
 }
 
 }  // namespace

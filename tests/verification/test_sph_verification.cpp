@@ -6,7 +6,7 @@
 #include <cmath>
 #include <iostream>
 
-#include "compare/sph_run.hpp"
+#include "compare/measure.hpp"
 #include "sph/density.hpp"
 #include "sph/neighbours.hpp"
 #include "sph/particles.hpp"
@@ -39,7 +39,7 @@ double lattice_error(sph::KernelKind k, double h_over_dx, bool dehnen_aly, int n
 
 compare::ConvergenceTable table(const std::vector<std::string>& sets) {
   const auto c = tests::load<1>("compressible_sph_1d", sets);
-  auto t = compare::converge_sph<1>(c, {64, 128, 256, 512});
+  auto t = compare::converge<1>(compare::solver_entry("sph"), c, {64, 128, 256, 512});
   std::cout << compare::format_table(t, "md") << "\n";
   return t;
 }
@@ -88,13 +88,13 @@ TEST_CASE("Compressible 1D at fixed h: corrected continuity converges at order 2
 TEST_CASE("3D lattice translated periodically keeps sum(m) to the last bit and the lattice density",
           "[verification][sph][conservation]") {
   const auto c = tests::load<3>("lattice_sph_3d", {"sph.particles=20", "sph.grid=10"});
-  const auto r = compare::run_sph<3>(c, false);
-  CHECK(*r.particle_mass_drift == 0.0);
+  const auto r = compare::run_solver<3>("sph", c, false);
+  CHECK(*r.extra("particle_mass_drift") == 0.0);
   // A translated lattice is still the lattice: the cubic h/dx 1.2 floor, +8.1e-4 [S].
   CHECK(r.max - 1.0 == Approx(8.1e-4).epsilon(tests::kLatticeDensityTolerance));
   CHECK(r.min - 1.0 == Approx(8.1e-4).epsilon(tests::kLatticeDensityTolerance));
-  CHECK(*r.volume_consistency == Approx(1.0 / (1.0 + 8.1e-4) - 1.0).epsilon(tests::kLatticeDensityTolerance));
+  CHECK(*r.extra("volume_consistency") == Approx(1.0 / (1.0 + 8.1e-4) - 1.0).epsilon(tests::kLatticeDensityTolerance));
   CHECK(std::abs(r.mass_drift) < 1e-13);
-  std::cout << "lattice_sph_3d 20^3: volume consistency " << *r.volume_consistency << ", grid mass drift "
-            << r.mass_drift << ", " << r.pair_interactions_per_s << " pair interactions/s\n";
+  std::cout << "lattice_sph_3d 20^3: volume consistency " << *r.extra("volume_consistency") << ", grid mass drift "
+            << r.mass_drift << ", " << (*r.extra("pair_interactions_per_s")) << " pair interactions/s\n";
 }

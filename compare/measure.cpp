@@ -1,0 +1,256 @@
+// measure, converge: the one driver for every solver.
+#include "compare/measure.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <set>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "core/quadrature.hpp"
+#include "core/summation.hpp"
+
+namespace masslab::compare {
+
+using core::Vec;
+
+std::optional<double> SolverReport::extra(const std::string& key) const {
+  for (const auto& e : extras)
+    if (e.key == key) return e.value;
+  return std::nullopt;
+}
+
+ErrorNorms weighted_error_norms(std::span<const double> numeric, std::span<const double> exact,
+                                std::span<const double> weights) {
+  if (numeric.size() != exact.size() || numeric.size() != weights.size())
+    throw std::invalid_argument("weighted_error_norms: sizes differ");
+  core::NeumaierSum e1, e2, x1, x2, w;
+  double einf = 0, xinf = 0;
+  for (std::size_t i = 0; i < numeric.size(); ++i) {
+    const double e = std::abs(numeric[i] - exact[i]), x = std::abs(exact[i]);
+    e1.add(e * weights[i]);
+    e2.add(e * e * weights[i]);
+    x1.add(x * weights[i]);
+    x2.add(x * x * weights[i]);
+    w.add(weights[i]);
+    einf = std::max(einf, e);
+    xinf = std::max(xinf, x);
+    if (!std::isfinite(e)) einf = e;
+  }
+  const double total = w.value() > 0 ? w.value() : 1.0;
+  ErrorNorms n;
+  n.L1 = e1.value() / total;
+  n.L2 = std::sqrt(e2.value() / total);
+  n.Linf = einf;
+  const double r1 = x1.value() / total, r2 = std::sqrt(x2.value() / total);
+  n.rel_L1 = r1 > 0 ? n.L1 / r1 : n.L1;
+  n.rel_L2 = r2 > 0 ? n.L2 / r2 : n.L2;
+  n.rel_Linf = xinf > 0 ? n.Linf / xinf : n.Linf;
+  return n;
+}
+
+namespace {
+
+template <int D>
+std::vector<double> exact_averages(const core::Case<D>& c, const core::Grid<D>& grid, double t) {
+  return core::cell_averages<D>(grid, [&](const Vec<D>& x) { return c.exact(x, t); }, c.quadrature);
+}
+
+// The native samples with their exact values and weights.
+template <int D>
+struct Native {
+  core::Samples<D> samples;
+  std::vector<double> exact;
+};
+
+template <int D>
+Native<D> native_samples(const core::Solver<D>& s, const core::Case<D>& c, double t) {
+  Native<D> n{s.samples(), s.exact_at_samples()};
+  if (n.exact.empty()) {
+    n.exact.resize(n.samples.values.size());
+    for (std::size_t i = 0; i < n.exact.size(); ++i) n.exact[i] = c.exact(n.samples.positions[i], t);
+  }
+  return n;
+}
+
+}  // namespace
+
+template <int D>
+ReferenceGrid<D> make_reference_grid(const core::Case<D>& c, const std::vector<int>& cells) {
+  core::Index<D> n;
+  for (int a = 0; a < D; ++a) n[a] = cells.at(a);
+  ReferenceGrid<D> r{core::Grid<D>(c.box.lo, c.box.hi, n), {}};
+  std::set<double> times(c.output.snapshots.begin(), c.output.snapshots.end());
+  times.insert(c.t_end);
+  for (double t : times)
+    if (t <= c.t_end) r.exact[t] = exact_averages(c, r.grid, t);
+  return r;
+}
+
+template <int D>
+SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const MeasureOptions<D>& o) {
+  core::SolverOptions so = o.solver;
+  if (o.progress) so.progress = [&](double t, long steps) { o.progress(entry.name(), t, c.t_end, steps); };
+  const auto start = std::chrono::steady_clock::now();
+  const std::unique_ptr<core::Solver<D>> solver = entry.make(c, so);
+  const double setup_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  (void)setup_s;
+  const auto& grid = solver->grid();
+
+  SolverReport r;
+  r.solver = entry.name();
+  r.settings = solver->settings();
+  r.native_kind = solver->sample_kind() == core::SampleKind::kCellAverages ? "cell averages" : "point values";
+  r.cells = static_cast<long>(grid.interior_size());
+  for (int a = 0; a < D; ++a) r.grid_cells.push_back(grid.cells(a));
+  r.open_domain = !c.box.all_periodic();
+  r.work_unit = solver->work_unit();
+  const std::vector<double> avg0 = solver->cell_averages(grid);
+  r.mass0 = solver->mass();
+  const double scale = mass_scale(avg0, grid.volume());
+
+  // The snapshot times, t_end, and `history` equal intervals for the mass series.
+  std::set<double> times;
+  for (double t : c.output.snapshots)
+    if (t <= c.t_end) times.insert(t);
+  for (int k = 1; k <= o.history; ++k) times.insert(c.t_end * k / o.history);
+  times.insert(c.t_end);
+  const std::set<double> wanted(c.output.snapshots.begin(), c.output.snapshots.end());
+  double wall = 0;
+  std::vector<double> grid_end;
+  for (double t : times) {
+    const auto step_start = std::chrono::steady_clock::now();
+    solver->advance_to(t);
+    wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - step_start).count();
+    const double m = solver->mass(), out = solver->outflow();
+    r.mass_series.push_back({t, m, mass_drift(m, r.mass0, scale), out, (m + out - r.mass0) / scale});
+    if (!(o.keep_snapshots && wanted.count(t))) continue;
+    Snapshot s;
+    s.t = t;
+    s.grid_rho = solver->cell_averages(grid);
+    s.grid_exact = exact_averages(c, grid, t);
+    if (o.reference) s.ref_rho = solver->cell_averages(o.reference->grid);
+    if constexpr (D == 1) {
+      const auto n = native_samples(*solver, c, t);
+      std::vector<std::size_t> idx(n.samples.values.size());
+      std::iota(idx.begin(), idx.end(), 0);
+      std::sort(idx.begin(), idx.end(),
+                [&](std::size_t a, std::size_t b) { return n.samples.positions[a][0] < n.samples.positions[b][0]; });
+      for (std::size_t k : idx) {
+        s.x.push_back(n.samples.positions[k][0]);
+        s.rho.push_back(n.samples.values[k]);
+        s.rho_exact.push_back(solver->sample_kind() == core::SampleKind::kCellAverages ? s.grid_exact[k]
+                                                                                       : n.exact[k]);
+      }
+    }
+    r.snapshots.push_back(std::move(s));
+  }
+  // The snapshot at t_end already holds the exact averages: quadrature is the costliest part of a short run.
+  const bool at_end = !r.snapshots.empty() && r.snapshots.back().t == c.t_end;
+  const std::vector<double> grid_rho = at_end ? r.snapshots.back().grid_rho : solver->cell_averages(grid);
+  const std::vector<double> exact = at_end ? r.snapshots.back().grid_exact : exact_averages(c, grid, c.t_end);
+  r.norms = error_norms(grid_rho, exact, grid.volume(), grid.domain_volume());
+  if (solver->sample_kind() == core::SampleKind::kPointValues) {
+    const auto n = native_samples(*solver, c, c.t_end);
+    r.native_norms = weighted_error_norms(n.samples.values, n.exact, n.samples.volumes);
+  }
+  if (o.reference) {
+    const auto ref = at_end ? r.snapshots.back().ref_rho : solver->cell_averages(o.reference->grid);
+    r.reference_norms = error_norms(ref, o.reference->exact.at(c.t_end), o.reference->grid.volume(),
+                                    o.reference->grid.domain_volume());
+  }
+  const auto& last = r.mass_series.back();
+  r.mass = last.mass;
+  r.mass_drift = last.drift;
+  r.outflow = last.outflow;
+  r.mass_balance = last.balance;
+  const auto samples = solver->samples();
+  r.samples = static_cast<long>(samples.values.size());
+  if (!samples.values.empty()) {
+    const auto [lo, hi] = std::minmax_element(samples.values.begin(), samples.values.end());
+    r.min = *lo;
+    r.max = *hi;
+  }
+  r.steps = solver->steps();
+  r.stage_evaluations = solver->stage_evaluations();
+  r.wall_s = wall;
+  r.work = solver->work();
+  r.throughput = wall > 0 ? r.work / wall : 0;
+  r.extras = solver->extras();
+  return r;
+}
+
+template <int D>
+SolverReport run_solver(const std::string& name, const core::Case<D>& c, bool keep_snapshots,
+                        std::optional<double> fixed_dt, ProgressFn progress) {
+  MeasureOptions<D> o;
+  o.keep_snapshots = keep_snapshots;
+  o.solver.fixed_dt = fixed_dt;
+  o.progress = std::move(progress);
+  return measure(solver_entry(name), c, o);
+}
+
+template <int D>
+ConvergenceTable converge(const SolverEntry& entry, const core::Case<D>& base, const std::vector<int>& levels,
+                          std::optional<double> dt_power, ProgressFn progress, TableNorms norms) {
+  ConvergenceTable table;
+  table.case_name = base.name;
+  table.solver = entry.name();
+  std::optional<double> dt0, dx0;
+  for (int n : levels) {
+    core::Case<D> c = base;
+    c.output.snapshots = {c.t_end};
+    MeasureOptions<D> o;
+    o.solver.resolution = n;
+    const double dx = (c.box.hi - c.box.lo).minCoeff() / n;
+    if (dt_power) {
+      if (!dt0) {
+        dt0 = entry.make(c, o.solver)->cfl_time_step();
+        dx0 = dx;
+      }
+      if (dt0) o.solver.fixed_dt = *dt0 * std::pow(dx / *dx0, *dt_power);
+    }
+    if (progress)
+      o.progress = [&, n](const std::string& label, double t, double t_end, long steps) {
+        progress(fmt::format("{} N={}", label, n), t, t_end, steps);
+      };
+    const SolverReport r = measure(entry, c, o);
+    if (table.settings.empty()) {
+      const bool native = norms == TableNorms::kNative && r.native_norms;
+      table.settings = r.settings + (dt_power && dt0 ? fmt::format(", dt ~ dx^{:g}", *dt_power) : std::string());
+      table.settings += native ? ", " + r.native_kind + " against exact point values"
+                               : ", cell averages against exact cell averages";
+    }
+    const ErrorNorms& e = norms == TableNorms::kNative && r.native_norms ? *r.native_norms : r.norms;
+    Level l;
+    l.N = n;
+    l.dx = (c.box.hi[0] - c.box.lo[0]) / n;
+    l.steps = r.steps;
+    l.L1 = e.L1;
+    l.L2 = e.L2;
+    l.Linf = e.Linf;
+    l.rel_L1 = e.rel_L1;
+    l.mass_drift = r.mass_drift;
+    l.wall_s = r.wall_s;
+    table.levels.push_back(l);
+  }
+  compute_orders(table);
+  return table;
+}
+
+#define MASSLAB_INSTANTIATE(D)                                                                                   \
+  template ReferenceGrid<D> make_reference_grid<D>(const core::Case<D>&, const std::vector<int>&);             \
+  template SolverReport measure<D>(const SolverEntry&, const core::Case<D>&, const MeasureOptions<D>&);        \
+  template SolverReport run_solver<D>(const std::string&, const core::Case<D>&, bool, std::optional<double>,   \
+                                      ProgressFn);                                                             \
+  template ConvergenceTable converge<D>(const SolverEntry&, const core::Case<D>&, const std::vector<int>&,     \
+                                        std::optional<double>, ProgressFn, TableNorms);
+MASSLAB_INSTANTIATE(1)
+MASSLAB_INSTANTIATE(2)
+MASSLAB_INSTANTIATE(3)
+#undef MASSLAB_INSTANTIATE
+
+}  // namespace masslab::compare

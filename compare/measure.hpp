@@ -1,0 +1,106 @@
+// Runs any registered solver on a case and measures it the same way (DESIGN.md section 7): errors on the
+// solver's own grid (cell averages against exact cell averages), native errors where the solver holds point
+// values (finite-difference points, particles: against exact point values, weighted by their volumes), errors on
+// a common reference grid when asked (so that methods are compared alike), mass drift over a time history,
+// steps, wall time and throughput; and convergence studies over resolutions with dt either at the case's CFL or
+// dt = dt_coarsest (dx / dx_coarsest)^P.
+#pragma once
+
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "compare/convergence.hpp"
+#include "compare/metrics.hpp"
+#include "compare/solver_registry.hpp"
+#include "core/case.hpp"
+
+namespace masslab::compare {
+
+struct Snapshot {
+  double t = 0;
+  // The native samples (1D sorted by x; multi-D: empty): positions' first coordinate, values, exact values
+  // (exact cell averages for cell-average solvers, exact point values otherwise).
+  std::vector<double> x, rho, rho_exact;
+  // On the solver's own grid (x fastest): its cell averages and the exact cell averages.
+  std::vector<double> grid_rho, grid_exact;
+  // On the reference grid, when one was given.
+  std::vector<double> ref_rho;
+};
+
+struct MassSample {
+  double t, mass, drift;
+  double outflow = 0, balance = 0;  // open domains: mass that left, and (M + outflow - M0) / scale
+};
+
+struct SolverReport {
+  std::string solver, settings;
+  std::string native_kind;               // "cell averages" or "point values"
+  ErrorNorms norms;                      // on the solver's own grid: cell averages against exact cell averages
+  std::optional<ErrorNorms> native_norms;     // point-value solvers: samples against exact point values
+  std::optional<ErrorNorms> reference_norms;  // on the reference grid, when one was given
+  double mass0 = 0, mass = 0, mass_drift = 0, min = 0, max = 0;
+  // Open domains: mass that left through the boundary, and (M(t) + outflow - M(0)) / scale, the conservation
+  // statement that still holds to round-off when mass_drift does not.
+  double outflow = 0, mass_balance = 0;
+  bool open_domain = false;
+  long steps = 0, stage_evaluations = 0, cells = 0, samples = 0;
+  std::vector<int> grid_cells;  // the solver's own grid, cells per axis
+  double wall_s = 0, work = 0, throughput = 0;  // throughput: work / wall_s, in work_unit per second
+  std::string work_unit;
+  std::vector<core::SolverExtra> extras;
+  std::vector<MassSample> mass_series;
+  std::vector<Snapshot> snapshots;
+  bool interrupted = false;
+
+  // The extra `key`, or std::nullopt.
+  std::optional<double> extra(const std::string& key) const;
+};
+
+using ProgressFn = std::function<void(const std::string& label, double t, double t_end, long steps)>;
+
+// A grid every solver is measured on in `compare` (the FV cells), with its exact cell averages by time.
+template <int D>
+struct ReferenceGrid {
+  core::Grid<D> grid;
+  std::map<double, std::vector<double>> exact;  // at t_end and every snapshot time
+};
+
+template <int D>
+ReferenceGrid<D> make_reference_grid(const core::Case<D>& c, const std::vector<int>& cells);
+
+template <int D>
+struct MeasureOptions {
+  bool keep_snapshots = false;
+  int history = 0;  // extra equally spaced times for mass.csv (0: the snapshot times and t_end only)
+  core::SolverOptions solver;
+  const ReferenceGrid<D>* reference = nullptr;
+  ProgressFn progress;
+};
+
+template <int D>
+SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const MeasureOptions<D>& options = {});
+
+// measure(solver_entry(name), c, {.keep_snapshots, .solver.fixed_dt}).
+template <int D>
+SolverReport run_solver(const std::string& name, const core::Case<D>& c, bool keep_snapshots = false,
+                        std::optional<double> fixed_dt = std::nullopt, ProgressFn progress = {});
+
+// Which errors a convergence table reports: the native ones (cell averages for FV; point values for the strong
+// form and particles for SPH) or those on the solver's own grid (cell averages against exact cell averages).
+enum class TableNorms { kNative, kGrid };
+
+// One level per entry of `levels` (cells or particles per axis). dt_power: dt = dt_coarsest (dx/dx_coarsest)^P,
+// dt_coarsest from the coarsest level's first CFL step (solvers with adaptive steps ignore it).
+template <int D>
+ConvergenceTable converge(const SolverEntry& entry, const core::Case<D>& c, const std::vector<int>& levels,
+                          std::optional<double> dt_power = std::nullopt, ProgressFn progress = {},
+                          TableNorms norms = TableNorms::kNative);
+
+// L1, L2 (weighted by `weights`, normalised by their sum) and Linf of numeric - exact, with relative norms.
+ErrorNorms weighted_error_norms(std::span<const double> numeric, std::span<const double> exact,
+                                std::span<const double> weights);
+
+}  // namespace masslab::compare

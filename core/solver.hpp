@@ -1,0 +1,72 @@
+// The solver concept (DESIGN.md section 3): the one surface that every method (weak-form FV, strong-form
+// differences, SPH) offers and that compare/ is written against - advance_to, time, steps, mass, samples,
+// cell_averages on any grid - plus a few named extras for the report. Virtual at the run level only: no call
+// through this interface sits inside a loop over cells or particles.
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/grid.hpp"
+#include "core/samples.hpp"
+
+namespace masslab::core {
+
+// What a solver is asked for beyond its case: a resolution (cells or particles per axis) that overrides the
+// case's, a fixed time step (convergence studies), permission to run above its stability limit, a progress hook.
+struct SolverOptions {
+  std::optional<int> resolution;
+  std::optional<double> fixed_dt;
+  bool allow_unstable = false;
+  std::function<void(double t, long steps)> progress;
+};
+
+// A named number for summary.json and the report (the CFL number used, a stability limit, pairs per second ...).
+struct SolverExtra {
+  std::string key;
+  double value = 0;
+};
+
+// How the native samples compare with the exact solution: as cell averages over grid() (finite volumes), or as
+// point values at the sample positions (finite differences, particles).
+enum class SampleKind { kCellAverages, kPointValues };
+
+template <int D>
+class Solver {
+ public:
+  virtual ~Solver() = default;
+
+  virtual void advance_to(double t) = 0;
+  virtual double time() const = 0;
+  virtual long steps() const = 0;
+  virtual long stage_evaluations() const = 0;
+
+  // The mass the method itself keeps: sum rho_i V_i over cells or points; SPH: its interpolant on grid().
+  virtual double mass() const = 0;
+  // Mass that has left through open boundaries so far (0 on closed domains).
+  virtual double outflow() const { return 0.0; }
+
+  // The solver's own samples (cells, points or particles inside the box) and how they compare with exact values.
+  virtual Samples<D> samples() const = 0;
+  virtual SampleKind sample_kind() const = 0;
+  // Exact values at the samples where the solver knows them better than the case's exact solution (SPH: the
+  // density along each trajectory); empty: compare/ evaluates the exact solution at the sample positions.
+  virtual std::vector<double> exact_at_samples() const { return {}; }
+  // The density averaged over the cells of any grid on the same box (x fastest).
+  virtual std::vector<double> cell_averages(const Grid<D>& grid) const = 0;
+  // The solver's own grid: FV cells, the strong form's points as cell centres, SPH's projection grid.
+  virtual const Grid<D>& grid() const = 0;
+
+  // One line naming the method and its settings (scheme, integrator, CFL ...).
+  virtual std::string settings() const = 0;
+  // Work done so far in the unit of work_unit() (cell-stage or particle-stage updates), for the throughput.
+  virtual double work() const = 0;
+  virtual std::string work_unit() const = 0;
+  virtual std::vector<SolverExtra> extras() const { return {}; }
+  // The step the CFL number gives now; empty for solvers whose steps are not set that way.
+  virtual std::optional<double> cfl_time_step() const { return std::nullopt; }
+};
+
+}  // namespace masslab::core
