@@ -267,7 +267,12 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c, con
       const std::vector<double>& rho = on_ref ? s.ref_rho : s.grid_rho;
       const std::vector<double>& exact = on_ref ? reference->exact.at(c.t_end) : s.grid_exact;
       std::vector<double> error(rho.size());
-      for (std::size_t i = 0; i < rho.size(); ++i) error[i] = rho[i] - exact[i];
+      double emax = 0;
+      for (std::size_t i = 0; i < rho.size(); ++i) {
+        error[i] = rho[i] - exact[i];
+        emax = std::max(emax, std::abs(error[i]));
+      }
+      if (!(emax > 0)) emax = 1e-300;
       const std::string base = fmt::format("slice_{}", r.solver);
       put(base + "_rho.csv", slice_csv<D>(cells, c.box, rho));
       put(base + "_exact.csv", slice_csv<D>(cells, c.box, exact));
@@ -277,8 +282,9 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c, con
                                         {"error", "error"}})
         panels += fmt::format("set title {}\n{}splot {} using 1:2:3 with pm3d notitle\n",
                               gnuplot_quote(fmt::format("{}: {}{}", r.solver, label, what == "error" ? " (rho - exact)" : "")),
-                              what == "error" ? "set palette defined (-1 'blue', 0 'white', 1 'red')\n"
-                                              : "set palette rgbformulae 33,13,10\n",
+                              what == "error" ? fmt::format("set palette defined (-1 'blue', 0 'white', 1 'red')\n"
+                                                            "set cbrange [{:.6e}:{:.6e}]\n", -emax, emax)
+                                              : std::string("set palette rgbformulae 33,13,10\nset cbrange [*:*]\n"),
                               gnuplot_quote(base + "_" + what + ".csv"));
       ++rows;
     }

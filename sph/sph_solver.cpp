@@ -432,6 +432,11 @@ std::vector<char> SphSolver<D>::inside_mask() const {
 
 template <int D>
 double SphSolver<D>::mass() const {
+  // On a periodic box the renormalised projection hands out every particle's whole mass, so the projected mass
+  // is sum m_j up to the rounding of the grid sum: that sum is taken instead of a projection per history row
+  // (a 3D projection costs about a second at 24^3 particles). With open sides the part of a kernel outside the
+  // grid is lost, and only the projection measures it.
+  if (box_.all_periodic()) return particle_mass();
   return core::neumaier_sum(cell_averages(grid_), grid_.volume());
 }
 

@@ -53,7 +53,8 @@ class SphSolver final : public core::Solver<D> {
   long stage_evaluations() const override { return integrator_->rhs_evaluations(); }
 
   // The mass of the SPH interpolant on grid() (DESIGN.md section 7: sum m_j is exact by construction, so the
-  // drift is measured on a grid projection).
+  // drift is measured on a grid projection); on a periodic box that projection hands out exactly sum m_j, which
+  // is returned without projecting.
   double mass() const override;
   // Neumaier sum of m_j over the particles inside the box: with no open axis, constant to the last bit.
   double particle_mass() const;
