@@ -2,7 +2,7 @@
 #include "compare/solver_registry.hpp"
 
 #include "fv/fv_solver.hpp"
-// STRONG-PENDING #include "fv/strong_solver.hpp"
+#include "fv/strong_method.hpp"
 #include "sph/sph_solver.hpp"
 
 namespace masslab::compare {
@@ -10,7 +10,7 @@ namespace masslab::compare {
 const std::vector<SolverEntry>& solver_registry() {
   static const std::vector<SolverEntry> entries = {
       SolverEntry::of<fv::FvMethod>(),
-      // STRONG-PENDING SolverEntry::of<fv::StrongMethod>(),
+      SolverEntry::of<fv::StrongMethod>(),
       SolverEntry::of<sph::SphMethod>(),
   };  // immutable table, built once
   return entries;

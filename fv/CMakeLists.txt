@@ -5,6 +5,9 @@ add_library(masslab_fv
   fused_runge_kutta.cpp
   fv_solver.cpp
   stability_limit.cpp
+  strong_settings.cpp
+  strong_stability.cpp
+  strong_solver.cpp
 )
 add_library(masslab::fv ALIAS masslab_fv)
 target_link_libraries(masslab_fv PUBLIC masslab_core fmt::fmt OpenMP::OpenMP_CXX PRIVATE masslab_warnings masslab_tuning)

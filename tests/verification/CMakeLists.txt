@@ -5,4 +5,7 @@ masslab_test_executable(masslab_verification_tests verification
   test_arkode_fv.cpp
   test_fv_multid.cpp
   test_sph_verification.cpp
+  test_strong_orders.cpp
+  test_compare.cpp
 )
+add_dependencies(masslab_verification_tests masslab)

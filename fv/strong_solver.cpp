@@ -1,0 +1,649 @@
+// StrongSolver: d rho_i / dt = -(u . grad_h rho)_i - rho_i (div_h u)_i (advective) or -(div_h (rho u))_i
+// (conservative) at the points, one stencil routine along an axis with a stride, ghosts per boundary kind,
+// the native Runge-Kutta or ARKODE integrator, CFL steps and NaN detection (LeVeque 2002, ch. 4 and 8).
+#include "fv/strong_solver.hpp"
+
+#include <fmt/format.h>
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <stdexcept>
+
+#include "core/butcher_tableau.hpp"
+#include "core/make_time_integrator.hpp"
+#include "core/parallel_for.hpp"
+#include "core/quadrature.hpp"
+#include "core/step_plan.hpp"
+#include "core/summation.hpp"
+#include "fv/strong_difference.hpp"
+#include "fv/strong_stability.hpp"
+
+namespace masslab::fv {
+
+using core::Boundary;
+using core::Index;
+using core::Vec;
+
+namespace {
+
+template <int D>
+Index<D> index_of(const core::Grid<D>& g, std::size_t linear) {
+  Index<D> i;
+  for (int a = 0; a < D; ++a) {
+    i[a] = static_cast<int>(linear % static_cast<std::size_t>(g.cells(a)));
+    linear /= static_cast<std::size_t>(g.cells(a));
+  }
+  return i;
+}
+
+// Distance in the interior (ghost-free) storage between neighbours along `axis`, x fastest.
+template <int D>
+std::ptrdiff_t interior_stride(const core::Grid<D>& g, int axis) {
+  std::ptrdiff_t s = 1;
+  for (int b = 0; b < axis; ++b) s *= g.cells(b);
+  return s;
+}
+
+// Whether the axes that carry flow at t = 0 carry it at all times: steady and separable u = g(t) u(x, 0).
+template <int D>
+bool activity_known(const core::VelocityField<D>& v) {
+  return v.steady || static_cast<bool>(v.time_factor);
+}
+
+// An axis carries flow when some point has a non-zero velocity component along it (every axis when a general
+// time-dependent field may switch one on later).
+template <int D>
+std::array<bool, D> active_axes(const core::VelocityField<D>& v, const core::Grid<D>& g) {
+  std::array<bool, D> active;
+  active.fill(!activity_known(v));
+  if (!activity_known(v)) return active;
+  g.for_each_cell([&](const Index<D>& i) {
+    const Vec<D> u = v.u(g.center(i), 0.0);
+    for (int a = 0; a < D; ++a) active[a] = active[a] || u[a] != 0.0;
+  });
+  return active;
+}
+
+template <int D>
+core::Grid<D> make_grid(const core::Case<D>& c, const std::vector<int>& cells) {
+  Index<D> n;
+  for (int a = 0; a < D; ++a) n[a] = cells[a];
+  return core::Grid<D>(c.box.lo, c.box.hi, n);
+}
+
+// Settings, with the resolution override applied and recorded where a later error can name it.
+template <int D>
+StrongSettings settings_for(const core::Case<D>& c, const core::SolverOptions& o, core::CaseSource& source) {
+  StrongSettings s = parse_strong_settings(c, source);
+  if (o.resolution) {
+    s.cells.assign(D, *o.resolution);
+    source.record("strong.cells", {"solver options (resolution override)", std::to_string(*o.resolution)});
+  }
+  return s;
+}
+
+// The stencil must fit on every axis with flow (periodic wrap, extrapolation of the difference's degree).
+template <int D>
+void check_cells(const core::Case<D>& c, const StrongSettings& s, const core::Grid<D>& grid,
+                 const core::CaseSource& source) {
+  const StrongDifference d = strong_difference(s.difference);
+  const auto active = active_axes(c.velocity, grid);
+  for (int a = 0; a < D; ++a)
+    if (active[a] && s.cells[a] < d.width)
+      source.fail("strong.cells",
+                  fmt::format("{} needs at least {} points on each axis with flow (a stencil of {} "
+                              "points); axis {} has {}",
+                              d.name, d.width, d.width, a, s.cells[a]));
+}
+
+// The linear stability limit of (difference, integrator); 0 for ARKODE. Fails on strong.cfl above it.
+double check_cfl(const StrongSettings& s, const core::SolverOptions& o, const core::CaseSource& source) {
+  if (s.integrator == "arkode") return 0.0;
+  const double limit = strong_cfl_limit(s.form, s.difference, core::butcher_tableau(s.integrator));
+  if (s.cfl > limit && !s.allow_unstable && !o.allow_unstable && !o.fixed_dt) {
+    const std::string why = limit > 0 ? fmt::format("above the linear stability limit {:.4g}", limit)
+                                      : std::string("unstable at every CFL number");
+    source.fail("strong.cfl", fmt::format("{} of {} with {} (set strong.allow_unstable = true, or "
+                                          "--allow-unstable, to run anyway)",
+                                          why, s.difference, s.integrator));
+  }
+  return limit;
+}
+
+}  // namespace
+
+// The semi-discrete right-hand side. Point velocities are evaluated once for steady fields, once and scaled
+// by g(t) for separable fields, and at every stage time otherwise.
+template <int D>
+class StrongOperator {
+ public:
+  StrongOperator(const core::Case<D>& c, const core::Grid<D>& grid, const StrongSettings& s)
+      : grid_(grid),
+        velocity_(c.velocity),
+        exact_(c.exact),
+        inflow_value_(c.inflow_value),
+        diff_(strong_difference(s.difference)),
+        conservative_(s.form == "conservative"),
+        analytic_div_(s.form == "advective" && s.divergence == "analytic"),
+        size_(grid.interior_size()) {
+    mode_ = velocity_.steady ? Mode::kSteady : (velocity_.time_factor ? Mode::kSeparable : Mode::kGeneral);
+    for (int k = 1; k <= diff_.reach; ++k) extrapolation_.push_back(extrapolation_weights(diff_.order, k));
+    int longest = 1;
+    for (int a = 0; a < D; ++a) {
+      Axis& ax = axes_[a];
+      ax.n = grid.cells(a);
+      ax.stride = interior_stride(grid, a);
+      ax.pencils = static_cast<long>(size_ / static_cast<std::size_t>(ax.n));
+      ax.dx = grid.dx()[a];
+      ax.area = grid.face_area(a);
+      ax.kind = c.box.boundary[a];
+      for (int side = 0; side < 2; ++side)
+        if (open(ax.kind[side])) {
+          ax.ghost_u[side].assign(static_cast<std::size_t>(ax.pencils) * diff_.reach, 0.0);
+          ax.face_u[side].assign(ax.pencils, 0.0);
+          ax.ghost_rho[side].assign(static_cast<std::size_t>(ax.pencils) * diff_.reach, 0.0);
+          ax.inflow[side].assign(ax.pencils, 0);
+        }
+      ax.rate.assign(ax.pencils, 0.0);
+      u_[a].assign(size_, 0.0);
+      longest = std::max(longest, ax.n);
+    }
+    if (analytic_div_) div_.assign(size_, 0.0);
+    line_size_ = longest + 2 * kStrongReach;
+    evaluate_velocities(0.0);
+    for (int a = 0; a < D; ++a) {
+      double m = 0;
+      for (double v : u_[a]) m = std::max(m, std::abs(v));
+      max_u_[a] = m;
+      active_[a] = mode_ == Mode::kGeneral || m > 0;
+    }
+  }
+
+  // sum over axes of max |u_a| / dx_a at time t.
+  double signal_rate(double t) {
+    const double scale = std::abs(velocity_scale(t));
+    if (mode_ == Mode::kGeneral) {
+      evaluate_velocities(t);
+      for (int a = 0; a < D; ++a) {
+        double m = 0;
+        for (double v : u_[a]) m = std::max(m, std::abs(v));
+        max_u_[a] = m;
+      }
+    }
+    double rate = 0;
+    for (int a = 0; a < D; ++a)
+      if (active_[a]) rate += scale * max_u_[a] / axes_[a].dx;
+    return rate;
+  }
+
+  // y = (rho_0 .. rho_{N-1}, outflow); dydt's last entry is the net outflow rate.
+  void operator()(double t, std::span<const double> y, std::span<double> dydt) {
+    if (mode_ == Mode::kGeneral) evaluate_velocities(t);
+    const double scale = velocity_scale(t);
+    const double* rho = y.data();
+    double* out = dydt.data();
+    if (analytic_div_)
+      for (std::size_t i = 0; i < size_; ++i) out[i] = -rho[i] * scale * div_[i];
+    else
+      std::fill(out, out + size_, 0.0);
+    const int threads = std::max(1, omp_get_max_threads());
+    if (buffers_.size() < static_cast<std::size_t>(threads))
+      buffers_.resize(threads, std::vector<double>(4 * static_cast<std::size_t>(line_size_), 0.0));
+    double outflow_rate = 0.0;
+    for (int a = 0; a < D; ++a) {
+      if (!active_[a]) continue;
+      Axis& ax = axes_[a];
+      fill_inflow(a, t, scale);
+      core::parallel_for(ax.pencils, static_cast<long>(size_) * diff_.width,
+                         [&](long p) { line(a, p, scale, rho, out, buffers_[omp_get_thread_num()].data()); });
+      if (ax.kind[0] != Boundary::kPeriodic)
+        for (long p = 0; p < ax.pencils; ++p)
+          outflow_rate += ax.rate[p];  // in pencil order: thread-independent
+    }
+    dydt[size_] = outflow_rate;
+  }
+
+ private:
+  enum class Mode { kSteady, kSeparable, kGeneral };
+  struct Axis {
+    int n = 1;
+    std::ptrdiff_t stride = 1;
+    long pencils = 1;
+    double dx = 1, area = 1;
+    std::array<Boundary, 2> kind{};
+    // Open sides only, per pencil: u_a at the ghost points (reach per pencil) and at the boundary face, the
+    // inflow ghost densities of this stage, and whether the side is an inflow at this stage.
+    std::array<std::vector<double>, 2> ghost_u, face_u, ghost_rho;
+    std::array<std::vector<char>, 2> inflow;
+    std::vector<double> rate;  // per pencil: net outflow rate through its two boundary faces
+    std::ptrdiff_t base(long p) const {
+      return (p % stride) + (p / stride) * stride * static_cast<std::ptrdiff_t>(n);
+    }
+  };
+
+  static bool open(Boundary b) {
+    return b == Boundary::kInflow || b == Boundary::kOutflow || b == Boundary::kInflowOutflow;
+  }
+
+  double velocity_scale(double t) const { return mode_ == Mode::kSeparable ? velocity_.time_factor(t) : 1.0; }
+
+  // Index along the axis of ghost k (1..reach) of a side: -k on the lo side, n - 1 + k on the hi side.
+  static int ghost_index(const Axis& ax, int side, int k) { return side == 0 ? -k : ax.n - 1 + k; }
+
+  Vec<D> position(const Axis& ax, int a, long p, int j) const {
+    Index<D> i = index_of(grid_, static_cast<std::size_t>(ax.base(p)));
+    i[a] = j;
+    return grid_.center(i);
+  }
+
+  // Point velocities (t = 0 for separable fields: the stages scale them by g(t)), div u where analytic, and
+  // u_a at the ghosts and boundary faces of the open sides.
+  void evaluate_velocities(double t) {
+    if (evaluated_at_ && *evaluated_at_ == t) return;
+    evaluated_at_ = t;
+    for (std::size_t i = 0; i < size_; ++i) {
+      const Vec<D> x = grid_.center(index_of(grid_, i));
+      const Vec<D> u = velocity_.u(x, t);
+      for (int a = 0; a < D; ++a) u_[a][i] = u[a];
+      if (analytic_div_) div_[i] = velocity_.div(x, t);
+    }
+    for (int a = 0; a < D; ++a) {
+      Axis& ax = axes_[a];
+      for (int side = 0; side < 2; ++side) {
+        if (!open(ax.kind[side])) continue;
+        for (long p = 0; p < ax.pencils; ++p) {
+          for (int k = 1; k <= diff_.reach; ++k)
+            ax.ghost_u[side][p * diff_.reach + k - 1] =
+                velocity_.u(position(ax, a, p, ghost_index(ax, side, k)), t)[a];
+          Vec<D> face = position(ax, a, p, 0);
+          face[a] = side == 0 ? grid_.lo()[a] : grid_.hi()[a];
+          ax.face_u[side][p] = velocity_.u(face, t)[a];
+        }
+      }
+    }
+  }
+
+  // Which open sides are inflows at this stage (inflow-outflow: by the sign of u . n at the boundary face),
+  // and their ghost densities: the given inflow value or the exact solution at the ghost points.
+  void fill_inflow(int a, double t, double scale) {
+    Axis& ax = axes_[a];
+    for (int side = 0; side < 2; ++side) {
+      if (!open(ax.kind[side])) continue;
+      for (long p = 0; p < ax.pencils; ++p) {
+        const double un = (side == 0 ? -1.0 : 1.0) * scale * ax.face_u[side][p];  // outward normal velocity
+        const bool in =
+            ax.kind[side] == Boundary::kInflow || (ax.kind[side] == Boundary::kInflowOutflow && un < 0);
+        ax.inflow[side][p] = in;
+        if (!in) continue;
+        for (int k = 1; k <= diff_.reach; ++k)
+          ax.ghost_rho[side][p * diff_.reach + k - 1] =
+              inflow_value_ ? *inflow_value_ : exact_(position(ax, a, p, ghost_index(ax, side, k)), t);
+      }
+    }
+  }
+
+  // One pencil along axis a: copy rho and u_a into a line with ghosts, difference, accumulate into out.
+  void line(int a, long p, double scale, const double* rho, double* out, double* buffer) {
+    Axis& ax = axes_[a];
+    const int n = ax.n, R = kStrongReach, g = diff_.reach;
+    const std::ptrdiff_t s = ax.stride, base = ax.base(p);
+    double* r = buffer + R;  // r[-R .. n + R)
+    double* v = r + line_size_;
+    double* fp = v + line_size_;
+    double* fm = fp + line_size_;
+    const std::vector<double>& u = u_[a];
+    for (int j = 0; j < n; ++j) {
+      r[j] = rho[base + j * s];
+      v[j] = scale * u[base + j * s];
+    }
+    for (int k = g + 1; k <= R; ++k)
+      r[-k] = v[-k] = r[n - 1 + k] = v[n - 1 + k] = 0.0;  // beyond reach: weight 0
+    for (int side = 0; side < 2; ++side) {
+      for (int k = 1; k <= g; ++k) {
+        const int gi = ghost_index(ax, side, k);
+        switch (ax.kind[side]) {
+          case Boundary::kPeriodic: {
+            const int src = side == 0 ? n - k : k - 1;
+            r[gi] = r[src], v[gi] = v[src];
+            break;
+          }
+          case Boundary::kWall: {  // mirror: rho even, normal velocity odd
+            const int src = side == 0 ? k - 1 : n - k;
+            r[gi] = r[src], v[gi] = -v[src];
+            break;
+          }
+          default: {
+            const std::size_t slot = static_cast<std::size_t>(p) * g + k - 1;
+            if (ax.inflow[side][p]) {
+              r[gi] = ax.ghost_rho[side][slot];
+            } else {  // outflow: extrapolation of the difference's degree from the side's points
+              const auto& e = extrapolation_[k - 1];
+              double x = 0;
+              for (std::size_t j = 0; j < e.size(); ++j)
+                x += e[j] * r[side == 0 ? static_cast<int>(j) : n - 1 - static_cast<int>(j)];
+              r[gi] = x;
+            }
+            v[gi] = scale * ax.ghost_u[side][slot];
+          }
+        }
+      }
+    }
+    const double inv_dx = 1.0 / ax.dx;
+    const double* plus = diff_.plus.data() + R;  // plus[o], o = -R..R
+    const double* minus = diff_.minus.data() + R;
+    if (!conservative_) {
+      const bool discrete_div = !analytic_div_;
+      for (int j = 0; j < n; ++j) {
+        const double* d = v[j] >= 0 ? plus : minus;
+        double dr = 0, du = 0;
+        for (int o = -R; o <= R; ++o) dr += d[o] * r[j + o];
+        double rate = v[j] * dr;
+        if (discrete_div) {
+          for (int o = -R; o <= R; ++o) du += d[o] * v[j + o];
+          rate += r[j] * du;
+        }
+        out[base + j * s] -= rate * inv_dx;
+      }
+    }
+    const bool periodic = ax.kind[0] == Boundary::kPeriodic;
+    if (!conservative_ && periodic) return;
+    // Fluxes at the points: f = rho u, split f+ = max(u, 0) rho and f- = min(u, 0) rho for the upwind
+    // differences (the advective form needs them for the boundary flux only).
+    for (int j = -R; j < n + R; ++j) {
+      if (diff_.upwind) {
+        fp[j] = std::max(v[j], 0.0) * r[j];
+        fm[j] = std::min(v[j], 0.0) * r[j];
+      } else {
+        fp[j] = v[j] * r[j];
+        fm[j] = 0.0;
+      }
+    }
+    if (conservative_) {
+      for (int j = 0; j < n; ++j) {
+        double rate = 0;
+        for (int o = -R; o <= R; ++o) rate += plus[o] * fp[j + o];
+        if (diff_.upwind)
+          for (int o = -R; o <= R; ++o) rate += minus[o] * fm[j + o];
+        out[base + j * s] -= rate * inv_dx;
+      }
+    }
+    if (periodic) return;
+    // Net outflow through the pencil's two faces: F_{n-1/2} - F_{-1/2}, F the flux form of the difference.
+    auto face_flux = [&](int i) {
+      double f = 0;
+      const auto& wp = diff_.face_plus;
+      for (std::size_t k = 0; k < wp.weights.size(); ++k)
+        f += wp.weights[k] * fp[i + wp.first + static_cast<int>(k)];
+      if (diff_.upwind) {
+        const auto& wm = diff_.face_minus;
+        for (std::size_t k = 0; k < wm.weights.size(); ++k)
+          f += wm.weights[k] * fm[i + wm.first + static_cast<int>(k)];
+      }
+      return f;
+    };
+    ax.rate[p] = (face_flux(n - 1) - face_flux(-1)) * ax.area;
+  }
+
+  const core::Grid<D>& grid_;
+  core::VelocityField<D> velocity_;
+  core::ExactSolution<D> exact_;
+  std::optional<double> inflow_value_;
+  StrongDifference diff_;
+  bool conservative_, analytic_div_;
+  std::size_t size_;
+  Mode mode_ = Mode::kSteady;
+  std::array<Axis, D> axes_;
+  std::array<std::vector<double>, D> u_;  // u_a at the points
+  std::vector<double> div_;               // div u at the points (analytic divergence only)
+  std::array<double, D> max_u_{};
+  std::array<bool, D> active_{};
+  std::vector<std::vector<double>> extrapolation_;  // [ghost distance - 1][point from the side]
+  std::optional<double> evaluated_at_;
+  int line_size_ = 0;
+  std::vector<std::vector<double>> buffers_;  // per OpenMP thread: r, v, f+, f- lines with ghosts
+};
+
+template <int D>
+StrongSolver<D>::StrongSolver(const core::Case<D>& c, const core::SolverOptions& options)
+    : source_(c.source),
+      settings_(settings_for(c, options, source_)),
+      grid_(make_grid(c, settings_.cells)),
+      options_(options),
+      steady_(c.velocity.steady) {
+  for (int a = 0; a < D; ++a) periodic_[a] = c.box.periodic(a);
+  check_cells(c, settings_, grid_, source_);
+  stability_limit_ = check_cfl(settings_, options_, source_);
+  op_ = std::make_unique<StrongOperator<D>>(c, grid_, settings_);
+
+  y_.reserve(grid_.interior_size() + 1);
+  grid_.for_each_cell([&](const Index<D>& i) { y_.push_back(c.rho0.value(grid_.center(i))); });
+  y_.push_back(0.0);  // accumulated outflow
+
+  core::IntegratorOptions io;
+  io.rtol = settings_.rtol;
+  io.atol = settings_.atol;
+  io.arkode_table = settings_.arkode_table;
+  auto f = [op = op_.get()](double t, std::span<const double> y, std::span<double> dydt) {
+    (*op)(t, y, dydt);
+  };
+  try {
+    integrator_ = core::make_time_integrator(settings_.integrator, f, y_.size(), io);
+  } catch (const std::invalid_argument& e) {
+    source_.fail(settings_.integrator == "arkode" ? "strong.arkode_table" : "strong.integrator", e.what());
+  }
+}
+
+template <int D>
+StrongSolver<D>::~StrongSolver() = default;
+
+template <int D>
+long StrongSolver<D>::stage_evaluations() const {
+  return integrator_->rhs_evaluations();
+}
+
+template <int D>
+void StrongSolver<D>::advance_to(double t_end) {
+  if (t_end < t_) throw std::invalid_argument("StrongSolver::advance_to: time runs forward only");
+  if (t_end == t_) return;
+  if (integrator_->adaptive()) {
+    steps_ += integrator_->evolve(y_, t_, t_end);
+    t_ = t_end;
+    check_finite();
+    return;
+  }
+  const double cfl = settings_.cfl;
+  // As FvSolver: a time-dependent field may speed up within the step, so take the largest rate at the start,
+  // middle and end of the provisional step, twice.
+  auto cfl_dt = [&](double t) {
+    double dt = t_end - t;
+    double rate = op_->signal_rate(t);
+    for (int pass = 0; pass < 2 && !steady_; ++pass) {
+      const double trial = rate > 0 ? std::min(cfl / rate, t_end - t) : t_end - t;
+      rate = std::max({rate, op_->signal_rate(t + 0.5 * trial), op_->signal_rate(t + trial)});
+    }
+    if (rate > 0) dt = std::min(dt, cfl / rate);
+    return dt;
+  };
+  const bool equal_steps = options_.fixed_dt || steady_;
+  core::StepPlan plan(t_, t_end, equal_steps ? (options_.fixed_dt ? *options_.fixed_dt : cfl_dt(t_)) : 0.0);
+  while (!plan.done()) {
+    const double t = plan.time();
+    const double dt = plan.next(plan.planned() ? 0.0 : cfl_dt(t));
+    cfl_used_ = std::max(cfl_used_, dt * op_->signal_rate(t));
+    integrator_->step(y_, t, dt);
+    ++steps_;
+    t_ = plan.time();
+    if (settings_.check_finite) check_finite();
+    if (options_.progress && steps_ % 1000 == 0) options_.progress(t_, steps_);
+  }
+}
+
+template <int D>
+void StrongSolver<D>::check_finite() const {
+  const auto rho = density();
+  double s = 0.0;
+  for (double v : rho) s += v;
+  if (std::isfinite(s)) return;
+  std::size_t k = 0;
+  while (k < rho.size() && std::isfinite(rho[k])) ++k;
+  k = std::min(k, rho.size() - 1);
+  const Vec<D> x = grid_.center(index_of(grid_, k));
+  std::string where = "point " + std::to_string(k) + " at x = (";
+  for (int a = 0; a < D; ++a) where += fmt::format("{}{:.6g}", a ? ", " : "", x[a]);
+  throw core::NumericalError(steps_, t_, where + ")", "non-finite density");
+}
+
+template <int D>
+double StrongSolver<D>::mass() const {
+  return core::order_independent_sum(std::vector<double>(density().begin(), density().end())) *
+         grid_.volume();
+}
+
+template <int D>
+core::Samples<D> StrongSolver<D>::samples() const {
+  core::Samples<D> s;
+  s.positions.reserve(grid_.interior_size());
+  grid_.for_each_cell([&](const Index<D>& i) { s.positions.push_back(grid_.center(i)); });
+  s.values.assign(density().begin(), density().end());
+  s.volumes.assign(s.values.size(), grid_.volume());
+  return s;
+}
+
+namespace {
+
+// Per target cell along one axis: the weights w_j with (cell average of the piecewise-cubic interpolant of
+// point values f_j) = sum_j w_j f_j. Between the centres x_j and x_{j+1} the interpolant is the Lagrange
+// polynomial through the min(4, n) nearest points (j-1 .. j+2, wrapped on a periodic axis, shifted inside
+// otherwise); each target cell is split at the centres and each piece integrated by 3-point Gauss-Legendre
+// (exact to degree 5).
+std::vector<std::vector<std::pair<int, double>>> axis_average_weights(int n, double lo, double h,
+                                                                      bool periodic, int cells,
+                                                                      double target_lo, double target_h) {
+  const core::GaussLegendre rule(3);
+  const int m = std::min(4, n);
+  std::vector<std::vector<std::pair<int, double>>> out(cells);
+  for (int c = 0; c < cells; ++c) {
+    const double a = target_lo + c * target_h, b = target_lo + (c + 1) * target_h;
+    std::vector<double> cuts{a};
+    for (int j = static_cast<int>(std::ceil((a - lo) / h - 0.5)); lo + (j + 0.5) * h < b; ++j)
+      if (lo + (j + 0.5) * h > a) cuts.push_back(lo + (j + 0.5) * h);
+    cuts.push_back(b);
+    std::vector<double> w(n, 0.0);
+    for (std::size_t q = 0; q + 1 < cuts.size(); ++q) {
+      const double xa = cuts[q], xb = cuts[q + 1];
+      if (!(xb > xa)) continue;
+      const int piece =
+          static_cast<int>(std::floor(((xa + xb) / 2 - lo) / h - 0.5));  // between centres piece, +1
+      int first = piece - (m - 1) / 2;
+      if (!periodic) first = std::clamp(first, 0, n - m);
+      for (int g = 0; g < static_cast<int>(rule.nodes.size()); ++g) {
+        const double x = xa + (xb - xa) * (rule.nodes[g] + 1) / 2;
+        const double weight = rule.weights[g] * (xb - xa) / 2 / (b - a);
+        for (int k = 0; k < m; ++k) {
+          double basis = 1.0;
+          const double xk = lo + (first + k + 0.5) * h;
+          for (int l = 0; l < m; ++l)
+            if (l != k) basis *= (x - (lo + (first + l + 0.5) * h)) / (xk - (lo + (first + l + 0.5) * h));
+          w[((first + k) % n + n) % n] += weight * basis;
+        }
+      }
+    }
+    for (int j = 0; j < n; ++j)
+      if (w[j] != 0.0) out[c].push_back({j, w[j]});
+  }
+  return out;
+}
+
+}  // namespace
+
+template <int D>
+std::vector<double> StrongSolver<D>::cell_averages(const core::Grid<D>& grid) const {
+  std::array<std::vector<std::vector<std::pair<int, double>>>, D> weights;
+  for (int a = 0; a < D; ++a) {
+    const double length = grid_.hi()[a] - grid_.lo()[a];
+    if (std::abs(grid.lo()[a] - grid_.lo()[a]) > 1e-12 * length ||
+        std::abs(grid.hi()[a] - grid_.hi()[a]) > 1e-12 * length)
+      throw std::invalid_argument("StrongSolver::cell_averages: the grid must cover the solver's box");
+    weights[a] = axis_average_weights(grid_.cells(a), grid_.lo()[a], grid_.dx()[a], periodic_[a],
+                                      grid.cells(a), grid.lo()[a], grid.dx()[a]);
+  }
+  const auto rho = density();
+  std::array<std::ptrdiff_t, D> stride;
+  for (int a = 0; a < D; ++a) stride[a] = interior_stride(grid_, a);
+  std::vector<double> out;
+  out.reserve(grid.interior_size());
+  grid.for_each_cell([&](const Index<D>& c) {
+    // sum over the tensor product of the per-axis weight lists, axis D-1 outermost.
+    double sum = 0;
+    auto rec = [&](auto&& self, int a, std::ptrdiff_t offset, double w) -> void {
+      if (a < 0) {
+        sum += w * rho[offset];
+        return;
+      }
+      for (const auto& [j, wj] : weights[a][c[a]]) self(self, a - 1, offset + j * stride[a], w * wj);
+    };
+    rec(rec, D - 1, 0, 1.0);
+    out.push_back(sum);
+  });
+  return out;
+}
+
+template <int D>
+std::string StrongSolver<D>::settings() const {
+  std::string s = fmt::format("strong {} {}", settings_.form, settings_.difference);
+  if (settings_.form == "advective" && settings_.divergence == "discrete") s += " (discrete div u)";
+  s += ", " + settings_.integrator;
+  if (settings_.integrator == "arkode")
+    s += fmt::format(" {} rtol {:g} atol {:g}", settings_.arkode_table, settings_.rtol, settings_.atol);
+  else
+    s += fmt::format(", CFL {:g}", settings_.cfl);
+  return s;
+}
+
+template <int D>
+double StrongSolver<D>::work() const {
+  return static_cast<double>(grid_.interior_size()) * static_cast<double>(stage_evaluations());
+}
+
+template <int D>
+std::vector<core::SolverExtra> StrongSolver<D>::extras() const {
+  std::vector<core::SolverExtra> e{{"cfl_used", cfl_used_}};
+  if (settings_.integrator != "arkode") e.push_back({"cfl_stability_limit", stability_limit_});
+  return e;
+}
+
+template <int D>
+std::unique_ptr<core::Solver<D>> make_strong_solver(const core::Case<D>& c, const core::SolverOptions& o) {
+  return std::make_unique<StrongSolver<D>>(c, o);
+}
+
+template <int D>
+void validate_strong_settings(const core::Case<D>& c) {
+  core::CaseSource source = c.source;
+  const StrongSettings s = parse_strong_settings(c, source);
+  check_cells(c, s, make_grid(c, s.cells), source);
+}
+
+template <int D>
+void validate_strong_settings(const core::Case<D>& c, const core::SolverOptions& o) {
+  core::CaseSource source = c.source;
+  const StrongSettings s = settings_for(c, o, source);
+  check_cells(c, s, make_grid(c, s.cells), source);
+  check_cfl(s, o, source);
+}
+
+#define MASSLAB_STRONG_INSTANTIATE(D)                                                          \
+  template class StrongSolver<D>;                                                              \
+  template std::unique_ptr<core::Solver<D>> make_strong_solver<D>(const core::Case<D>&,        \
+                                                                  const core::SolverOptions&); \
+  template void validate_strong_settings<D>(const core::Case<D>&);                             \
+  template void validate_strong_settings<D>(const core::Case<D>&, const core::SolverOptions&);
+MASSLAB_STRONG_INSTANTIATE(1)
+MASSLAB_STRONG_INSTANTIATE(2)
+MASSLAB_STRONG_INSTANTIATE(3)
+#undef MASSLAB_STRONG_INSTANTIATE
+
+}  // namespace masslab::fv

@@ -1,0 +1,68 @@
+// The comparison layer (issue 8, acceptance 1): masslab compare on compressible_sine_1d writes one summary.json with
+// fv, strong and sph entries; the weak form conserves mass to round-off, the advective strong form with upwinding
+// drifts at O(dx), the conservative strong form telescopes.
+#include <catch2/catch.hpp>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "compare/gnuplot.hpp"
+#include "compare/measure.hpp"
+#include "tests/case_path.hpp"
+
+using namespace masslab;
+
+namespace {
+
+double drift(const std::string& solver, const std::vector<std::string>& sets) {
+  return compare::run_solver(solver, tests::load<1>("compressible_sine_1d", sets)).mass_drift;
+}
+
+}  // namespace
+
+TEST_CASE("compare on compressible_sine_1d writes fv, strong and sph side by side, with the pictures",
+          "[verification][compare]") {
+  const auto dir = std::filesystem::temp_directory_path() / ("masslab_compare_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  const std::string cmd = std::string(MASSLAB_EXECUTABLE) + " compare " + tests::case_path("compressible_sine_1d") +
+                          " --out " + dir.string() + " > /dev/null 2>&1";
+  const int status = std::system(cmd.c_str());
+  REQUIRE(WIFEXITED(status));
+  REQUIRE(WEXITSTATUS(status) == 0);
+  std::ifstream in(dir / "summary.json");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string json = ss.str();
+  for (const char* key : {"\"fv\":", "\"strong\":", "\"sph\":", "\"reference\":", "\"native\":", "\"mass_drift\":"})
+    CHECK_THAT(json, Catch::Contains(key));
+  std::ifstream mass(dir / "mass.csv");
+  int rows = 0;
+  for (std::string line; std::getline(mass, line);) rows += line.rfind("0", 0) == 0 || std::isdigit(line[0]);
+  CHECK(rows >= 3 * 200);  // a history per solver, not only the snapshot times
+  if (compare::gnuplot_available())
+    for (const char* png : {"profiles.png", "mass_drift.png"}) CHECK(std::filesystem::exists(dir / png));
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("The weak form and the conservative strong form keep mass, the advective upwind strong form loses it at O(dx)",
+          "[verification][compare][strong]") {
+  // Issue 8 acceptance 1; reference: an independent implementation gives +3.0e-3 at N = 1024 for the upwind
+  // advective form, -1.6e-13 for the flux form.
+  CHECK(std::abs(drift("fv", {})) <= 1e-12);
+  CHECK(std::abs(drift("strong", {"strong.form=conservative", "strong.difference=central2"})) <= 1e-12);
+  const double d128 = drift("strong", {"strong.cells=128"}), d256 = drift("strong", {"strong.cells=256"}),
+               d512 = drift("strong", {"strong.cells=512"});
+  CHECK(std::abs(d128) >= 1e-4);
+  const double p1 = std::log2(std::abs(d128 / d256)), p2 = std::log2(std::abs(d256 / d512));
+  INFO("drifts " << d128 << " " << d256 << " " << d512 << ", orders " << p1 << " " << p2);
+  CHECK(p1 > 0.8);
+  CHECK(p1 < 1.2);
+  CHECK(p2 > 0.8);
+  CHECK(p2 < 1.2);
+}
