@@ -1,6 +1,6 @@
 // Time steps from t0 to t_end for method-of-lines stepping: with a steady field, equal steps that land
 // exactly on t_end (the CFL step taken once); otherwise the CFL step of the current time, the last one
-// clipped to t_end. FvSolver and SphSolver both step with it.
+// clipped to t_end. FvSolver, StrongSolver and SphSolver step with it; cfl_step gives the CFL step.
 #pragma once
 
 #include <algorithm>
@@ -44,5 +44,20 @@ class StepPlan {
   long count_ = 0, taken_ = 0;
   bool finished_ = false;
 };
+
+// The CFL step at time t toward t_end: cfl / rate(t), rate = sum over axes of max |u . n| / dx. A time-dependent
+// field may speed up within the step, so the largest rate at the start, middle and end of the provisional step is
+// taken, twice: a field passing through zero (reversing flows) cannot hand out a huge step.
+template <class Rate>
+double cfl_step(Rate&& rate_at, double t, double t_end, double cfl, bool steady) {
+  double dt = t_end - t;
+  double rate = rate_at(t);
+  for (int pass = 0; pass < 2 && !steady; ++pass) {
+    const double trial = rate > 0 ? std::min(cfl / rate, t_end - t) : t_end - t;
+    rate = std::max({rate, rate_at(t + 0.5 * trial), rate_at(t + trial)});
+  }
+  if (rate > 0) dt = std::min(dt, cfl / rate);
+  return dt;
+}
 
 }  // namespace masslab::core

@@ -129,17 +129,8 @@ void FvSolver<D>::advance_to(double t_end) {
     check_finite();
     return;
   }
-  // A time-dependent field may speed up within the step: take the largest rate at the start, middle and end of
-  // the provisional step, twice, so a field passing through zero (reversing flows) cannot hand out a huge step.
   auto cfl_dt = [&](double t) {
-    double dt = t_end - t;
-    double rate = rhs_->signal_rate(t);
-    for (int pass = 0; pass < 2 && !steady_; ++pass) {
-      const double trial = rate > 0 ? std::min(cfl_ / rate, t_end - t) : t_end - t;
-      rate = std::max({rate, rhs_->signal_rate(t + 0.5 * trial), rhs_->signal_rate(t + trial)});
-    }
-    if (rate > 0) dt = std::min(dt, cfl_ / rate);
-    return dt;
+    return core::cfl_step([&](double time) { return rhs_->signal_rate(time); }, t, t_end, cfl_, steady_);
   };
   // Steady fields and fixed steps: equal steps that land on t_end; otherwise clip the last step.
   const bool equal_steps = options_.fixed_dt || steady_;

@@ -455,17 +455,8 @@ void StrongSolver<D>::advance_to(double t_end) {
     return;
   }
   const double cfl = settings_.cfl;
-  // As FvSolver: a time-dependent field may speed up within the step, so take the largest rate at the start,
-  // middle and end of the provisional step, twice.
   auto cfl_dt = [&](double t) {
-    double dt = t_end - t;
-    double rate = op_->signal_rate(t);
-    for (int pass = 0; pass < 2 && !steady_; ++pass) {
-      const double trial = rate > 0 ? std::min(cfl / rate, t_end - t) : t_end - t;
-      rate = std::max({rate, op_->signal_rate(t + 0.5 * trial), op_->signal_rate(t + trial)});
-    }
-    if (rate > 0) dt = std::min(dt, cfl / rate);
-    return dt;
+    return core::cfl_step([&](double time) { return op_->signal_rate(time); }, t, t_end, cfl, steady_);
   };
   const bool equal_steps = options_.fixed_dt || steady_;
   core::StepPlan plan(t_, t_end, equal_steps ? (options_.fixed_dt ? *options_.fixed_dt : cfl_dt(t_)) : 0.0);
