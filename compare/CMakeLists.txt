@@ -7,6 +7,7 @@ add_library(masslab_compare
   output.cpp
   gnuplot.cpp
   bench.cpp
+  work_precision.cpp
   vtk_writer.cpp
   kernels_report.cpp
   sph_bench.cpp

@@ -66,21 +66,6 @@ FvThroughput fv_throughput(const core::Case<D>& c, long steps, int repeats) {
   return t;
 }
 
-template <int D>
-std::vector<WorkPrecisionPoint> work_precision(const core::Case<D>& c, const std::vector<std::string>& schemes,
-                                               const std::vector<int>& levels, std::optional<double> dt_power,
-                                               double budget_s) {
-  std::vector<WorkPrecisionPoint> out;
-  for (const auto& s : schemes) {
-    core::Case<D> base = c;
-    base.fv.scheme = s;
-    const auto table = converge(solver_entry("fv"), base, levels, dt_power);
-    for (const auto& l : table.levels) out.push_back({s, l.N, l.rel_L1, l.wall_s, l.steps});
-    if (!table.levels.empty() && table.levels.back().wall_s > budget_s) break;
-  }
-  return out;
-}
-
 std::string throughput_json(const std::string& case_name, const FvThroughput& t) {
   JsonWriter w;
   w.begin_object().field("case", case_name).key("throughput").begin_object();
@@ -98,11 +83,7 @@ std::string throughput_json(const std::string& case_name, const FvThroughput& t)
 }
 
 #define MASSLAB_INSTANTIATE(D)                                                                              \
-  template FvThroughput fv_throughput<D>(const core::Case<D>&, long, int);                                    \
-  template std::vector<WorkPrecisionPoint> work_precision<D>(const core::Case<D>&,                          \
-                                                             const std::vector<std::string>&,               \
-                                                             const std::vector<int>&, std::optional<double>, \
-                                                             double);
+  template FvThroughput fv_throughput<D>(const core::Case<D>&, long, int);
 MASSLAB_INSTANTIATE(1)
 MASSLAB_INSTANTIATE(2)
 MASSLAB_INSTANTIATE(3)

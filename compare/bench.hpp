@@ -1,5 +1,5 @@
-// Benchmarks (DESIGN.md section 5): throughput of the FV operator in cell-stage updates per second, and
-// work-precision sweeps (error against wall time over schemes and resolutions). Figures, not tests.
+// Benchmarks (DESIGN.md section 5): throughput of the FV operator in cell-stage updates per second (the
+// work-precision sweeps are in work_precision.hpp). Figures, not tests.
 #pragma once
 
 #include <string>
@@ -27,19 +27,6 @@ struct FvThroughput {
 // the fastest repeat counts (the least disturbed by other processes).
 template <int D>
 FvThroughput fv_throughput(const core::Case<D>& c, long steps, int repeats = 3);
-
-struct WorkPrecisionPoint {
-  std::string scheme;
-  int N = 0;
-  double rel_L1 = 0, wall_s = 0;
-  long steps = 0;
-};
-
-// Every scheme at every resolution: relative L1 at t_end against wall time of the run.
-template <int D>
-std::vector<WorkPrecisionPoint> work_precision(const core::Case<D>& c, const std::vector<std::string>& schemes,
-                                               const std::vector<int>& levels, std::optional<double> dt_power,
-                                               double budget_s);
 
 std::string throughput_json(const std::string& case_name, const FvThroughput& t);
 

@@ -1,12 +1,11 @@
 // Observed and fitted orders, and the four table formats.
 #include "compare/convergence.hpp"
 
+#include <fmt/format.h>
 #include <gsl/gsl_fit.h>
 
 #include <cmath>
 #include <stdexcept>
-
-#include <fmt/format.h>
 
 #include "compare/json_writer.hpp"
 
@@ -88,8 +87,8 @@ std::string csv(const ConvergenceTable& t) {
   std::string s = "N,dx,steps,L1,L2,Linf,order_L1,order_L2,order_Linf,mass_drift,wall_s\n";
   auto o = [](const std::optional<double>& v) { return v ? fmt::format("{:.6g}", *v) : std::string(); };
   for (const auto& l : t.levels)
-    s += fmt::format("{},{:.10g},{},{:.6e},{:.6e},{:.6e},{},{},{},{:.3e},{:.4g}\n", l.N, l.dx, l.steps, l.L1, l.L2,
-                     l.Linf, o(l.order_L1), o(l.order_L2), o(l.order_Linf), l.mass_drift, l.wall_s);
+    s += fmt::format("{},{:.10g},{},{:.6e},{:.6e},{:.6e},{},{},{},{:.3e},{:.4g}\n", l.N, l.dx, l.steps, l.L1,
+                     l.L2, l.Linf, o(l.order_L1), o(l.order_L2), o(l.order_Linf), l.mass_drift, l.wall_s);
   return s;
 }
 
@@ -98,19 +97,42 @@ std::string markdown(const ConvergenceTable& t) {
   s += "| N | dx | steps | L1 | order | L2 | order | Linf | order | mass drift | wall s |\n";
   s += "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n";
   for (const auto& l : t.levels)
-    s += fmt::format("| {} | {:.4g} | {} | {:.3e} | {} | {:.3e} | {} | {:.3e} | {} | {:.1e} | {:.3g} |\n", l.N, l.dx,
-                     l.steps, l.L1, opt(l.order_L1), l.L2, opt(l.order_L2), l.Linf, opt(l.order_Linf), l.mass_drift,
-                     l.wall_s);
-  s += fmt::format("\nFitted order (least squares over all levels): L1 {}, L2 {}, Linf {}\n", opt(t.fitted_L1),
-                   opt(t.fitted_L2), opt(t.fitted_Linf));
+    s += fmt::format("| {} | {:.4g} | {} | {:.3e} | {} | {:.3e} | {} | {:.3e} | {} | {:.1e} | {:.3g} |\n",
+                     l.N, l.dx, l.steps, l.L1, opt(l.order_L1), l.L2, opt(l.order_L2), l.Linf,
+                     opt(l.order_Linf), l.mass_drift, l.wall_s);
+  s += fmt::format("\nFitted order (least squares over all levels): L1 {}, L2 {}, Linf {}\n",
+                   opt(t.fitted_L1), opt(t.fitted_L2), opt(t.fitted_Linf));
   return s;
 }
 
+// Text for a LaTeX caption: the ten special characters escaped ("dt ~ dx^1.6667" once stopped pdflatex with
+// "Missing $ inserted").
 std::string tex_escape(const std::string& in) {
   std::string s;
   for (char c : in) {
-    if (c == '_' || c == '%' || c == '&' || c == '#') s += '\\';
-    s += c;
+    switch (c) {
+      case '_':
+      case '%':
+      case '&':
+      case '#':
+      case '$':
+      case '{':
+      case '}':
+        s.push_back('\\');
+        s.push_back(c);
+        break;
+      case '~':
+        s += "\\textasciitilde{}";
+        break;
+      case '^':
+        s += "\\textasciicircum{}";
+        break;
+      case '\\':
+        s += "\\textbackslash{}";
+        break;
+      default:
+        s.push_back(c);
+    }
   }
   return s;
 }
@@ -129,8 +151,8 @@ std::string tex(const ConvergenceTable& t) {
                      opt(l.order_L1, "--"), tex_number(l.L2), opt(l.order_L2, "--"), tex_number(l.Linf),
                      opt(l.order_Linf, "--"));
   s += "\\hline\n\\end{tabular}\n";
-  s += fmt::format("\\caption{{{} on {} ({}); fitted $L_1$ order {}.}}\n\\end{{table}}\n", tex_escape(t.solver),
-                   tex_escape(t.case_name), tex_escape(t.settings), opt(t.fitted_L1));
+  s += fmt::format("\\caption{{{} on {} ({}); fitted $L_1$ order {}.}}\n\\end{{table}}\n",
+                   tex_escape(t.solver), tex_escape(t.case_name), tex_escape(t.settings), opt(t.fitted_L1));
   return s;
 }
 

@@ -1,5 +1,7 @@
-// masslab: the command line (DESIGN.md section 5). main() alone turns exceptions into messages and exit codes:
-// 0 success, 1 numerical failure, 2 bad input.
+// masslab: the command line (DESIGN.md section 5). main() alone turns exceptions into messages and exit
+// codes: 0 success, 1 numerical failure, 2 bad input.
+#include <fmt/format.h>
+#include <omp.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -9,21 +11,18 @@
 #include <filesystem>
 #include <iostream>
 
-#include <fmt/format.h>
-
-#include <omp.h>
-
 #include "compare/bench.hpp"
-#include "compare/json_writer.hpp"
 #include "compare/gnuplot.hpp"
-#include "compare/measure.hpp"
+#include "compare/json_writer.hpp"
 #include "compare/kernels_report.hpp"
-#include "compare/sph_bench.hpp"
-#include "compare/solver_registry.hpp"
+#include "compare/measure.hpp"
 #include "compare/output.hpp"
+#include "compare/solver_registry.hpp"
+#include "compare/sph_bench.hpp"
+#include "compare/work_precision.hpp"
 #include "core/case.hpp"
-#include "core/parallel_for.hpp"
 #include "core/errors.hpp"
+#include "core/parallel_for.hpp"
 
 #ifndef MASSLAB_CASES_DIR
 #define MASSLAB_CASES_DIR "cases"
@@ -56,8 +55,8 @@ class ProgressLine {
       if (shown_ && now - last_ < std::chrono::milliseconds(500)) return;
       last_ = now;
       shown_ = true;
-      std::fprintf(stderr, "%s[%s] t = %.4g / %.4g (%3.0f%%), %ld steps%s", tty_ ? "\r" : "", label.c_str(), t, t_end,
-                   100.0 * t / t_end, steps, tty_ ? "   " : "\n");
+      std::fprintf(stderr, "%s[%s] t = %.4g / %.4g (%3.0f%%), %ld steps%s", tty_ ? "\r" : "", label.c_str(),
+                   t, t_end, 100.0 * t / t_end, steps, tty_ ? "   " : "\n");
       std::fflush(stderr);
     };
   }
@@ -97,7 +96,8 @@ std::vector<const ml::compare::SolverEntry*> chosen_solvers(const Common& o, boo
   return out;
 }
 
-std::filesystem::path output_dir(const std::string& out, const std::string& case_dir, const std::string& sub = "") {
+std::filesystem::path output_dir(const std::string& out, const std::string& case_dir,
+                                 const std::string& sub = "") {
   return out.empty() ? std::filesystem::path(case_dir) / sub : std::filesystem::path(out);
 }
 
@@ -165,8 +165,8 @@ int cmd_compare(const Common& o, const std::string& out) {
                    "mass drift", "steps", "wall s", "settings");
         for (const auto& r : reports)
           fmt::print("{:<8} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.2e} {:>8} {:>9.3g}  {}\n", r.solver,
-                     r.reference_norms->L1, r.reference_norms->Linf, r.reference_norms->rel_L1, r.mass_drift, r.steps,
-                     r.wall_s, r.settings);
+                     r.reference_norms->L1, r.reference_norms->Linf, r.reference_norms->rel_L1, r.mass_drift,
+                     r.steps, r.wall_s, r.settings);
         fmt::print("wrote {} files to {} (open report.md)\n", files.size(), dir.string());
         return 0;
       },
@@ -174,7 +174,8 @@ int cmd_compare(const Common& o, const std::string& out) {
 }
 
 // A log-log picture of error against N for every table, with the fitted slopes in the legend.
-void write_convergence_plot(const std::string& case_name, const std::vector<ml::compare::ConvergenceTable>& tables,
+void write_convergence_plot(const std::string& case_name,
+                            const std::vector<ml::compare::ConvergenceTable>& tables,
                             const std::filesystem::path& dir) {
   std::string curves;
   for (const auto& t : tables) {
@@ -183,14 +184,15 @@ void write_convergence_plot(const std::string& case_name, const std::vector<ml::
     const std::string name = fmt::format("convergence_{}.csv", t.solver);
     ml::compare::write_file_atomic(dir / name, csv);
     const std::string slope = t.fitted_L1 ? fmt::format("{:.2f}", *t.fitted_L1) : std::string("-");
-    curves += fmt::format("{}{} using 1:2 with linespoints lw 2 pt 7 title {}", curves.empty() ? "" : ", ",
-                          ml::compare::gnuplot_quote(name),
-                          ml::compare::gnuplot_quote(fmt::format("{} (fitted L1 order {}): {}", t.solver, slope,
-                                                                 t.settings)));
+    curves += fmt::format(
+        "{}{} using 1:2 with linespoints lw 2 pt 7 title {}", curves.empty() ? "" : ", ",
+        ml::compare::gnuplot_quote(name),
+        ml::compare::gnuplot_quote(fmt::format("{} (fitted L1 order {}): {}", t.solver, slope, t.settings)));
   }
   const std::string script = fmt::format(
       "set terminal pngcairo size 1100,650 noenhanced font ',10'\nset output {}\nset datafile separator ','\n"
-      "set logscale xy\nset format y '%.0e'\nset key bottom left\nset grid\nset xlabel 'N (cells or particles per "
+      "set logscale xy\nset format y '%.0e'\nset key bottom left\nset grid\nset xlabel 'N (cells or "
+      "particles per "
       "axis)'\nset ylabel 'L1 error'\nset title {}\nplot {}\n",
       ml::compare::gnuplot_quote(ml::compare::gnuplot_temporary("convergence")),
       ml::compare::gnuplot_quote(case_name + ": L1 error against resolution"), curves);
@@ -218,8 +220,9 @@ int cmd_converge(const Common& o, const std::vector<int>& levels, std::optional<
           for (std::size_t i = 0; i < levels.size(); ++i) {
             combined += fmt::format("| {} |", levels[i]);
             for (const auto& t : tables)
-              combined += fmt::format(" {:.3e} | {} |", t.levels[i].L1,
-                                      t.levels[i].order_L1 ? fmt::format("{:.2f}", *t.levels[i].order_L1) : "-");
+              combined +=
+                  fmt::format(" {:.3e} | {} |", t.levels[i].L1,
+                              t.levels[i].order_L1 ? fmt::format("{:.2f}", *t.levels[i].order_L1) : "-");
             combined += "\n";
           }
           fmt::print("{}", combined);
@@ -235,7 +238,7 @@ struct BenchOptions {
   bool throughput = false;
   long steps = 20;
   int repeats = 3;
-  std::vector<std::string> schemes{"plm-mc", "ppm", "weno5z"};
+  std::vector<std::string> schemes, integrators;
   std::vector<int> levels;
   std::optional<double> dt_power;
   double budget_s = 60;
@@ -250,14 +253,16 @@ int cmd_bench(const Common& o, const BenchOptions& b) {
             b.out.empty() ? std::filesystem::path(c.output.dir) / "bench" : std::filesystem::path(b.out);
         if (b.throughput && o.solver == "sph") {
           const auto t = ml::compare::sph_throughput(c, omp_get_max_threads());
-          fmt::print("{}: sph summation density, {} kernel, h/dx {:g}, {} particles, {} thread{}: {:.3e} pair "
-                     "interactions/s (neighbour search included)\n",
-                     c.name, t.kernel, t.h_over_dx, t.particles, t.threads, t.threads == 1 ? "" : "s",
-                     t.pair_interactions_per_s);
-          fmt::print("  {} pairs per evaluation; cell-list build {:.3g} s ({:.3g} ns per particle), density sweep "
-                     "{:.3g} s; Verlet list build {:.3g} ns per particle ({:.1f} entries per particle)\n",
-                     t.pairs, t.cell_build_s, 1e9 * t.cell_build_s_per_particle, t.density_s,
-                     1e9 * t.verlet_build_s_per_particle, t.verlet_pairs_per_particle);
+          fmt::print(
+              "{}: sph summation density, {} kernel, h/dx {:g}, {} particles, {} thread{}: {:.3e} pair "
+              "interactions/s (neighbour search included)\n",
+              c.name, t.kernel, t.h_over_dx, t.particles, t.threads, t.threads == 1 ? "" : "s",
+              t.pair_interactions_per_s);
+          fmt::print(
+              "  {} pairs per evaluation; cell-list build {:.3g} s ({:.3g} ns per particle), density sweep "
+              "{:.3g} s; Verlet list build {:.3g} ns per particle ({:.1f} entries per particle)\n",
+              t.pairs, t.cell_build_s, 1e9 * t.cell_build_s_per_particle, t.density_s,
+              1e9 * t.verlet_build_s_per_particle, t.verlet_pairs_per_particle);
           ml::compare::JsonWriter w;
           w.begin_object().field("case", c.name).key("throughput").begin_object();
           w.field("solver", "sph").field("kernel", t.kernel).field("h_over_dx", t.h_over_dx);
@@ -274,28 +279,49 @@ int cmd_bench(const Common& o, const BenchOptions& b) {
           throw ml::core::InputError("command line", "--solver", "sph", "bench for sph needs --throughput");
         if (b.throughput) {
           const auto t = ml::compare::fv_throughput(c, b.steps, b.repeats);
-          fmt::print("{}: fv {} {}, grid {}, {} thread{}: {:.3e} cell-stage updates/s ({} steps in {:.3f} s, "
-                     "fastest of {})\n",
-                     c.name, t.scheme, t.integrator, t.grid, t.threads, t.threads == 1 ? "" : "s",
-                     t.cell_stage_updates_per_s, t.steps, t.wall_s, t.repeats);
-          fmt::print("  memory traffic estimate {:.0f} bytes per cell-stage, {:.1f} GB/s\n", t.bytes_per_cell_stage,
-                     t.cell_stage_updates_per_s * t.bytes_per_cell_stage * 1e-9);
+          fmt::print(
+              "{}: fv {} {}, grid {}, {} thread{}: {:.3e} cell-stage updates/s ({} steps in {:.3f} s, "
+              "fastest of {})\n",
+              c.name, t.scheme, t.integrator, t.grid, t.threads, t.threads == 1 ? "" : "s",
+              t.cell_stage_updates_per_s, t.steps, t.wall_s, t.repeats);
+          fmt::print("  memory traffic estimate {:.0f} bytes per cell-stage, {:.1f} GB/s\n",
+                     t.bytes_per_cell_stage, t.cell_stage_updates_per_s * t.bytes_per_cell_stage * 1e-9);
           for (std::size_t a = 0; a < t.face_rows.size(); ++a)
             if (t.face_rows[a] || t.skipped_rows[a])
-              fmt::print("  axis {}: {} face rows computed, {} skipped as exactly zero\n", "xyz"[a], t.face_rows[a],
-                         t.skipped_rows[a]);
+              fmt::print("  axis {}: {} face rows computed, {} skipped as exactly zero\n", "xyz"[a],
+                         t.face_rows[a], t.skipped_rows[a]);
           ml::compare::write_file_atomic(dir / "summary.json", ml::compare::throughput_json(c.name, t));
           return 0;
         }
         if (b.levels.empty())
           throw ml::core::InputError("command line", "--levels", "", "a work-precision sweep needs --levels");
-        const auto points = ml::compare::work_precision(c, b.schemes, b.levels, b.dt_power, b.budget_s);
-        std::string md = fmt::format("Work precision on {} ({} threads)\n\n| scheme | N | steps | rel L1 | wall s |\n"
-                                     "| --- | ---: | ---: | ---: | ---: |\n", c.name, omp_get_max_threads());
-        for (const auto& p : points)
-          md += fmt::format("| {} | {} | {} | {:.3e} | {:.3g} |\n", p.scheme, p.N, p.steps, p.rel_L1, p.wall_s);
+        using CaseT = std::decay_t<decltype(c)>;
+        ml::compare::WorkPrecisionOptions wo;
+        wo.solvers = chosen_solvers(o, false);
+        wo.schemes = b.schemes;
+        wo.integrators = b.integrators;
+        wo.levels = b.levels;
+        wo.dt_power = b.dt_power;
+        wo.budget_s = b.budget_s;
+        wo.repeats = b.repeats;
+        if (o.progress || ::isatty(2))
+          wo.progress = [](const std::string& line) { fmt::print(stderr, "{}\n", line); };
+        const auto study = ml::compare::work_precision<CaseT::kDim>(
+            [&](const std::vector<std::string>& extra) {
+              std::vector<std::string> sets = o.sets;
+              sets.insert(sets.end(), extra.begin(), extra.end());
+              return std::get<CaseT>(ml::core::load_case(o.case_file, sets));
+            },
+            wo);
+        const std::string md = ml::compare::work_precision_markdown(study);
         fmt::print("{}", md);
         ml::compare::write_file_atomic(dir / "work_precision.md", md);
+        ml::compare::write_file_atomic(dir / "work_precision.csv", ml::compare::work_precision_csv(study));
+        ml::compare::write_file_atomic(dir / "work_precision.json", ml::compare::work_precision_json(study));
+        const auto png =
+            ml::compare::plot_png(dir, "work_precision", ml::compare::work_precision_gnuplot(study));
+        fmt::print("\nwrote work_precision.md, .csv, .json{} to {}\n", png.empty() ? "" : ", .png",
+                   dir.string());
         return 0;
       },
       any);
@@ -304,14 +330,16 @@ int cmd_bench(const Common& o, const BenchOptions& b) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"masslab: conservation of mass three ways (weak-form FV, strong form, SPH) on verification cases"};
+  CLI::App app{
+      "masslab: conservation of mass three ways (weak-form FV, strong form, SPH) on verification cases"};
   app.require_subcommand(1);
   Common common;
   auto add_common = [&](CLI::App* sub) {
     sub->add_option("case", common.case_file, "case file (TOML)")->required();
     sub->add_option("--set", common.sets, "override a case key, e.g. --set fv.scheme=ppm (repeatable)");
     sub->add_option("--solver", common.solver, "solver: " + ml::compare::solver_names() + " (default fv)");
-    sub->add_flag("--allow-unstable", common.allow_unstable, "run above the linear stability limit of the CFL number");
+    sub->add_flag("--allow-unstable", common.allow_unstable,
+                  "run above the linear stability limit of the CFL number");
     sub->add_flag("--progress", common.progress, "progress lines on stderr even when it is not a terminal");
   };
 
@@ -327,38 +355,62 @@ int main(int argc, char** argv) {
   std::vector<int> levels;
   std::optional<double> dt_power;
   std::string format = "md";
-  auto* compare = app.add_subcommand("compare", "run several solvers on one case side by side: one report, one table");
+  auto* compare =
+      app.add_subcommand("compare", "run several solvers on one case side by side: one report, one table");
   add_common(compare);
   compare->add_option("--solvers", common.solvers, "comma-separated (default: all)")->delimiter(',');
   compare->add_option("--out", out, "output directory (default: the case's output.dir)");
 
   auto* converge = app.add_subcommand("converge", "convergence table over resolutions, with observed orders");
   add_common(converge);
-  converge->add_option("--solvers", common.solvers, "several solvers, comma-separated: one table each")->delimiter(',');
+  converge->add_option("--solvers", common.solvers, "several solvers, comma-separated: one table each")
+      ->delimiter(',');
   converge->add_option("--out", out, "where the PNG goes (default: the case's output.dir/converge)");
-  converge->add_option("--levels", levels, "cells per axis at each level, e.g. 40,80,160")->delimiter(',')->required();
-  converge->add_option("--dt-power", dt_power, "dt = dt_coarsest (dx/dx_coarsest)^P; without it every level runs at the CFL number");
-  converge->add_option("--format", format, "md, csv, tex or json")->check(CLI::IsMember({"md", "csv", "tex", "json"}));
+  converge->add_option("--levels", levels, "cells per axis at each level, e.g. 40,80,160")
+      ->delimiter(',')
+      ->required();
+  converge->add_option("--dt-power", dt_power,
+                       "dt = dt_coarsest (dx/dx_coarsest)^P; without it every level runs at the CFL number");
+  converge->add_option("--format", format, "md, csv, tex or json")
+      ->check(CLI::IsMember({"md", "csv", "tex", "json"}));
 
   BenchOptions bench_options;
   int threads = 0;
-  auto* bench = app.add_subcommand("bench", "benchmarks: --throughput, or error against run time over schemes");
+  auto* bench =
+      app.add_subcommand("bench", "benchmarks: --throughput, or error against run time over schemes");
   add_common(bench);
-  bench->add_flag("--throughput", bench_options.throughput, "cell-stage updates per second of the case's settings");
-  bench->add_option("--steps", bench_options.steps, "time steps to time (throughput)")->check(CLI::PositiveNumber);
+  bench->add_flag("--throughput", bench_options.throughput,
+                  "cell-stage updates per second of the case's settings");
+  bench->add_option("--steps", bench_options.steps, "time steps to time (throughput)")
+      ->check(CLI::PositiveNumber);
   bench->add_option("--repeats", bench_options.repeats, "timed repeats; the fastest counts (throughput)")
       ->check(CLI::PositiveNumber);
   bench->add_option("--threads", threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)")
       ->check(CLI::PositiveNumber);
-  bench->add_option("--schemes", bench_options.schemes, "schemes of the work-precision sweep")->delimiter(',');
-  bench->add_option("--levels", bench_options.levels, "cells per axis of the work-precision sweep")->delimiter(',');
+  bench
+      ->add_option(
+          "--schemes", bench_options.schemes,
+          "schemes of the work-precision sweep; each solver takes the names it knows (fv schemes, strong "
+          "differences, SPH kernels), the case's own otherwise")
+      ->delimiter(',');
+  bench
+      ->add_option("--integrators", bench_options.integrators,
+                   "integrators of the sweep (default: the case's)")
+      ->delimiter(',');
+  bench->add_option("--solvers", common.solvers, "solvers of the sweep (default: --solver)")->delimiter(',');
+  bench->add_option("--levels", bench_options.levels, "cells per axis of the work-precision sweep")
+      ->delimiter(',');
   bench->add_option("--dt-power", bench_options.dt_power, "as for converge");
-  bench->add_option("--budget-s", bench_options.budget_s, "stop a scheme's sweep once a level takes longer");
+  bench
+      ->add_option("--budget-s", bench_options.budget_s,
+                   "stop a method's sweep once a level takes longer (s)")
+      ->check(CLI::PositiveNumber);
   bench->add_option("--out", bench_options.out, "output directory (default: the case's output.dir/bench)");
 
   int kernel_dim = 0;
   std::string kernels_out = "results/kernels";
-  auto* kernels = app.add_subcommand("kernels", "kernel properties (integral, moments, support, symmetry) and Figure 2");
+  auto* kernels =
+      app.add_subcommand("kernels", "kernel properties (integral, moments, support, symmetry) and Figure 2");
   kernels->add_option("--dim", kernel_dim, "1, 2 or 3 (default: all)")->check(CLI::Range(1, 3));
   kernels->add_option("--out", kernels_out, "where the figure's CSV and PNG go");
 
@@ -382,7 +434,8 @@ int main(int argc, char** argv) {
     if (*compare) return cmd_compare(common, out);
     if (*converge) {
       for (int n : levels)
-        if (n < 1) throw ml::core::InputError("command line", "--levels", std::to_string(n), "levels must be >= 1");
+        if (n < 1)
+          throw ml::core::InputError("command line", "--levels", std::to_string(n), "levels must be >= 1");
       if (dt_power && !(*dt_power > 0))
         throw ml::core::InputError("command line", "--dt-power", fmt::format("{}", *dt_power), "must be > 0");
       return cmd_converge(common, levels, dt_power, format, out);

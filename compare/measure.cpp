@@ -1,14 +1,14 @@
 // measure, converge: the one driver for every solver.
 #include "compare/measure.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <numeric>
 #include <set>
 #include <stdexcept>
-
-#include <fmt/format.h>
 
 #include "core/quadrature.hpp"
 #include "core/summation.hpp"
@@ -56,7 +56,8 @@ namespace {
 
 template <int D>
 std::vector<double> exact_averages(const core::Case<D>& c, const core::Grid<D>& grid, double t) {
-  return core::cell_averages<D>(grid, [&](const Vec<D>& x) { return c.exact(x, t); }, c.quadrature);
+  return core::cell_averages<D>(
+      grid, [&](const Vec<D>& x) { return c.exact(x, t); }, c.quadrature);
 }
 
 // The native samples with their exact values and weights.
@@ -137,8 +138,9 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
       const auto n = native_samples(*solver, c, t);
       std::vector<std::size_t> idx(n.samples.values.size());
       std::iota(idx.begin(), idx.end(), 0);
-      std::sort(idx.begin(), idx.end(),
-                [&](std::size_t a, std::size_t b) { return n.samples.positions[a][0] < n.samples.positions[b][0]; });
+      std::sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) {
+        return n.samples.positions[a][0] < n.samples.positions[b][0];
+      });
       for (std::size_t k : idx) {
         s.x.push_back(n.samples.positions[k][0]);
         s.rho.push_back(n.samples.values[k]);
@@ -220,7 +222,8 @@ ConvergenceTable converge(const SolverEntry& entry, const core::Case<D>& base, c
     const SolverReport r = measure(entry, c, o);
     if (table.settings.empty()) {
       const bool native = norms == TableNorms::kNative && r.native_norms;
-      table.settings = r.settings + (dt_power && dt0 ? fmt::format(", dt ~ dx^{:g}", *dt_power) : std::string());
+      table.settings =
+          r.settings + (dt_power && dt0 ? fmt::format(", dt ~ dx^{:g}", *dt_power) : std::string());
       table.settings += native ? ", " + r.native_kind + " against exact point values"
                                : ", cell averages against exact cell averages";
     }
@@ -241,12 +244,12 @@ ConvergenceTable converge(const SolverEntry& entry, const core::Case<D>& base, c
   return table;
 }
 
-#define MASSLAB_INSTANTIATE(D)                                                                                   \
-  template ReferenceGrid<D> make_reference_grid<D>(const core::Case<D>&, const std::vector<int>&);             \
-  template SolverReport measure<D>(const SolverEntry&, const core::Case<D>&, const MeasureOptions<D>&);        \
-  template SolverReport run_solver<D>(const std::string&, const core::Case<D>&, bool, std::optional<double>,   \
-                                      ProgressFn);                                                             \
-  template ConvergenceTable converge<D>(const SolverEntry&, const core::Case<D>&, const std::vector<int>&,     \
+#define MASSLAB_INSTANTIATE(D)                                                                               \
+  template ReferenceGrid<D> make_reference_grid<D>(const core::Case<D>&, const std::vector<int>&);           \
+  template SolverReport measure<D>(const SolverEntry&, const core::Case<D>&, const MeasureOptions<D>&);      \
+  template SolverReport run_solver<D>(const std::string&, const core::Case<D>&, bool, std::optional<double>, \
+                                      ProgressFn);                                                           \
+  template ConvergenceTable converge<D>(const SolverEntry&, const core::Case<D>&, const std::vector<int>&,   \
                                         std::optional<double>, ProgressFn, TableNorms);
 MASSLAB_INSTANTIATE(1)
 MASSLAB_INSTANTIATE(2)

@@ -1,9 +1,9 @@
 // Runs any registered solver on a case and measures it the same way (DESIGN.md section 7): errors on the
 // solver's own grid (cell averages against exact cell averages), native errors where the solver holds point
-// values (finite-difference points, particles: against exact point values, weighted by their volumes), errors on
-// a common reference grid when asked (so that methods are compared alike), mass drift over a time history,
-// steps, wall time and throughput; and convergence studies over resolutions with dt either at the case's CFL or
-// dt = dt_coarsest (dx / dx_coarsest)^P.
+// values (finite-difference points, particles: against exact point values, weighted by their volumes), errors
+// on a common reference grid when asked (so that methods are compared alike), mass drift over a time history,
+// steps, wall time and throughput; and convergence studies over resolutions with dt either at the case's CFL
+// or dt = dt_coarsest (dx / dx_coarsest)^P.
 #pragma once
 
 #include <functional>
@@ -37,8 +37,8 @@ struct MassSample {
 
 struct SolverReport {
   std::string solver, settings;
-  std::string native_kind;               // "cell averages" or "point values"
-  ErrorNorms norms;                      // on the solver's own grid: cell averages against exact cell averages
+  std::string native_kind;  // "cell averages" or "point values"
+  ErrorNorms norms;         // on the solver's own grid: cell averages against exact cell averages
   std::optional<ErrorNorms> native_norms;     // point-value solvers: samples against exact point values
   std::optional<ErrorNorms> reference_norms;  // on the reference grid, when one was given
   double mass0 = 0, mass = 0, mass_drift = 0, min = 0, max = 0;
@@ -47,7 +47,7 @@ struct SolverReport {
   double outflow = 0, mass_balance = 0;
   bool open_domain = false;
   long steps = 0, stage_evaluations = 0, cells = 0, samples = 0;
-  std::vector<int> grid_cells;  // the solver's own grid, cells per axis
+  std::vector<int> grid_cells;                  // the solver's own grid, cells per axis
   double wall_s = 0, work = 0, throughput = 0;  // throughput: work / wall_s, in work_unit per second
   std::string work_unit;
   std::vector<core::SolverExtra> extras;
@@ -88,12 +88,14 @@ template <int D>
 SolverReport run_solver(const std::string& name, const core::Case<D>& c, bool keep_snapshots = false,
                         std::optional<double> fixed_dt = std::nullopt, ProgressFn progress = {});
 
-// Which errors a convergence table reports: the native ones (cell averages for FV; point values for the strong
-// form and particles for SPH) or those on the solver's own grid (cell averages against exact cell averages).
+// Which errors a convergence table reports: the native ones (cell averages for FV; point values for the
+// strong form and particles for SPH) or those on the solver's own grid (cell averages against exact cell
+// averages).
 enum class TableNorms { kNative, kGrid };
 
-// One level per entry of `levels` (cells or particles per axis). dt_power: dt = dt_coarsest (dx/dx_coarsest)^P,
-// dt_coarsest from the coarsest level's first CFL step (solvers with adaptive steps ignore it).
+// One level per entry of `levels` (cells or particles per axis). dt_power: dt = dt_coarsest
+// (dx/dx_coarsest)^P, dt_coarsest from the coarsest level's first CFL step (solvers with adaptive steps
+// ignore it).
 template <int D>
 ConvergenceTable converge(const SolverEntry& entry, const core::Case<D>& c, const std::vector<int>& levels,
                           std::optional<double> dt_power = std::nullopt, ProgressFn progress = {},

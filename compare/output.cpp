@@ -1,14 +1,13 @@
 // Output files, each written atomically; pictures through compare/gnuplot (no shell).
 #include "compare/output.hpp"
 
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <stdexcept>
-
-#include <fmt/format.h>
 
 #include "compare/gnuplot.hpp"
 #include "compare/json_writer.hpp"
@@ -47,7 +46,9 @@ std::string rate_key(const std::string& unit) {
 }
 
 // The throughput as the report prints it: "2.0e+08 cell-stage updates/s".
-std::string throughput_text(const SolverReport& r) { return fmt::format("{:.3g} {}/s", r.throughput, r.work_unit); }
+std::string throughput_text(const SolverReport& r) {
+  return fmt::format("{:.3g} {}/s", r.throughput, r.work_unit);
+}
 
 }  // namespace
 
@@ -68,7 +69,10 @@ std::string summary_json(const std::string& case_name, const std::vector<SolverR
     norms_fields(w, r.norms);
     w.field("mass_drift", r.mass_drift).field("mass0", r.mass0).field("mass", r.mass);
     if (r.open_domain) w.field("outflow", r.outflow).field("mass_balance", r.mass_balance);
-    w.field("min", r.min).field("max", r.max).field("steps", r.steps).field("stage_evaluations", r.stage_evaluations);
+    w.field("min", r.min)
+        .field("max", r.max)
+        .field("steps", r.steps)
+        .field("stage_evaluations", r.stage_evaluations);
     w.key("grid").begin_array();
     for (int n : r.grid_cells) w.value(n);
     w.end_array();
@@ -98,11 +102,13 @@ namespace {
 
 // gnuplot preamble: PNG of the given size written to the temporary name of `stem`.
 std::string png_header(const std::string& stem, int width, int height) {
-  return fmt::format("set terminal pngcairo size {},{} noenhanced font ',10'\nset output {}\nset datafile separator ','\n",
-                     width, height, gnuplot_quote(gnuplot_temporary(stem)));
+  return fmt::format(
+      "set terminal pngcairo size {},{} noenhanced font ',10'\nset output {}\nset datafile separator ','\n",
+      width, height, gnuplot_quote(gnuplot_temporary(stem)));
 }
 
-// A mid-plane slice (z = middle for 3D) of a field on a grid with cells n, as gnuplot matrix rows "x,y,value".
+// A mid-plane slice (z = middle for 3D) of a field on a grid with cells n, as gnuplot matrix rows
+// "x,y,value".
 template <int D>
 std::string slice_csv(const std::vector<int>& n, const core::Box<D>& box, const std::vector<double>& v) {
   std::string s = "x,y,value\n";
@@ -121,7 +127,8 @@ std::string slice_csv(const std::vector<int>& n, const core::Box<D>& box, const 
 }  // namespace
 
 template <int D>
-std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c, const std::vector<SolverReport>& reports,
+std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
+                                                     const std::vector<SolverReport>& reports,
                                                      const std::filesystem::path& dir,
                                                      const ReferenceGrid<D>* reference) {
   std::vector<std::filesystem::path> written;
@@ -143,8 +150,8 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c, con
   std::string mass = "t,solver,mass,mass_drift,outflow,mass_balance\n";
   for (const auto& r : reports)
     for (const auto& m : r.mass_series)
-      mass += fmt::format("{:.17g},{},{:.17g},{:.6e},{:.17g},{:.6e}\n", m.t, r.solver, m.mass, m.drift, m.outflow,
-                          m.balance);
+      mass += fmt::format("{:.17g},{},{:.17g},{:.6e},{:.17g},{:.6e}\n", m.t, r.solver, m.mass, m.drift,
+                          m.outflow, m.balance);
   put("mass.csv", mass);
 
   // report.md: the case, the side-by-side table, the pictures, the settings.
@@ -152,29 +159,35 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c, con
   report += fmt::format("Dimension {}, domain [{}] to [{}], t_end = {:g}. ", D,
                         fmt::join(std::vector<double>(c.box.lo.data(), c.box.lo.data() + D), ", "),
                         fmt::join(std::vector<double>(c.box.hi.data(), c.box.hi.data() + D), ", "), c.t_end);
-  report += reference ? fmt::format("Every method is measured on the same reference grid ({} cells per axis): its "
-                                    "density averaged over those cells against the exact cell averages (finite "
-                                    "volumes: conservative remap; strong form: a cubic interpolant of its point "
-                                    "values; SPH: its kernel interpolant). Native errors follow below.\n\n",
-                                    fmt::join(ref_cells, " x "))
-                      : std::string("Errors: the solver's cell averages on its own grid against exact cell "
-                                    "averages.\n\n");
+  report += reference ? fmt::format(
+                            "Every method is measured on the same reference grid ({} cells per axis): its "
+                            "density averaged over those cells against the exact cell averages (finite "
+                            "volumes: conservative remap; strong form: a cubic interpolant of its point "
+                            "values; SPH: its kernel interpolant). Native errors follow below.\n\n",
+                            fmt::join(ref_cells, " x "))
+                      : std::string(
+                            "Errors: the solver's cell averages on its own grid against exact cell "
+                            "averages.\n\n");
   report += "| solver | L1 | L2 | Linf | rel L1 | mass drift | min | max | steps | wall s | throughput |\n";
   report += "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n";
   for (const auto& r : reports) {
     const ErrorNorms& n = r.reference_norms ? *r.reference_norms : r.norms;
-    report += fmt::format("| {} | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {:.2e} | {:.6g} | {:.6g} | {} | {:.3g} | {} |\n",
-                          r.solver, n.L1, n.L2, n.Linf, n.rel_L1, r.mass_drift, r.min, r.max, r.steps, r.wall_s,
-                          throughput_text(r));
+    report += fmt::format(
+        "| {} | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {:.2e} | {:.6g} | {:.6g} | {} | {:.3g} | {} |\n",
+        r.solver, n.L1, n.L2, n.Linf, n.rel_L1, r.mass_drift, r.min, r.max, r.steps, r.wall_s,
+        throughput_text(r));
   }
-  report += "\nMass drift (M(t) - M(0)) / M(0): finite volumes and the strong form sum their cells or points; SPH "
-            "sums its kernel interpolant over its grid (the particle masses themselves are constant by "
-            "construction: see particle_mass_drift in summary.json).\n";
+  report +=
+      "\nMass drift (M(t) - M(0)) / M(0): finite volumes and the strong form sum their cells or points; SPH "
+      "sums its kernel interpolant over its grid (the particle masses themselves are constant by "
+      "construction: see particle_mass_drift in summary.json).\n";
   bool any_native = false;
   for (const auto& r : reports) any_native = any_native || r.native_norms;
   if (any_native) {
-    report += "\nNative errors (point values against exact point values at the solver's own points or particles):\n\n"
-              "| solver | L1 | L2 | Linf | rel L1 |\n| --- | ---: | ---: | ---: | ---: |\n";
+    report +=
+        "\nNative errors (point values against exact point values at the solver's own points or "
+        "particles):\n\n"
+        "| solver | L1 | L2 | Linf | rel L1 |\n| --- | ---: | ---: | ---: | ---: |\n";
     for (const auto& r : reports)
       if (r.native_norms)
         report += fmt::format("| {} | {:.3e} | {:.3e} | {:.3e} | {:.3e} |\n", r.solver, r.native_norms->L1,
@@ -195,21 +208,23 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c, con
         if (m.t > 0) csv += fmt::format("{:.9g},{:.6e}\n", m.t, std::max(std::abs(m.drift), 1e-17));
       const std::string name = fmt::format("mass_{}.csv", r.solver);
       put(name, csv);
-      curves += fmt::format("{}{} using 1:2 with lines lw 2 title {}", curves.empty() ? "" : ", ", gnuplot_quote(name),
-                            gnuplot_quote(r.solver + " (" + r.settings + ")"));
+      curves += fmt::format("{}{} using 1:2 with lines lw 2 title {}", curves.empty() ? "" : ", ",
+                            gnuplot_quote(name), gnuplot_quote(r.solver + " (" + r.settings + ")"));
     }
-    const std::string script = png_header("mass_drift", 1000, 500) +
-                               fmt::format("set logscale y\nset format y '%.0e'\nset key bottom right\n"
-                                           "set xlabel 't'\nset ylabel '|M(t) - M(0)| / M(0)'\n"
-                                           "set title {}\nset yrange [1e-17:*]\nplot {}\n",
-                                           gnuplot_quote(c.name + ": mass drift of each method (1e-17 = exact)"),
-                                           curves);
+    const std::string script =
+        png_header("mass_drift", 1000, 500) +
+        fmt::format(
+            "set logscale y\nset format y '%.0e'\nset key bottom right\n"
+            "set xlabel 't'\nset ylabel '|M(t) - M(0)| / M(0)'\n"
+            "set title {}\nset yrange [1e-17:*]\nplot {}\n",
+            gnuplot_quote(c.name + ": mass drift of each method (1e-17 = exact)"), curves);
     if (plot("mass_drift", script)) report += "\n![mass drift](mass_drift.png)\n";
   }
 
   if constexpr (D == 1) {
-    report += "\nProfiles: each method's own samples (FV cell averages, strong-form point values, SPH particles) "
-              "against the exact solution, and the error:\n\n";
+    report +=
+        "\nProfiles: each method's own samples (FV cell averages, strong-form point values, SPH particles) "
+        "against the exact solution, and the error:\n\n";
     std::string top, bottom;
     for (const auto& r : reports)
       for (const auto& s : r.snapshots) {
@@ -224,17 +239,19 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c, con
         top += fmt::format("{}{} using 1:2 with points pt 7 ps 0.5 title {}", top.empty() ? "" : ", ",
                            gnuplot_quote(name), gnuplot_quote(r.solver + ": " + r.native_kind));
         if (bottom.empty())
-          top += fmt::format(", {} using 1:3 with lines lw 2 lc 'black' dt 2 title 'exact'", gnuplot_quote(name));
-        bottom += fmt::format("{}{} using 1:4 with linespoints pt 7 ps 0.3 title {}", bottom.empty() ? "" : ", ",
-                              gnuplot_quote(name), gnuplot_quote(r.solver));
+          top += fmt::format(", {} using 1:3 with lines lw 2 lc 'black' dt 2 title 'exact'",
+                             gnuplot_quote(name));
+        bottom += fmt::format("{}{} using 1:4 with linespoints pt 7 ps 0.3 title {}",
+                              bottom.empty() ? "" : ", ", gnuplot_quote(name), gnuplot_quote(r.solver));
       }
     if (!top.empty()) {
       const std::string script =
           png_header("profiles", 1000, 800) +
-          fmt::format("set multiplot layout 2,1 title {}\nset key outside right\nset xlabel 'x'\nset ylabel 'rho'\n"
-                      "set title 'density at t = {:g}'\nplot {}\nset ylabel 'rho - rho_exact'\n"
-                      "set title 'error (each against the exact value of its own kind)'\nplot {}\nunset multiplot\n",
-                      gnuplot_quote(c.name), c.t_end, top, bottom);
+          fmt::format(
+              "set multiplot layout 2,1 title {}\nset key outside right\nset xlabel 'x'\nset ylabel 'rho'\n"
+              "set title 'density at t = {:g}'\nplot {}\nset ylabel 'rho - rho_exact'\n"
+              "set title 'error (each against the exact value of its own kind)'\nplot {}\nunset multiplot\n",
+              gnuplot_quote(c.name), c.t_end, top, bottom);
       if (plot("profiles", script)) report += "\n![profiles](profiles.png)\n";
     }
   } else {
@@ -248,13 +265,14 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c, con
         std::vector<double> error(s.grid_rho.size());
         for (std::size_t i = 0; i < error.size(); ++i) error[i] = s.grid_rho[i] - s.grid_exact[i];
         const std::string name = fmt::format("{}_t{:.6f}.vti", r.solver, s.t);
-        put(name, vti_document<D>(grid, {{"rho", s.grid_rho}, {"rho_exact", s.grid_exact}, {"error", error}}, s.t));
+        put(name,
+            vti_document<D>(grid, {{"rho", s.grid_rho}, {"rho_exact", s.grid_exact}, {"error", error}}, s.t));
         series.emplace_back(s.t, name);
       }
       if (!series.empty()) {
         put(r.solver + ".pvd", pvd_document(series));
-        report += fmt::format("\nFields of {0}: [{0}.pvd]({0}.pvd) (ParaView: rho, rho_exact, error per cell)\n",
-                              r.solver);
+        report += fmt::format(
+            "\nFields of {0}: [{0}.pvd]({0}.pvd) (ParaView: rho, rho_exact, error per cell)\n", r.solver);
       }
     }
     std::string panels;
@@ -277,25 +295,31 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c, con
       put(base + "_rho.csv", slice_csv<D>(cells, c.box, rho));
       put(base + "_exact.csv", slice_csv<D>(cells, c.box, exact));
       put(base + "_error.csv", slice_csv<D>(cells, c.box, error));
-      for (const auto& [what, label] : {std::pair<std::string, std::string>{"rho", "density"},
-                                        {"exact", "exact"},
-                                        {"error", "error"}})
-        panels += fmt::format("set title {}\n{}splot {} using 1:2:3 with pm3d notitle\n",
-                              gnuplot_quote(fmt::format("{}: {}{}", r.solver, label, what == "error" ? " (rho - exact)" : "")),
-                              what == "error" ? fmt::format("set palette defined (-1 'blue', 0 'white', 1 'red')\n"
-                                                            "set cbrange [{:.6e}:{:.6e}]\n", -emax, emax)
-                                              : std::string("set palette rgbformulae 33,13,10\nset cbrange [*:*]\n"),
-                              gnuplot_quote(base + "_" + what + ".csv"));
+      for (const auto& [what, label] :
+           {std::pair<std::string, std::string>{"rho", "density"}, {"exact", "exact"}, {"error", "error"}})
+        panels += fmt::format(
+            "set title {}\n{}splot {} using 1:2:3 with pm3d notitle\n",
+            gnuplot_quote(fmt::format("{}: {}{}", r.solver, label, what == "error" ? " (rho - exact)" : "")),
+            what == "error" ? fmt::format("set palette defined (-1 'blue', 0 'white', 1 'red')\n"
+                                          "set cbrange [{:.6e}:{:.6e}]\n",
+                                          -emax, emax)
+                            : std::string("set palette rgbformulae 33,13,10\nset cbrange [*:*]\n"),
+            gnuplot_quote(base + "_" + what + ".csv"));
       ++rows;
     }
     if (rows > 0) {
       const std::string where = D == 3 ? "mid-plane z slice" : "the plane";
       const std::string script =
           png_header("slices", 1200, 380 * rows) +
-          fmt::format("set view map\nset size ratio -1\nset xlabel 'x'\nset ylabel 'y'\nunset key\n"
-                      "set multiplot layout {},3 title {}\n{}unset multiplot\n",
-                      rows, gnuplot_quote(fmt::format("{}: {} at t = {:g}", c.name, where, c.t_end)), panels);
-      if (plot("slices", script)) report += fmt::format("\n![slices](slices.png)\n\nSlices: {} at t = {:g}; one row per method: its density, the exact cell averages, the error.\n", where, c.t_end);
+          fmt::format(
+              "set view map\nset size ratio -1\nset xlabel 'x'\nset ylabel 'y'\nunset key\n"
+              "set multiplot layout {},3 title {}\n{}unset multiplot\n",
+              rows, gnuplot_quote(fmt::format("{}: {} at t = {:g}", c.name, where, c.t_end)), panels);
+      if (plot("slices", script))
+        report += fmt::format(
+            "\n![slices](slices.png)\n\nSlices: {} at t = {:g}; one row per method: its density, the exact "
+            "cell averages, the error.\n",
+            where, c.t_end);
     }
   }
 
@@ -306,15 +330,17 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c, con
     for (const auto& e : r.extras) report += fmt::format("; {} {:.4g}", e.key, e.value);
     report += "\n";
   }
-  report += "\nFiles: summary.json (every number above), mass.csv (mass history of every method), the CSV or VTK "
-            "fields, and the gnuplot scripts (*.gp) that drew the pictures.\n";
+  report +=
+      "\nFiles: summary.json (every number above), mass.csv (mass history of every method), the CSV or VTK "
+      "fields, and the gnuplot scripts (*.gp) that drew the pictures.\n";
   put("report.md", report);
   return written;
 }
 
-#define MASSLAB_INSTANTIATE(D)                                                                                  \
-  template std::vector<std::filesystem::path> write_run_outputs<D>(                                          \
-      const core::Case<D>&, const std::vector<SolverReport>&, const std::filesystem::path&, const ReferenceGrid<D>*);
+#define MASSLAB_INSTANTIATE(D)                                                              \
+  template std::vector<std::filesystem::path> write_run_outputs<D>(                         \
+      const core::Case<D>&, const std::vector<SolverReport>&, const std::filesystem::path&, \
+      const ReferenceGrid<D>*);
 MASSLAB_INSTANTIATE(1)
 MASSLAB_INSTANTIATE(2)
 MASSLAB_INSTANTIATE(3)

@@ -1,9 +1,9 @@
 // Run outputs (DESIGN.md section 6) for one solver (`run`) or several side by side (`compare`): summary.json,
-// mass.csv (the mass history of every solver), 1D field CSVs (x, rho, rho_exact per solver and snapshot), 2D/3D
-// VTK ImageData with a .pvd series per solver, pictures through gnuplot (1D profiles against exact with an error
-// panel; 2D/3D mid-plane slices, one row per solver with solution, exact and error; |mass drift| against time on
-// a log axis) and report.md. Every file is written to a temporary name in the same folder and renamed, so a failed
-// run leaves no half file.
+// mass.csv (the mass history of every solver), 1D field CSVs (x, rho, rho_exact per solver and snapshot),
+// 2D/3D VTK ImageData with a .pvd series per solver, pictures through gnuplot (1D profiles against exact with
+// an error panel; 2D/3D mid-plane slices, one row per solver with solution, exact and error; |mass drift|
+// against time on a log axis) and report.md. Every file is written to a temporary name in the same folder and
+// renamed, so a failed run leaves no half file.
 #pragma once
 
 #include <filesystem>
@@ -22,7 +22,8 @@ std::string summary_json(const std::string& case_name, const std::vector<SolverR
 
 // reference: the grid every solver was also measured on (compare), or nullptr (run).
 template <int D>
-std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c, const std::vector<SolverReport>& reports,
+std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
+                                                     const std::vector<SolverReport>& reports,
                                                      const std::filesystem::path& dir,
                                                      const ReferenceGrid<D>* reference = nullptr);
 

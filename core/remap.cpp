@@ -34,8 +34,10 @@ std::vector<std::vector<Overlap>> overlaps(double lo, double hi, int n_from, int
 }  // namespace
 
 template <int D>
-std::vector<double> remap_cell_averages(const Grid<D>& from, std::span<const double> values, const Grid<D>& to) {
-  if (values.size() != from.interior_size()) throw std::invalid_argument("remap_cell_averages: size mismatch");
+std::vector<double> remap_cell_averages(const Grid<D>& from, std::span<const double> values,
+                                        const Grid<D>& to) {
+  if (values.size() != from.interior_size())
+    throw std::invalid_argument("remap_cell_averages: size mismatch");
   for (int a = 0; a < D; ++a)
     if (from.lo()[a] != to.lo()[a] || from.hi()[a] != to.hi()[a])
       throw std::invalid_argument("remap_cell_averages: the grids span different boxes");
@@ -52,8 +54,10 @@ std::vector<double> remap_cell_averages(const Grid<D>& from, std::span<const dou
     std::array<int, 3> m = n;
     m[a] = to.cells(a);
     std::vector<double> next(static_cast<std::size_t>(m[0]) * m[1] * m[2], 0.0);
-    const std::array<std::size_t, 3> sn{1, static_cast<std::size_t>(n[0]), static_cast<std::size_t>(n[0]) * n[1]};
-    const std::array<std::size_t, 3> sm{1, static_cast<std::size_t>(m[0]), static_cast<std::size_t>(m[0]) * m[1]};
+    const std::array<std::size_t, 3> sn{1, static_cast<std::size_t>(n[0]),
+                                        static_cast<std::size_t>(n[0]) * n[1]};
+    const std::array<std::size_t, 3> sm{1, static_cast<std::size_t>(m[0]),
+                                        static_cast<std::size_t>(m[0]) * m[1]};
     for (int k = 0; k < m[2]; ++k)
       for (int j = 0; j < m[1]; ++j)
         for (int i = 0; i < m[0]; ++i) {

@@ -29,7 +29,6 @@ std::string node_text(const toml::node& n) {
   return s;
 }
 
-
 SolverTable::SolverTable(std::string name, std::shared_ptr<const toml::table> table, std::string file,
                          std::map<std::string, std::string> overridden)
     : name_(std::move(name)), file_(std::move(file)), table_(std::move(table)) {

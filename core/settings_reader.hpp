@@ -1,7 +1,7 @@
 // Reading one table of a case file with strict validation: every key read is recorded with the place it was
-// written (file:line, or the --set that overrode it), every key not read is rejected by finish(), and every error
-// is an InputError naming file, line, key and value. The case loader reads the common tables with it, and each
-// solver reads its own table ([fv], [strong], [sph]) with it (SolverTable).
+// written (file:line, or the --set that overrode it), every key not read is rejected by finish(), and every
+// error is an InputError naming file, line, key and value. The case loader reads the common tables with it,
+// and each solver reads its own table ([fv], [strong], [sph]) with it (SolverTable).
 #pragma once
 
 #include <toml++/toml.h>
@@ -24,8 +24,8 @@ struct SourceLocation {
   std::string text;   // the value as written
 };
 
-// Where each setting was written, so that a later check (a scheme name, a CFL limit) can still name the file, line,
-// key and value.
+// Where each setting was written, so that a later check (a scheme name, a CFL limit) can still name the file,
+// line, key and value.
 class CaseSource {
  public:
   void record(const std::string& key, SourceLocation loc) { map_[key] = std::move(loc); }
@@ -59,7 +59,8 @@ struct SettingsContext {
 // Reads one table; remembers which keys were read so finish() can reject the rest.
 class SettingsReader {
  public:
-  SettingsReader(const toml::table& t, std::string prefix, SettingsContext& ctx) : t_(t), prefix_(std::move(prefix)), ctx_(ctx) {}
+  SettingsReader(const toml::table& t, std::string prefix, SettingsContext& ctx)
+      : t_(t), prefix_(std::move(prefix)), ctx_(ctx) {}
 
   std::string key(const std::string& k) const { return prefix_.empty() ? k : prefix_ + "." + k; }
   std::string where(const std::string& k, const toml::node* n) const {
@@ -129,12 +130,14 @@ class SettingsReader {
     }
     return out;
   }
-  // Cell or particle counts: one positive integer, or one per axis, each in 1..2^24 (checked before narrowing).
+  // Cell or particle counts: one positive integer, or one per axis, each in 1..2^24 (checked before
+  // narrowing).
   std::optional<std::vector<int>> counts(const std::string& k, int dim) {
     const toml::node* n = get(k);
     if (!n) return std::nullopt;
     std::vector<std::int64_t> raw;
-    if (n->is_integer()) raw.assign(dim, *n->value<std::int64_t>());
+    if (n->is_integer())
+      raw.assign(dim, *n->value<std::int64_t>());
     else if (const toml::array* a = n->as_array(); a && a->size() == static_cast<std::size_t>(dim)) {
       for (const auto& e : *a) {
         if (!e.is_integer()) fail(k, "expected a positive integer or one per axis");
@@ -172,10 +175,9 @@ class SettingsReader {
   std::set<std::string> used_;
 };
 
-
-// A solver's own table of the case file ([fv], [strong], [sph] ...), kept raw by the case loader and read by the
-// solver: SolverTable::reader() gives a SettingsReader over it (an empty table when the case has none), whose
-// recorded locations stay valid as long as the SolverTable.
+// A solver's own table of the case file ([fv], [strong], [sph] ...), kept raw by the case loader and read by
+// the solver: SolverTable::reader() gives a SettingsReader over it (an empty table when the case has none),
+// whose recorded locations stay valid as long as the SolverTable.
 class SolverTable {
  public:
   SolverTable() = default;
@@ -183,7 +185,8 @@ class SolverTable {
               std::map<std::string, std::string> overridden);
   const std::string& name() const { return name_; }
   bool present() const { return table_ != nullptr; }
-  // A reader for table `name` (prefix of every key); the case's own source records where each key was written.
+  // A reader for table `name` (prefix of every key); the case's own source records where each key was
+  // written.
   SettingsReader reader(CaseSource& source) const;
   // An InputError at the table itself ("unknown key" for a table no solver reads).
   [[noreturn]] void fail(const std::string& why) const;

@@ -15,7 +15,8 @@
 namespace masslab::core {
 
 // What a solver is asked for beyond its case: a resolution (cells or particles per axis) that overrides the
-// case's, a fixed time step (convergence studies), permission to run above its stability limit, a progress hook.
+// case's, a fixed time step (convergence studies), permission to run above its stability limit, a progress
+// hook.
 struct SolverOptions {
   std::optional<int> resolution;
   std::optional<double> fixed_dt;
@@ -23,14 +24,15 @@ struct SolverOptions {
   std::function<void(double t, long steps)> progress;
 };
 
-// A named number for summary.json and the report (the CFL number used, a stability limit, pairs per second ...).
+// A named number for summary.json and the report (the CFL number used, a stability limit, pairs per second
+// ...).
 struct SolverExtra {
   std::string key;
   double value = 0;
 };
 
-// How the native samples compare with the exact solution: as cell averages over grid() (finite volumes), or as
-// point values at the sample positions (finite differences, particles).
+// How the native samples compare with the exact solution: as cell averages over grid() (finite volumes), or
+// as point values at the sample positions (finite differences, particles).
 enum class SampleKind { kCellAverages, kPointValues };
 
 template <int D>
@@ -48,7 +50,8 @@ class Solver {
   // Mass that has left through open boundaries so far (0 on closed domains).
   virtual double outflow() const { return 0.0; }
 
-  // The solver's own samples (cells, points or particles inside the box) and how they compare with exact values.
+  // The solver's own samples (cells, points or particles inside the box) and how they compare with exact
+  // values.
   virtual Samples<D> samples() const = 0;
   virtual SampleKind sample_kind() const = 0;
   // Exact values at the samples where the solver knows them better than the case's exact solution (SPH: the

@@ -45,9 +45,10 @@ class StepPlan {
   bool finished_ = false;
 };
 
-// The CFL step at time t toward t_end: cfl / rate(t), rate = sum over axes of max |u . n| / dx. A time-dependent
-// field may speed up within the step, so the largest rate at the start, middle and end of the provisional step is
-// taken, twice: a field passing through zero (reversing flows) cannot hand out a huge step.
+// The CFL step at time t toward t_end: cfl / rate(t), rate = sum over axes of max |u . n| / dx. A
+// time-dependent field may speed up within the step, so the largest rate at the start, middle and end of the
+// provisional step is taken, twice: a field passing through zero (reversing flows) cannot hand out a huge
+// step.
 template <class Rate>
 double cfl_step(Rate&& rate_at, double t, double t_end, double cfl, bool steady) {
   double dt = t_end - t;

@@ -17,6 +17,7 @@
 #include "core/time_integrator.hpp"
 #include "fv/flux_divergence.hpp"
 #include "fv/fused_runge_kutta.hpp"
+#include "fv/scheme.hpp"
 
 namespace masslab::fv {
 
@@ -83,6 +84,10 @@ class FvSolver final : public core::Solver<D> {
 struct FvMethod {
   static constexpr const char* kName = "fv";
   static constexpr const char* kSummary = "weak form: finite volumes, one upwind flux per face";
+  // The case keys a work-precision study varies, and the names the first one takes.
+  static constexpr const char* kSchemeKey = "fv.scheme";
+  static constexpr const char* kIntegratorKey = "fv.integrator";
+  static std::vector<std::string> scheme_names() { return fv::scheme_names(); }
   template <int D>
   static std::unique_ptr<core::Solver<D>> make(const core::Case<D>& c, const core::SolverOptions& o);
   template <int D>

@@ -142,6 +142,13 @@ extern template class SphSolver<3>;
 struct SphMethod {
   static constexpr const char* kName = "sph";
   static constexpr const char* kSummary = "smoothed particle hydrodynamics: mass on particles, spread by a kernel";
+  static constexpr const char* kSchemeKey = "sph.kernel";
+  static constexpr const char* kIntegratorKey = "sph.integrator";
+  static std::vector<std::string> scheme_names() {
+    std::vector<std::string> names;
+    for (KernelKind k : kAllKernels) names.push_back(kernel_name(k));
+    return names;
+  }
   template <int D>
   static std::unique_ptr<core::Solver<D>> make(const core::Case<D>& c, const core::SolverOptions& o);
   template <int D>

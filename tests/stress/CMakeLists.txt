@@ -2,6 +2,7 @@
 masslab_test_executable(masslab_stress_tests stress
   test_bad_input.cpp
   test_vtk_output.cpp
+  test_tables.cpp
 )
 add_dependencies(masslab_stress_tests masslab)
 # test_vtk_output.cpp runs read_vtk.py from the source tree.

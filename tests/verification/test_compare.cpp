@@ -1,11 +1,10 @@
-// The comparison layer (issue 8, acceptance 1): masslab compare on compressible_sine_1d writes one summary.json with
-// fv, strong and sph entries; the weak form conserves mass to round-off, the advective strong form with upwinding
-// drifts at O(dx), the conservative strong form telescopes.
-#include <catch2/catch.hpp>
-
+// The comparison layer (issue 8, acceptance 1): masslab compare on compressible_sine_1d writes one
+// summary.json with fv, strong and sph entries; the weak form conserves mass to round-off, the advective
+// strong form with upwinding drifts at O(dx), the conservative strong form telescopes.
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -30,8 +29,9 @@ TEST_CASE("compare on compressible_sine_1d writes fv, strong and sph side by sid
           "[verification][compare]") {
   const auto dir = std::filesystem::temp_directory_path() / ("masslab_compare_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
-  const std::string cmd = std::string(MASSLAB_EXECUTABLE) + " compare " + tests::case_path("compressible_sine_1d") +
-                          " --out " + dir.string() + " > /dev/null 2>&1";
+  const std::string cmd = std::string(MASSLAB_EXECUTABLE) + " compare " +
+                          tests::case_path("compressible_sine_1d") + " --out " + dir.string() +
+                          " > /dev/null 2>&1";
   const int status = std::system(cmd.c_str());
   REQUIRE(WIFEXITED(status));
   REQUIRE(WEXITSTATUS(status) == 0);
@@ -39,7 +39,8 @@ TEST_CASE("compare on compressible_sine_1d writes fv, strong and sph side by sid
   std::stringstream ss;
   ss << in.rdbuf();
   const std::string json = ss.str();
-  for (const char* key : {"\"fv\":", "\"strong\":", "\"sph\":", "\"reference\":", "\"native\":", "\"mass_drift\":"})
+  for (const char* key :
+       {"\"fv\":", "\"strong\":", "\"sph\":", "\"reference\":", "\"native\":", "\"mass_drift\":"})
     CHECK_THAT(json, Catch::Contains(key));
   std::ifstream mass(dir / "mass.csv");
   int rows = 0;
@@ -50,8 +51,10 @@ TEST_CASE("compare on compressible_sine_1d writes fv, strong and sph side by sid
   std::filesystem::remove_all(dir);
 }
 
-TEST_CASE("The weak form and the conservative strong form keep mass, the advective upwind strong form loses it at O(dx)",
-          "[verification][compare][strong]") {
+TEST_CASE(
+    "The weak form and the conservative strong form keep mass, the advective upwind strong form loses it at "
+    "O(dx)",
+    "[verification][compare][strong]") {
   // Issue 8 acceptance 1; reference: an independent implementation gives +3.0e-3 at N = 1024 for the upwind
   // advective form, -1.6e-13 for the flux form.
   CHECK(std::abs(drift("fv", {})) <= 1e-12);
