@@ -29,8 +29,8 @@ FvThroughput fv_throughput(const core::Case<D>& c, long steps, int repeats) {
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     t.wall_s = std::min(t.wall_s, wall);
   }
-  t.scheme = c.fv.scheme;
-  t.integrator = c.fv.integrator;
+  t.scheme = solver.fv_settings().scheme;
+  t.integrator = solver.fv_settings().integrator;
   for (int a = 0; a < D; ++a) t.grid += fmt::format("{}{}", a ? "x" : "", solver.grid().cells(a));
   t.threads = omp_get_max_threads();
   t.steps = steps;
@@ -47,7 +47,7 @@ FvThroughput fv_throughput(const core::Case<D>& c, long steps, int repeats) {
   // (neighbour rows and planes come from cache) and the stage output written once; a two-register form reads y
   // where it is weighted; a Butcher form reads y and the stored k_j it needs, and writes k_i where a later stage
   // needs it. Averaged over the stages; write-allocate reads are not counted.
-  const auto& tableau = core::butcher_tableau(c.fv.integrator == "arkode" ? c.fv.arkode_table : c.fv.integrator);
+  const auto& tableau = core::butcher_tableau(solver.fv_settings().integrator == "arkode" ? solver.fv_settings().arkode_table : solver.fv_settings().integrator);
   const int s = tableau.stages();
   double doubles = 0;
   for (int i = 0; i < s && !tableau.shu_osher_alpha.empty(); ++i)

@@ -146,7 +146,7 @@ int cmd_compare(const Common& o, const std::string& out) {
   return std::visit(
       [&](const auto& c) {
         constexpr int D = std::decay_t<decltype(c)>::kDim;
-        const auto reference = ml::compare::make_reference_grid(c, c.fv.cells);
+        const auto reference = ml::compare::make_reference_grid(c, c.default_cells);
         std::vector<ml::compare::SolverReport> reports;
         for (const auto* e : chosen_solvers(o, true)) {
           ml::compare::MeasureOptions<D> mo;
@@ -160,7 +160,7 @@ int cmd_compare(const Common& o, const std::string& out) {
         const auto dir = output_dir(out, c.output.dir);
         const auto files = ml::compare::write_run_outputs(c, reports, dir, &reference);
         fmt::print("{}: t = {:g}; every method measured on the reference grid {}\n", c.name, c.t_end,
-                   fmt::join(c.fv.cells, "x"));
+                   fmt::join(c.default_cells, "x"));
         fmt::print("{:<8} {:>11} {:>11} {:>11} {:>11} {:>8} {:>9}  {}\n", "solver", "L1", "Linf", "rel L1",
                    "mass drift", "steps", "wall s", "settings");
         for (const auto& r : reports)
@@ -412,7 +412,11 @@ int main(int argc, char** argv) {
   auto* kernels =
       app.add_subcommand("kernels", "kernel properties (integral, moments, support, symmetry) and Figure 2");
   kernels->add_option("--dim", kernel_dim, "1, 2 or 3 (default: all)")->check(CLI::Range(1, 3));
-  kernels->add_option("--out", kernels_out, "where the figure's CSV and PNG go");
+  kernels->add_option("--out", kernels_out, "where the figures' CSV and PNG go");
+  std::string figure_kernel = "cubic";
+  double figure_h = ml::compare::kChunksDefaultH;
+  kernels->add_option("--kernel", figure_kernel, "kernel of Figure 2 (default cubic)");
+  kernels->add_option("--h", figure_h, "smoothing length of Figure 2 (default 0.07)");
 
   try {
     app.parse(argc, argv);
@@ -429,7 +433,7 @@ int main(int argc, char** argv) {
     if (threads > 0) omp_set_num_threads(threads);
     if (*cases) return cmd_cases(cases_dir);
     if (*bench) return cmd_bench(common, bench_options);
-    if (*kernels) return ml::compare::run_kernels_command(kernel_dim, kernels_out);
+    if (*kernels) return ml::compare::run_kernels_command(kernel_dim, kernels_out, figure_kernel, figure_h);
     if (*run) return cmd_run(common, out);
     if (*compare) return cmd_compare(common, out);
     if (*converge) {

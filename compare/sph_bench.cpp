@@ -18,19 +18,21 @@ template <int D>
 SphThroughput sph_throughput(const core::Case<D>& c, int threads, int repeats) {
   using Clock = std::chrono::steady_clock;
   auto since = [](Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); };
-  const sph::KernelKind kernel = sph::case_kernel(c);
-  const double h = c.sph.h_over_dx * sph::mean_spacing(c.box, c.sph.particles);
+  core::CaseSource source = c.source;
+  const sph::SphSettings s = sph::read_sph_settings(c, source);
+  const sph::KernelKind kernel = s.kernel_kind;
+  const double h = s.h_over_dx * sph::mean_spacing(c.box, s.particles);
   const double support = sph::kernel_support(kernel) * h;
   // Masses do not change the work: two Gauss points per axis keep the set-up short.
   core::QuadratureSpec quadrature = c.quadrature;
   quadrature.points = std::min(quadrature.points, 2);
-  const sph::ParticleSet<D> p = sph::lattice_particles(c.box, c.sph.particles, c.rho0, quadrature, h,
-                                                       sph::LatticeSpec{c.sph.jitter, c.sph.seed, {}, {}});
+  const sph::ParticleSet<D> p = sph::lattice_particles(c.box, s.particles, c.rho0, quadrature, h,
+                                                       sph::LatticeSpec{s.jitter, s.seed, {}, {}});
   const int previous = omp_get_max_threads();
   if (threads > 0) omp_set_num_threads(threads);
   SphThroughput out;
   out.kernel = sph::kernel_name(kernel);
-  out.h_over_dx = c.sph.h_over_dx;
+  out.h_over_dx = s.h_over_dx;
   out.particles = static_cast<long>(p.size());
   out.threads = omp_get_max_threads();
   out.repeats = std::max(1, repeats);

@@ -1,5 +1,6 @@
 // A verification case: everything a run needs (DESIGN.md section 4): domain and boundaries, rho0, u, t_end, the
-// exact solution, and per-solver settings, each setting remembering where it was written so a later check
+// exact solution, and each solver's own table kept raw for that solver to read (fv/fv_settings.hpp,
+// fv/strong_settings.hpp, sph/sph_settings.hpp), each setting remembering where it was written so a later check
 // (a scheme name, a CFL limit) can still name the file, line, key and value.
 #pragma once
 
@@ -19,36 +20,6 @@
 
 namespace masslab::core {
 
-struct FvSettings {
-  std::vector<int> cells;
-  std::string scheme = "weno5z";
-  std::string integrator = "ssprk3";
-  double cfl = 0.4;
-  double rtol = 1e-6, atol = 1e-10;  // integrator = "arkode" only
-  std::string arkode_table = "bogacki-shampine";
-  bool allow_unstable = false;  // run above the linear stability limit of scheme and integrator
-  bool check_finite = true;     // look for NaN / Inf after every step
-  bool sparse = true;           // skip rows of cells whose stencils are exactly zero (bit-identical results)
-};
-
-struct SphSettings {
-  std::vector<int> particles;              // lattice particles per axis (default: the fv cells)
-  std::string kernel = "cubic";            // cubic, quintic, wendland-c2, wendland-c4, wendland-c6, gaussian
-  double h_over_dx = 2.0;                  // smoothing length over lattice spacing
-  std::string density = "summation";      // summation, continuity, continuity-corrected
-  std::string integrator = "rk4";          // rk4 or arkode (positions and continuity densities)
-  double cfl = 0.4;                        // dt = cfl * dx / max |u|
-  double rtol = 1e-8, atol = 1e-12;        // integrator = "arkode" only
-  bool shepard = false;                    // Shepard-filter the density at output times
-  bool dehnen_aly = false;                 // Dehnen & Aly 2012 self-contribution correction (Wendland, 3D)
-  bool variable_h = false;                 // h = eta (m / rho)^(1/D), iterated
-  double eta = 0.0;                        // 0: eta = h_over_dx (so that h = h_over_dx dx on the lattice)
-  double h_tolerance = 1e-10;              // relative tolerance of the variable-h iteration
-  double jitter = 0.0;                     // random lattice displacement, in lattice spacings, in [0, 0.5)
-  long seed = 1;                           // jitter seed
-  std::vector<int> grid;                   // projection grid for mass drift and cell averages (default: particles)
-};
-
 struct OutputSettings {
   std::string dir;
   std::vector<double> snapshots;
@@ -65,8 +36,9 @@ struct Case {
   ExactSolution<D> exact;
   QuadratureSpec quadrature;            // for exact cell averages
   std::optional<double> inflow_value;   // inflow ghost value; exact cell averages when absent
-  FvSettings fv;
-  SphSettings sph;
+  // Cells (or particles) per axis that every solver defaults to and that `compare` measures all of them on:
+  // [fv].cells when given, else 100 per axis.
+  std::vector<int> default_cells;
   OutputSettings output;
   CaseSource source;
   // Every other top-level table, raw, by name ([strong], and [fv] and [sph] too): each solver reads its own

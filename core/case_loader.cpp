@@ -81,9 +81,9 @@ std::array<std::array<Boundary, 2>, D> read_boundaries(SettingsReader& r) {
 }
 
 template <int D>
-Case<D> build_case(SettingsReader& top, SettingsContext& ctx, const std::string& name, const std::string& description,
+Case<D> build_case(const std::shared_ptr<const toml::table>& root, SettingsReader& top, SettingsContext& ctx, const std::string& name, const std::string& description,
                    double t_end) {
-  Case<D> c{name, description, t_end, {}, {}, {}, ExactSolution<D>({}, {}, {}), {}, {}, {}, {}, {}, {}, {}};
+  Case<D> c{name, description, t_end, {}, {}, {}, ExactSolution<D>({}, {}, {}), {}, {}, {}, {}, {}, {}};
   c.source = *ctx.source;
 
   // [domain]
@@ -177,56 +177,14 @@ Case<D> build_case(SettingsReader& top, SettingsContext& ctx, const std::string&
   }
   c.exact = ExactSolution<D>(c.box, c.rho0, c.velocity, method);
 
-  auto counts = [&](SettingsReader& r, const std::string& key, std::vector<int>& out) {
-    if (auto v = r.counts(key, D)) out = *v;
-  };
-  // The time-step keys both solvers share: CFL number and the ARKODE tolerances.
-  auto stepping = [](SettingsReader& r, double& cfl, double& rtol, double& atol) {
-    cfl = r.number("cfl", cfl);
-    if (!(cfl > 0)) r.fail("cfl", "the CFL number must be > 0");
-    rtol = r.number("rtol", rtol);
-    if (!(rtol > 0 && rtol < 1)) r.fail("rtol", "must be in (0, 1)");
-    atol = r.number("atol", atol);
-    if (!(atol > 0)) r.fail("atol", "must be > 0");
-  };
-  // [fv]
-  if (auto fv = top.table("fv")) {
-    counts(*fv, "cells", c.fv.cells);
-    c.fv.scheme = fv->text("scheme", c.fv.scheme);
-    c.fv.integrator = fv->text("integrator", c.fv.integrator);
-    stepping(*fv, c.fv.cfl, c.fv.rtol, c.fv.atol);
-    c.fv.arkode_table = fv->text("arkode_table", c.fv.arkode_table);
-    c.fv.allow_unstable = fv->boolean("allow_unstable").value_or(false);
-    c.fv.check_finite = fv->boolean("check_finite").value_or(true);
-    c.fv.sparse = fv->boolean("sparse").value_or(true);
-    fv->finish();
+  // The default resolution: [fv].cells (read by the FV solver too, which checks it the same way).
+  c.default_cells.assign(D, 100);
+  if (const toml::node* fv = top.raw().get("fv"); fv && fv->is_table()) {
+    CaseSource scratch;
+    SettingsContext peek{ctx.file, ctx.overridden, &scratch};
+    SettingsReader r(*fv->as_table(), "fv", peek);
+    if (auto cells = r.counts("cells", D)) c.default_cells = *cells;
   }
-  if (c.fv.cells.empty()) c.fv.cells.assign(D, 100);
-
-  // [sph]: names are checked by the SPH solver, ranges here.
-  if (auto sph = top.table("sph")) {
-    counts(*sph, "particles", c.sph.particles);
-    counts(*sph, "grid", c.sph.grid);
-    c.sph.kernel = sph->text("kernel", c.sph.kernel);
-    c.sph.h_over_dx = sph->number("h_over_dx", c.sph.h_over_dx);
-    if (!(c.sph.h_over_dx > 0 && c.sph.h_over_dx <= 10)) sph->fail("h_over_dx", "must be in (0, 10]");
-    c.sph.density = sph->text("density", c.sph.density);
-    c.sph.integrator = sph->text("integrator", c.sph.integrator);
-    stepping(*sph, c.sph.cfl, c.sph.rtol, c.sph.atol);
-    c.sph.shepard = sph->boolean("shepard").value_or(false);
-    c.sph.dehnen_aly = sph->boolean("dehnen_aly").value_or(false);
-    c.sph.variable_h = sph->boolean("variable_h").value_or(false);
-    c.sph.eta = sph->number("eta", c.sph.eta);
-    if (c.sph.eta < 0) sph->fail("eta", "must be >= 0 (0: eta = h_over_dx)");
-    c.sph.h_tolerance = sph->number("h_tolerance", c.sph.h_tolerance);
-    if (!(c.sph.h_tolerance > 0 && c.sph.h_tolerance < 0.1)) sph->fail("h_tolerance", "must be in (0, 0.1)");
-    c.sph.jitter = sph->number("jitter", c.sph.jitter);
-    if (!(c.sph.jitter >= 0 && c.sph.jitter < 0.5)) sph->fail("jitter", "must be in [0, 0.5) lattice spacings");
-    c.sph.seed = sph->integer("seed").value_or(c.sph.seed);
-    sph->finish();
-  }
-  if (c.sph.particles.empty()) c.sph.particles = c.fv.cells;
-  if (c.sph.grid.empty()) c.sph.grid = c.sph.particles;
 
   // [output]
   c.output.dir = "results/" + name;
@@ -247,7 +205,8 @@ Case<D> build_case(SettingsReader& top, SettingsContext& ctx, const std::string&
     const std::string key(k.str());
     if (kCommon.count(key) || !v.is_table()) continue;
     top.get(key);
-    c.solver_tables.emplace(key, SolverTable(key, std::make_shared<const toml::table>(*v.as_table()), ctx.file,
+    // Aliasing the parsed root keeps the table's source positions (a copy of a toml::table loses its lines).
+    c.solver_tables.emplace(key, SolverTable(key, std::shared_ptr<const toml::table>(root, v.as_table()), ctx.file,
                                              ctx.overridden));
   }
   top.finish();
@@ -291,7 +250,8 @@ toml::table parse_file(const std::string& path) {
 }  // namespace
 
 AnyCase load_case(const std::string& path, const std::vector<std::string>& overrides) {
-  toml::table root = parse_file(path);
+  auto root_ptr = std::make_shared<toml::table>(parse_file(path));
+  toml::table& root = *root_ptr;
   CaseSource source;
   source.set_file(path);
   SettingsContext ctx{path, {}, &source};
@@ -306,9 +266,9 @@ AnyCase load_case(const std::string& path, const std::vector<std::string>& overr
   const double t_end = top.required_number("t_end");
   if (!(t_end > 0)) top.fail("t_end", "must be > 0");
   switch (*dim) {
-    case 1: return build_case<1>(top, ctx, *name, description, t_end);
-    case 2: return build_case<2>(top, ctx, *name, description, t_end);
-    default: return build_case<3>(top, ctx, *name, description, t_end);
+    case 1: return build_case<1>(root_ptr, top, ctx, *name, description, t_end);
+    case 2: return build_case<2>(root_ptr, top, ctx, *name, description, t_end);
+    default: return build_case<3>(root_ptr, top, ctx, *name, description, t_end);
   }
 }
 

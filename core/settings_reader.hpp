@@ -175,6 +175,16 @@ class SettingsReader {
   std::set<std::string> used_;
 };
 
+// The time-step keys the solvers share: cfl (> 0), rtol (in (0, 1)) and atol (> 0) of ARKODE.
+inline void read_time_stepping(SettingsReader& r, double& cfl, double& rtol, double& atol) {
+  cfl = r.number("cfl", cfl);
+  if (!(cfl > 0)) r.fail("cfl", "the CFL number must be > 0");
+  rtol = r.number("rtol", rtol);
+  if (!(rtol > 0 && rtol < 1)) r.fail("rtol", "must be in (0, 1)");
+  atol = r.number("atol", atol);
+  if (!(atol > 0)) r.fail("atol", "must be > 0");
+}
+
 // A solver's own table of the case file ([fv], [strong], [sph] ...), kept raw by the case loader and read by
 // the solver: SolverTable::reader() gives a SettingsReader over it (an empty table when the case has none),
 // whose recorded locations stay valid as long as the SolverTable.

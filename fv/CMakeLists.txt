@@ -3,6 +3,7 @@ add_library(masslab_fv
   scheme.cpp
   flux_divergence.cpp
   fused_runge_kutta.cpp
+  fv_settings.cpp
   fv_solver.cpp
   stability_limit.cpp
   strong_settings.cpp

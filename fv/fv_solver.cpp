@@ -22,44 +22,45 @@ using core::Vec;
 namespace {
 
 template <int D>
-core::Grid<D> make_grid(const core::Case<D>& c) {
+core::Grid<D> make_grid(const core::Case<D>& c, const FvSettings& s) {
   Index<D> n;
-  for (int a = 0; a < D; ++a) n[a] = c.fv.cells[a];
+  for (int a = 0; a < D; ++a) n[a] = s.cells[a];
   return core::Grid<D>(c.box.lo, c.box.hi, n);
+}
+
+// The [fv] settings with the run options' overrides.
+template <int D>
+FvSettings settings_for(const core::Case<D>& c, core::CaseSource& source, const FvRunOptions& o) {
+  FvSettings s = read_fv_settings(c, source);
+  if (o.resolution) s.cells.assign(D, *o.resolution);
+  s.allow_unstable = s.allow_unstable || o.allow_unstable;
+  return s;
 }
 
 }  // namespace
 
 template <int D>
-std::string fv_settings(const core::Case<D>& c) {
-  std::string s = fmt::format("fv {}, {}", c.fv.scheme, c.fv.integrator);
-  if (c.fv.integrator == "arkode") s += fmt::format(" {} rtol {:g} atol {:g}", c.fv.arkode_table, c.fv.rtol, c.fv.atol);
-  else s += fmt::format(", CFL {:g}", c.fv.cfl);
-  return s;
-}
-
-template <int D>
 FvSolver<D>::FvSolver(const core::Case<D>& c, FvRunOptions options)
-    : settings_(fv_settings(c)), grid_(make_grid(c)), options_(std::move(options)), cfl_(c.fv.cfl), steady_(c.velocity.steady),
-      check_finite_(c.fv.check_finite) {
+    : source_(c.source), fv_(settings_for(c, source_, options)), grid_(make_grid(c, fv_)),
+      options_(std::move(options)), cfl_(fv_.cfl), steady_(c.velocity.steady), check_finite_(fv_.check_finite) {
   const SchemeInfo* scheme = nullptr;
   try {
-    scheme = &scheme_info(c.fv.scheme);
+    scheme = &scheme_info(fv_.scheme);
   } catch (const std::invalid_argument& e) {
-    c.source.fail("fv.scheme", e.what());
+    source_.fail("fv.scheme", e.what());
   }
-  const bool adaptive = c.fv.integrator == "arkode";
+  const bool adaptive = fv_.integrator == "arkode";
   if (!adaptive) {
     try {
-      const auto& tableau = core::butcher_tableau(c.fv.integrator);
+      const auto& tableau = core::butcher_tableau(fv_.integrator);
       stability_limit_ = max_stable_cfl(scheme->name, tableau);
     } catch (const std::out_of_range&) {
-      c.source.fail("fv.integrator", "unknown integrator (known: euler, ssprk2, ssprk3, rk4, arkode)");
+      source_.fail("fv.integrator", "unknown integrator (known: euler, ssprk2, ssprk3, rk4, arkode)");
     }
-    if (cfl_ > stability_limit_ && !c.fv.allow_unstable && !options_.fixed_dt)
-      c.source.fail("fv.cfl", fmt::format("above the linear stability limit {:.4g} of {} with {} (set "
+    if (cfl_ > stability_limit_ && !fv_.allow_unstable && !options_.fixed_dt)
+      source_.fail("fv.cfl", fmt::format("above the linear stability limit {:.4g} of {} with {} (set "
                                           "fv.allow_unstable = true, or --allow-unstable, to run anyway)",
-                                          stability_limit_, scheme->name, c.fv.integrator));
+                                          stability_limit_, scheme->name, fv_.integrator));
   }
 
   // Inflow ghosts: a given value, or exact cell averages of the solution at the stage time.
@@ -73,31 +74,31 @@ FvSolver<D>::FvSolver(const core::Case<D>& c, FvRunOptions options)
       return core::cell_average<D>([&](const Vec<D>& x) { return exact(x, t); }, lo, hi, rule);
     };
   }
-  rhs_ = std::make_unique<FluxDivergence<D>>(grid_, c.box, c.velocity, *scheme, std::move(inflow), c.fv.sparse);
+  rhs_ = std::make_unique<FluxDivergence<D>>(grid_, c.box, c.velocity, *scheme, std::move(inflow), fv_.sparse);
   // The stencil must fit on every axis that carries flux; an axis with no velocity (a 2D case on a 3D grid with
   // one cell in z) may be a single cell. A general time-dependent field may switch an axis on later: all axes.
   const bool activity_known = c.velocity.steady || c.velocity.time_factor || c.velocity.uniform;
   for (int a = 0; a < D; ++a)
-    if ((!activity_known || rhs_->axis_active(a)) && c.fv.cells[a] < scheme->min_cells())
-      c.source.fail("fv.cells", fmt::format("{} needs at least {} cells on each axis with flow (stencil of {} cells)",
+    if ((!activity_known || rhs_->axis_active(a)) && fv_.cells[a] < scheme->min_cells())
+      source_.fail("fv.cells", fmt::format("{} needs at least {} cells on each axis with flow (stencil of {} cells)",
                                             scheme->name, scheme->min_cells(), scheme->min_cells()));
 
   y_ = core::cell_averages<D>(grid_, c.rho0.value, c.quadrature);
   y_.push_back(0.0);  // accumulated outflow
   if (!adaptive) {
-    fused_ = std::make_unique<FusedRungeKutta<D>>(core::butcher_tableau(c.fv.integrator), *rhs_);
+    fused_ = std::make_unique<FusedRungeKutta<D>>(core::butcher_tableau(fv_.integrator), *rhs_);
     fused_->load(std::span<const double>(y_).first(y_.size() - 1), 0.0);
     return;
   }
   core::IntegratorOptions io;
-  io.rtol = c.fv.rtol;
-  io.atol = c.fv.atol;
-  io.arkode_table = c.fv.arkode_table;
+  io.rtol = fv_.rtol;
+  io.atol = fv_.atol;
+  io.arkode_table = fv_.arkode_table;
   auto f = [rhs = rhs_.get()](double t, std::span<const double> y, std::span<double> dydt) { (*rhs)(t, y, dydt); };
   try {
-    integrator_ = core::make_time_integrator(c.fv.integrator, f, y_.size(), io);
+    integrator_ = core::make_time_integrator(fv_.integrator, f, y_.size(), io);
   } catch (const std::invalid_argument& e) {
-    c.source.fail("fv.arkode_table", e.what());
+    source_.fail("fv.arkode_table", e.what());
   }
 }
 
@@ -198,36 +199,35 @@ std::vector<core::SolverExtra> FvSolver<D>::extras() const {
 template <int D>
 std::unique_ptr<core::Solver<D>> FvMethod::make(const core::Case<D>& c, const core::SolverOptions& o) {
   FvRunOptions options;
+  options.resolution = o.resolution;
+  options.allow_unstable = o.allow_unstable;
   options.fixed_dt = o.fixed_dt;
   options.progress = o.progress;
-  if (!o.resolution && !o.allow_unstable) return std::make_unique<FvSolver<D>>(c, std::move(options));
-  core::Case<D> copy = c;
-  if (o.resolution) copy.fv.cells.assign(D, *o.resolution);
-  copy.fv.allow_unstable = copy.fv.allow_unstable || o.allow_unstable;
-  return std::make_unique<FvSolver<D>>(copy, std::move(options));
+  return std::make_unique<FvSolver<D>>(c, std::move(options));
 }
 
 template <int D>
 void FvMethod::validate(const core::Case<D>& c) {
-  // Names and limits are checked where the solver is built; the keys and ranges by the case loader. Building the
-  // operator is cheap next to the exact averages, which the constructor computes: check without them.
+  // Keys, types and ranges, and the names; the stencil and the CFL limit are checked where the solver is built
+  // (they depend on the run's resolution and options). No exact averages are computed here.
+  core::CaseSource source = c.source;
+  const FvSettings s = read_fv_settings(c, source);
   try {
-    (void)scheme_info(c.fv.scheme);
+    (void)scheme_info(s.scheme);
   } catch (const std::invalid_argument& e) {
-    c.source.fail("fv.scheme", e.what());
+    source.fail("fv.scheme", e.what());
   }
-  if (c.fv.integrator != "arkode") {
+  if (s.integrator != "arkode") {
     try {
-      (void)core::butcher_tableau(c.fv.integrator);
+      (void)core::butcher_tableau(s.integrator);
     } catch (const std::out_of_range&) {
-      c.source.fail("fv.integrator", "unknown integrator (known: euler, ssprk2, ssprk3, rk4, arkode)");
+      source.fail("fv.integrator", "unknown integrator (known: euler, ssprk2, ssprk3, rk4, arkode)");
     }
   }
 }
 
 #define MASSLAB_INSTANTIATE(D)                                                                             \
   template class FvSolver<D>;                                                                             \
-  template std::string fv_settings<D>(const core::Case<D>&);                                              \
   template std::unique_ptr<core::Solver<D>> FvMethod::make<D>(const core::Case<D>&, const core::SolverOptions&); \
   template void FvMethod::validate<D>(const core::Case<D>&);
 MASSLAB_INSTANTIATE(1)

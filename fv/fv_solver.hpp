@@ -17,11 +17,14 @@
 #include "core/time_integrator.hpp"
 #include "fv/flux_divergence.hpp"
 #include "fv/fused_runge_kutta.hpp"
+#include "fv/fv_settings.hpp"
 #include "fv/scheme.hpp"
 
 namespace masslab::fv {
 
 struct FvRunOptions {
+  std::optional<int> resolution;           // cells per axis, overriding fv.cells (convergence studies)
+  bool allow_unstable = false;             // as fv.allow_unstable = true
   std::optional<double> fixed_dt;          // overrides the CFL step (convergence studies with --dt-power)
   std::function<void(double t, long steps)> progress;  // called about every progress_every steps
   long progress_every = 1000;
@@ -30,7 +33,7 @@ struct FvRunOptions {
 template <int D>
 class FvSolver final : public core::Solver<D> {
  public:
-  // Validates the case's fv settings (scheme, integrator, cells, CFL against the stability limit) and throws
+  // Reads and validates the case's [fv] table (scheme, integrator, cells, CFL against the stability limit) and throws
   // InputError naming the file, key and value of the offending setting.
   FvSolver(const core::Case<D>& c, FvRunOptions options = {});
   ~FvSolver() override;
@@ -57,14 +60,16 @@ class FvSolver final : public core::Solver<D> {
   core::SampleKind sample_kind() const override { return core::SampleKind::kCellAverages; }
   // The cell averages remapped conservatively onto the cells of any grid on the box (own grid: an exact copy).
   std::vector<double> cell_averages(const core::Grid<D>& grid) const override;
-  std::string settings() const override { return settings_; }
+  std::string settings() const override { return fv_settings_line(fv_); }
+  const FvSettings& fv_settings() const { return fv_; }
   double work() const override { return cell_stage_updates(); }
   std::string work_unit() const override { return "cell-stage updates"; }
   std::vector<core::SolverExtra> extras() const override;
 
  private:
   void check_finite() const;
-  std::string settings_;
+  core::CaseSource source_;  // where each setting was written, for errors after construction
+  FvSettings fv_;
   core::Grid<D> grid_;
   FvRunOptions options_;
   std::unique_ptr<FluxDivergence<D>> rhs_;
@@ -93,10 +98,6 @@ struct FvMethod {
   template <int D>
   static void validate(const core::Case<D>& c);
 };
-
-// One line naming the scheme, integrator and CFL of a case's fv settings.
-template <int D>
-std::string fv_settings(const core::Case<D>& c);
 
 extern template class FvSolver<1>;
 extern template class FvSolver<2>;

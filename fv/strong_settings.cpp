@@ -48,7 +48,7 @@ StrongSettings parse_strong_settings(const core::Case<D>& c, core::CaseSource& s
     s.cells = *cells;
     s.cells_given = true;
   } else {
-    s.cells = c.fv.cells;
+    s.cells = c.default_cells;
     const auto fv = source.at("fv.cells");
     std::string text = "[";
     for (std::size_t a = 0; a < s.cells.size(); ++a) text += (a ? ", " : "") + std::to_string(s.cells[a]);

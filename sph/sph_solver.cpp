@@ -38,68 +38,56 @@ void in_neighbour_search(long step, double t, F&& f) {
 }
 
 template <int D>
-core::Grid<D> projection_grid(const core::Case<D>& c) {
+core::Grid<D> projection_grid(const core::Case<D>& c, const SphSettings& s) {
   core::Index<D> n;
-  if (c.sph.grid.size() != static_cast<std::size_t>(D)) c.source.fail("sph.grid", "expected one count per axis");
-  for (int a = 0; a < D; ++a) n[a] = c.sph.grid[a];
+  for (int a = 0; a < D; ++a) n[a] = s.grid[a];
   return core::Grid<D>(c.box.lo, c.box.hi, n);
+}
+
+// The [sph] settings with the run options' resolution (the projection grid follows the particles).
+template <int D>
+SphSettings settings_for(const core::Case<D>& c, core::CaseSource& source, const SphRunOptions& o) {
+  SphSettings s = read_sph_settings(c, source);
+  if (o.resolution) {
+    s.particles.assign(D, *o.resolution);
+    s.grid = s.particles;
+  }
+  return s;
 }
 
 }  // namespace
 
-std::string density_method_name(DensityMethod m) {
-  switch (m) {
-    case DensityMethod::kSummation: return "summation";
-    case DensityMethod::kContinuity: return "continuity";
-    case DensityMethod::kContinuityCorrected: return "continuity-corrected";
-  }
-  return "summation";
-}
-
-template <int D>
-KernelKind case_kernel(const core::Case<D>& c) {
-  const auto k = kernel_from_name(c.sph.kernel);
-  if (!k) c.source.fail("sph.kernel", "unknown kernel (known: " + kernel_names() + ")");
-  return *k;
-}
-
-template <int D>
-DensityMethod case_density_method(const core::Case<D>& c) {
-  for (DensityMethod m : {DensityMethod::kSummation, DensityMethod::kContinuity, DensityMethod::kContinuityCorrected})
-    if (c.sph.density == density_method_name(m)) return m;
-  c.source.fail("sph.density", "unknown density method (known: summation, continuity, continuity-corrected)");
-}
-
 template <int D>
 SphSolver<D>::SphSolver(const core::Case<D>& c, SphRunOptions options)
-    : settings_(sph_settings(c)), box_(c.box), velocity_(c.velocity), grid_(projection_grid(c)), options_(std::move(options)) {
-  kernel_ = case_kernel(c);
-  method_ = case_density_method(c);
-  variable_h_ = c.sph.variable_h;
-  shepard_ = c.sph.shepard;
-  dehnen_aly_ = c.sph.dehnen_aly;
-  h_tolerance_ = c.sph.h_tolerance;
-  cfl_ = c.sph.cfl;
-  if (c.sph.particles.size() != static_cast<std::size_t>(D))
-    c.source.fail("sph.particles", "expected one count per axis");
-  dx_ = mean_spacing(box_, c.sph.particles);
-  min_spacing_ = lattice_spacing(box_, c.sph.particles).minCoeff();
-  cell_volume_ = lattice_spacing(box_, c.sph.particles).prod();
-  h0_ = c.sph.h_over_dx * dx_;
-  eta_ = c.sph.eta > 0 ? c.sph.eta : c.sph.h_over_dx;
+    : source_(c.source), sph_(settings_for(c, source_, options)), box_(c.box), velocity_(c.velocity),
+      grid_(projection_grid(c, sph_)), options_(std::move(options)) {
+  kernel_ = sph_.kernel_kind;
+  method_ = sph_.method;
+  variable_h_ = sph_.variable_h;
+  shepard_ = sph_.shepard;
+  dehnen_aly_ = sph_.dehnen_aly;
+  h_tolerance_ = sph_.h_tolerance;
+  cfl_ = sph_.cfl;
+  if (sph_.particles.size() != static_cast<std::size_t>(D))
+    source_.fail("sph.particles", "expected one count per axis");
+  dx_ = mean_spacing(box_, sph_.particles);
+  min_spacing_ = lattice_spacing(box_, sph_.particles).minCoeff();
+  cell_volume_ = lattice_spacing(box_, sph_.particles).prod();
+  h0_ = sph_.h_over_dx * dx_;
+  eta_ = sph_.eta > 0 ? sph_.eta : sph_.h_over_dx;
   const double support = kernel_support(kernel_) * h0_;
   for (int a = 0; a < D; ++a)
     if (box_.periodic(a) && support > 0.5 * box_.length(a))
-      c.source.fail("sph.h_over_dx",
+      source_.fail("sph.h_over_dx",
                     fmt::format("the kernel support {:g} exceeds half the periodic length {:g} of axis {}: a particle "
                                 "would meet several images of one neighbour (use more particles or a smaller h/dx)",
                                 support, box_.length(a), a));
   if (dehnen_aly_) {
     if (D != 3 || !is_wendland(kernel_))
-      c.source.fail("sph.dehnen_aly", "the Dehnen & Aly correction is fitted for Wendland kernels in 3D only (kernel " +
+      source_.fail("sph.dehnen_aly", "the Dehnen & Aly correction is fitted for Wendland kernels in 3D only (kernel " +
                                           kernel_name(kernel_) + ", dim " + std::to_string(D) + ")");
     if (method_ != DensityMethod::kSummation)
-      c.source.fail("sph.dehnen_aly", "corrects the self-contribution of summation density only");
+      source_.fail("sph.dehnen_aly", "corrects the self-contribution of summation density only");
   }
   parallel_velocity_ = velocity_.name != "expr";
   divergence_free_ = velocity_.uniform || velocity_.stream_function || velocity_.vector_potential;
@@ -107,14 +95,14 @@ SphSolver<D>::SphSolver(const core::Case<D>& c, SphRunOptions options)
   // Reservoir on open sides (not walls): 1.5 supports of lattice layers outside every open side, so no particle
   // starts with a one-sided neighbourhood, plus on inflow sides the distance the inflow covers until t_end.
   LatticeSpec spec;
-  spec.jitter = c.sph.jitter;
-  spec.seed = c.sph.seed;
+  spec.jitter = sph_.jitter;
+  spec.seed = sph_.seed;
   spec.reservoir_lo.assign(D, 0);
   spec.reservoir_hi.assign(D, 0);
-  const Vec<D> spacing = lattice_spacing(box_, c.sph.particles);
+  const Vec<D> spacing = lattice_spacing(box_, sph_.particles);
   {
     core::Index<D> probe_cells;
-    for (int a = 0; a < D; ++a) probe_cells[a] = std::min(c.sph.particles[a], 64);
+    for (int a = 0; a < D; ++a) probe_cells[a] = std::min(sph_.particles[a], 64);
     const core::Grid<D> probe(box_.lo, box_.hi, probe_cells);
     Vec<D> inflow_lo = Vec<D>::Zero(), inflow_hi = Vec<D>::Zero();  // largest inflow speed through each side
     for (double t : {0.0, 0.5 * c.t_end, c.t_end})
@@ -136,7 +124,7 @@ SphSolver<D>::SphSolver(const core::Case<D>& c, SphRunOptions options)
       spec.reservoir_hi[a] = layers(box_.boundary[a][1], inflow_hi[a]);
     }
   }
-  ParticleSet<D> p = lattice_particles(box_, c.sph.particles, c.rho0, c.quadrature, h0_, spec);
+  ParticleSet<D> p = lattice_particles(box_, sph_.particles, c.rho0, c.quadrature, h0_, spec);
   n_ = p.size();
   m_ = std::move(p.m);
   rho0_x0_ = std::move(p.rho0_x0);
@@ -151,13 +139,13 @@ SphSolver<D>::SphSolver(const core::Case<D>& c, SphRunOptions options)
   rho_out_.assign(n_, 0.0);
 
   core::IntegratorOptions io;
-  io.rtol = c.sph.rtol;
-  io.atol = c.sph.atol;
+  io.rtol = sph_.rtol;
+  io.atol = sph_.atol;
   auto f = [this](double t, std::span<const double> y, std::span<double> dydt) { rhs(t, y, dydt); };
   try {
-    integrator_ = core::make_time_integrator(c.sph.integrator, f, y_.size(), io);
+    integrator_ = core::make_time_integrator(sph_.integrator, f, y_.size(), io);
   } catch (const std::invalid_argument& e) {
-    c.source.fail("sph.integrator", e.what());
+    source_.fail("sph.integrator", e.what());
   }
   compute_output_density();
   particle_mass0_ = particle_mass();
@@ -166,19 +154,6 @@ SphSolver<D>::SphSolver(const core::Case<D>& c, SphRunOptions options)
 
 template <int D>
 SphSolver<D>::~SphSolver() = default;
-
-template <int D>
-std::string sph_settings(const core::Case<D>& c) {
-  const auto& s = c.sph;
-  std::string out = fmt::format("sph {}, h/dx {:g}, {}", s.kernel, s.h_over_dx, s.density);
-  if (s.variable_h) out += fmt::format(", variable h (eta {:g})", s.eta > 0 ? s.eta : s.h_over_dx);
-  if (s.shepard) out += ", Shepard";
-  if (s.dehnen_aly) out += ", Dehnen-Aly";
-  if (s.jitter > 0) out += fmt::format(", jitter {:g} (seed {})", s.jitter, s.seed);
-  if (s.integrator == "arkode") out += fmt::format(", arkode rtol {:g} atol {:g}", s.rtol, s.atol);
-  else out += fmt::format(", {}, CFL {:g}", s.integrator, s.cfl);
-  return out;
-}
 
 template <int D>
 std::vector<double> SphSolver<D>::exact_at_samples() const {
@@ -204,21 +179,15 @@ std::vector<core::SolverExtra> SphSolver<D>::extras() const {
 template <int D>
 std::unique_ptr<core::Solver<D>> SphMethod::make(const core::Case<D>& c, const core::SolverOptions& o) {
   SphRunOptions options;
+  options.resolution = o.resolution;
   options.progress = o.progress;
-  if (!o.resolution) return std::make_unique<SphSolver<D>>(c, std::move(options));
-  core::Case<D> copy = c;
-  copy.sph.particles.assign(D, *o.resolution);
-  copy.sph.grid.assign(D, *o.resolution);
-  return std::make_unique<SphSolver<D>>(copy, std::move(options));
+  return std::make_unique<SphSolver<D>>(c, std::move(options));
 }
 
 template <int D>
 void SphMethod::validate(const core::Case<D>& c) {
-  (void)case_kernel(c);
-  (void)case_density_method(c);
-  const std::string& i = c.sph.integrator;
-  if (i != "euler" && i != "ssprk2" && i != "ssprk3" && i != "rk4" && i != "arkode")
-    c.source.fail("sph.integrator", "unknown integrator (known: euler, ssprk2, ssprk3, rk4, arkode)");
+  core::CaseSource source = c.source;
+  (void)read_sph_settings(c, source);  // keys, types, ranges and names
 }
 
 template <int D>
@@ -501,18 +470,10 @@ std::vector<double> SphSolver<D>::cell_averages(const core::Grid<D>& grid) const
 
 #define MASSLAB_INSTANTIATE(D)                                                                             \
   template class SphSolver<D>;                                                                            \
-  template std::string sph_settings<D>(const core::Case<D>&);                                             \
   template std::unique_ptr<core::Solver<D>> SphMethod::make<D>(const core::Case<D>&, const core::SolverOptions&); \
   template void SphMethod::validate<D>(const core::Case<D>&);
 MASSLAB_INSTANTIATE(1)
 MASSLAB_INSTANTIATE(2)
 MASSLAB_INSTANTIATE(3)
 #undef MASSLAB_INSTANTIATE
-template KernelKind case_kernel<1>(const core::Case<1>&);
-template KernelKind case_kernel<2>(const core::Case<2>&);
-template KernelKind case_kernel<3>(const core::Case<3>&);
-template DensityMethod case_density_method<1>(const core::Case<1>&);
-template DensityMethod case_density_method<2>(const core::Case<2>&);
-template DensityMethod case_density_method<3>(const core::Case<3>&);
-
 }  // namespace masslab::sph

@@ -19,12 +19,12 @@
 #include "sph/kernel.hpp"
 #include "sph/neighbours.hpp"
 #include "sph/particles.hpp"
+#include "sph/sph_settings.hpp"
 
 namespace masslab::sph {
 
-enum class DensityMethod { kSummation, kContinuity, kContinuityCorrected };
-
 struct SphRunOptions {
+  std::optional<int> resolution;  // particles per axis, overriding sph.particles (the projection grid follows)
   std::function<void(double t, long steps)> progress;  // called about every progress_every steps
   long progress_every = 200;
 };
@@ -72,7 +72,8 @@ class SphSolver final : public core::Solver<D> {
   std::vector<double> cell_averages(const core::Grid<D>& grid) const override;
   // The projection grid of the case (sph.grid cells over the box).
   const core::Grid<D>& grid() const override { return grid_; }
-  std::string settings() const override { return settings_; }
+  std::string settings() const override { return sph_settings_line(sph_); }
+  const SphSettings& sph_settings() const { return sph_; }
   double work() const override { return static_cast<double>(n_) * stage_evaluations(); }
   std::string work_unit() const override { return "particle-stage updates"; }
   // particles, volume_consistency, particle_mass_drift (sum m_j inside the box, relative; with open sides all
@@ -113,7 +114,8 @@ class SphSolver final : public core::Solver<D> {
   void check_finite() const;
   double max_speed(double t);
 
-  std::string settings_;
+  core::CaseSource source_;  // where each setting was written, for errors after construction
+  SphSettings sph_;
   core::Box<D> box_;
   core::VelocityField<D> velocity_;
   core::Grid<D> grid_;
@@ -154,16 +156,5 @@ struct SphMethod {
   template <int D>
   static void validate(const core::Case<D>& c);
 };
-
-// One line naming kernel, h/dx, density method, integrator, CFL and options of a case's sph settings.
-template <int D>
-std::string sph_settings(const core::Case<D>& c);
-
-// Parses sph.kernel and sph.density of a case (InputError naming file, key and value when unknown).
-template <int D>
-KernelKind case_kernel(const core::Case<D>& c);
-template <int D>
-DensityMethod case_density_method(const core::Case<D>& c);
-std::string density_method_name(DensityMethod m);
 
 }  // namespace masslab::sph

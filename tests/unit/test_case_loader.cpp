@@ -5,7 +5,9 @@
 #include <filesystem>
 #include <fstream>
 
+#include "compare/solver_registry.hpp"
 #include "core/case.hpp"
+#include "fv/fv_settings.hpp"
 #include "tests/case_path.hpp"
 
 using namespace masslab;
@@ -36,7 +38,8 @@ params = { u = [1.0] }
 
 std::string error_of(const std::string& text, const std::vector<std::string>& sets = {}) {
   try {
-    core::load_case(write_case(text), sets);
+    // As masslab does: the common tables by the loader, each solver's table by its solver.
+    std::visit([](const auto& c) { compare::validate_solver_tables(c); }, core::load_case(write_case(text), sets));
   } catch (const core::InputError& e) {
     return e.what();
   }
@@ -62,8 +65,10 @@ TEST_CASE("Every catalogue case loads and describes itself", "[unit][case]") {
 
 TEST_CASE("A command-line override (--set) replaces a key and is named as the source of its errors", "[unit][case]") {
   const auto c = std::get<core::Case<1>>(core::load_case(write_case(kMinimal), {"fv.scheme=ppm", "fv.cfl=0.25"}));
-  CHECK(c.fv.scheme == "ppm");
-  CHECK(c.fv.cfl == 0.25);
+  core::CaseSource source = c.source;
+  const auto fv = fv::read_fv_settings(c, source);  // [fv] is read by its own solver
+  CHECK(fv.scheme == "ppm");
+  CHECK(fv.cfl == 0.25);
   const std::string e = error_of(kMinimal, {"fv.cfl=-1"});
   CHECK_THAT(e, Catch::Contains("--set fv.cfl=-1") && Catch::Contains("fv.cfl = -1"));
 }

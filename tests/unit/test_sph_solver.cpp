@@ -37,10 +37,12 @@ TEST_CASE("Bad SPH settings are input errors naming the key and value", "[unit][
   // 8 particles at h/dx 2.5: support 5/8 of the period, more than half of it.
   CHECK(input_error({"sph.particles=8", "sph.h_over_dx=2.5"}).starts_with("sph.h_over_dx | "));
   CHECK(input_error({}) == "no error");
-  auto c3 = tests::load<3>("lattice_sph_3d", {"sph.particles=8", "sph.grid=8", "sph.dehnen_aly=true"});
+  const std::vector<std::string> c3_sets{"sph.particles=8", "sph.grid=8", "sph.dehnen_aly=true"};
+  const auto c3 = tests::load<3>("lattice_sph_3d", c3_sets);
   CHECK_THROWS_AS(sph::SphSolver<3>(c3), core::InputError);  // cubic: the fit is for Wendland kernels
-  c3.sph.kernel = "wendland-c2";
-  CHECK_NOTHROW(sph::SphSolver<3>(c3));
+  auto wendland_sets = c3_sets;
+  wendland_sets.push_back("sph.kernel=wendland-c2");
+  CHECK_NOTHROW(sph::SphSolver<3>(tests::load<3>("lattice_sph_3d", wendland_sets)));
 }
 
 TEST_CASE("Lattice masses are the exact cell integrals of rho0, the jitter is seeded and bounded",
@@ -54,8 +56,7 @@ TEST_CASE("Lattice masses are the exact cell integrals of rho0, the jitter is se
   for (std::size_t i = 0; i < x.size(); ++i) CHECK(x[i][0] == Approx((i + 0.5) * dx).epsilon(1e-14));
   const auto a = tests::load<2>("rotation_2d", {"sph.particles=12", "sph.grid=12", "sph.jitter=0.3", "sph.seed=5"});
   const sph::SphSolver<2> ja(a), jb(a);
-  auto b = a;
-  b.sph.seed = 6;
+  const auto b = tests::load<2>("rotation_2d", {"sph.particles=12", "sph.grid=12", "sph.jitter=0.3", "sph.seed=6"});
   const sph::SphSolver<2> jc(b);
   const auto pa = ja.positions(), pb = jb.positions(), pc = jc.positions();
   CHECK(pa == pb);
@@ -106,10 +107,8 @@ TEST_CASE("sum(m) is constant to the last bit over a run, volume consistency and
 
 TEST_CASE("ARKODE and RK4 move the particles to the same place", "[unit][sph][solver]") {
   const auto rk4 = tests::load<1>("compressible_sph_1d", {"sph.particles=32", "sph.density=continuity-corrected"});
-  auto ark = rk4;
-  ark.sph.integrator = "arkode";
-  ark.sph.rtol = 1e-10;
-  ark.sph.atol = 1e-12;
+  const auto ark = tests::load<1>("compressible_sph_1d", {"sph.particles=32", "sph.density=continuity-corrected",
+                                                         "sph.integrator=arkode", "sph.rtol=1e-10", "sph.atol=1e-12"});
   sph::SphSolver<1> a(rk4), b(ark);
   a.advance_to(rk4.t_end);
   b.advance_to(rk4.t_end);

@@ -147,8 +147,9 @@ TEST_CASE("Limited schemes keep the slotted disk and the swirled bell within [0,
 TEST_CASE("The sparse sweep gives bit-identical fields and skips the empty rows", "[verification][multid][sparse]") {
   const std::vector<std::string> common{"fv.cells=48", "t_end=0.01", "output.snapshots=[]"};
   auto sparse_case = tests::load<3>("blob_sparse_3d", common);
-  auto dense_case = sparse_case;
-  dense_case.fv.sparse = false;
+  auto dense_sets = common;
+  dense_sets.push_back("fv.sparse=false");
+  const auto dense_case = tests::load<3>("blob_sparse_3d", dense_sets);
   fv::FvSolver<3> sparse(sparse_case), dense(dense_case);
   sparse.advance_to(sparse_case.t_end);
   dense.advance_to(dense_case.t_end);

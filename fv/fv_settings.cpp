@@ -1,0 +1,35 @@
+// read_fv_settings.
+#include "fv/fv_settings.hpp"
+
+#include <fmt/format.h>
+
+namespace masslab::fv {
+
+template <int D>
+FvSettings read_fv_settings(const core::Case<D>& c, core::CaseSource& source) {
+  FvSettings s;
+  core::SettingsReader r = c.solver_table("fv").reader(source);
+  s.cells = r.counts("cells", D).value_or(c.default_cells);
+  s.scheme = r.text("scheme", s.scheme);
+  s.integrator = r.text("integrator", s.integrator);
+  core::read_time_stepping(r, s.cfl, s.rtol, s.atol);
+  s.arkode_table = r.text("arkode_table", s.arkode_table);
+  s.allow_unstable = r.boolean("allow_unstable").value_or(false);
+  s.check_finite = r.boolean("check_finite").value_or(true);
+  s.sparse = r.boolean("sparse").value_or(true);
+  r.finish();
+  return s;
+}
+
+std::string fv_settings_line(const FvSettings& s) {
+  std::string line = fmt::format("fv {}, {}", s.scheme, s.integrator);
+  if (s.integrator == "arkode") line += fmt::format(" {} rtol {:g} atol {:g}", s.arkode_table, s.rtol, s.atol);
+  else line += fmt::format(", CFL {:g}", s.cfl);
+  return line;
+}
+
+template FvSettings read_fv_settings<1>(const core::Case<1>&, core::CaseSource&);
+template FvSettings read_fv_settings<2>(const core::Case<2>&, core::CaseSource&);
+template FvSettings read_fv_settings<3>(const core::Case<3>&, core::CaseSource&);
+
+}  // namespace masslab::fv
