@@ -187,11 +187,11 @@ void write_convergence_plot(const std::string& case_name,
     curves += fmt::format(
         "{}{} using 1:2 with linespoints lw 2 pt 7 title {}", curves.empty() ? "" : ", ",
         ml::compare::gnuplot_quote(name),
-        ml::compare::gnuplot_quote(fmt::format("{} (fitted L1 order {}): {}", t.solver, slope, t.settings)));
+        ml::compare::gnuplot_quote(fmt::format("{} (fitted L1 order {})", t.solver, slope)));
   }
   const std::string script = fmt::format(
       "set terminal pngcairo size 1100,650 noenhanced font ',10'\nset output {}\nset datafile separator ','\n"
-      "set logscale xy\nset format y '%.0e'\nset key bottom left\nset grid\nset xlabel 'N (cells or "
+      "set logscale xy\nset format y '%.0e'\nset key outside right\nset grid\nset xlabel 'N (cells or "
       "particles per "
       "axis)'\nset ylabel 'L1 error'\nset title {}\nplot {}\n",
       ml::compare::gnuplot_quote(ml::compare::gnuplot_temporary("convergence")),

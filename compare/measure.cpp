@@ -164,6 +164,7 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
     r.reference_norms = error_norms(ref, o.reference->exact.at(c.t_end), o.reference->grid.volume(),
                                     o.reference->grid.domain_volume());
   }
+  for (const auto& m : r.mass_series) r.max_abs_mass_drift = std::max(r.max_abs_mass_drift, std::abs(m.drift));
   const auto& last = r.mass_series.back();
   r.mass = last.mass;
   r.mass_drift = last.drift;

@@ -42,6 +42,7 @@ struct SolverReport {
   std::optional<ErrorNorms> native_norms;     // point-value solvers: samples against exact point values
   std::optional<ErrorNorms> reference_norms;  // on the reference grid, when one was given
   double mass0 = 0, mass = 0, mass_drift = 0, min = 0, max = 0;
+  double max_abs_mass_drift = 0;  // over the whole history, not only at t_end
   // Open domains: mass that left through the boundary, and (M(t) + outflow - M(0)) / scale, the conservation
   // statement that still holds to round-off when mass_drift does not.
   double outflow = 0, mass_balance = 0;

@@ -67,7 +67,7 @@ std::string summary_json(const std::string& case_name, const std::vector<SolverR
     w.field("settings", r.settings).field("native_samples", r.native_kind);
     w.field("norms_measured_as", "cell averages on the solver's own grid against exact cell averages");
     norms_fields(w, r.norms);
-    w.field("mass_drift", r.mass_drift).field("mass0", r.mass0).field("mass", r.mass);
+    w.field("mass_drift", r.mass_drift).field("max_abs_mass_drift", r.max_abs_mass_drift).field("mass0", r.mass0).field("mass", r.mass);
     if (r.open_domain) w.field("outflow", r.outflow).field("mass_balance", r.mass_balance);
     w.field("min", r.min)
         .field("max", r.max)
@@ -168,19 +168,23 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
                       : std::string(
                             "Errors: the solver's cell averages on its own grid against exact cell "
                             "averages.\n\n");
-  report += "| solver | L1 | L2 | Linf | rel L1 | mass drift | min | max | steps | wall s | throughput |\n";
-  report += "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n";
+  report += "| solver | L1 | L2 | Linf | rel L1 | mass drift at t_end | max abs drift | min | max | steps | wall s | "
+            "throughput |\n";
+  report += "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n";
   for (const auto& r : reports) {
     const ErrorNorms& n = r.reference_norms ? *r.reference_norms : r.norms;
     report += fmt::format(
-        "| {} | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {:.2e} | {:.6g} | {:.6g} | {} | {:.3g} | {} |\n",
-        r.solver, n.L1, n.L2, n.Linf, n.rel_L1, r.mass_drift, r.min, r.max, r.steps, r.wall_s,
-        throughput_text(r));
+        "| {} | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {:.2e} | {:.2e} | {:.6g} | {:.6g} | {} | {:.3g} | {} |\n",
+        r.solver, n.L1, n.L2, n.Linf, n.rel_L1, r.mass_drift, r.max_abs_mass_drift, r.min, r.max, r.steps,
+        r.wall_s, throughput_text(r));
   }
   report +=
-      "\nMass drift (M(t) - M(0)) / M(0): finite volumes and the strong form sum their cells or points; SPH "
-      "sums its kernel interpolant over its grid (the particle masses themselves are constant by "
-      "construction: see particle_mass_drift in summary.json).\n";
+      "\nMass drift (M(t) - M(0)) / M(0), at t_end and the largest over the history in mass.csv: finite volumes "
+      "and the strong form sum their cells or points. SPH's particle masses are constant by construction "
+      "(particle_mass_drift in summary.json); its mass here is its kernel interpolant summed over its grid, which "
+      "on a periodic box hands out every particle's mass exactly, so there the drift is 0 by construction; with "
+      "open sides the interpolant's part outside the box is lost and measured. What SPH does not keep exactly is "
+      "volume: volume_consistency in summary.json.\n";
   bool any_native = false;
   for (const auto& r : reports) any_native = any_native || r.native_norms;
   if (any_native) {
@@ -212,9 +216,9 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
                             gnuplot_quote(name), gnuplot_quote(r.solver + " (" + r.settings + ")"));
     }
     const std::string script =
-        png_header("mass_drift", 1000, 500) +
+        png_header("mass_drift", 1000, 600) +
         fmt::format(
-            "set logscale y\nset format y '%.0e'\nset key bottom right\n"
+            "set logscale y\nset format y '%.0e'\nset key outside below\n"
             "set xlabel 't'\nset ylabel '|M(t) - M(0)| / M(0)'\n"
             "set title {}\nset yrange [1e-17:*]\nplot {}\n",
             gnuplot_quote(c.name + ": mass drift of each method (1e-17 = exact)"), curves);

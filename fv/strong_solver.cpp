@@ -191,7 +191,7 @@ class StrongOperator {
       std::fill(out, out + size_, 0.0);
     const int threads = std::max(1, omp_get_max_threads());
     if (buffers_.size() < static_cast<std::size_t>(threads))
-      buffers_.resize(threads, std::vector<double>(4 * static_cast<std::size_t>(line_size_), 0.0));
+      buffers_.resize(threads, std::vector<double>(5 * static_cast<std::size_t>(line_size_), 0.0));
     double outflow_rate = 0.0;
     for (int a = 0; a < D; ++a) {
       if (!active_[a]) continue;
@@ -294,6 +294,7 @@ class StrongOperator {
     double* v = r + line_size_;
     double* fp = v + line_size_;
     double* fm = fp + line_size_;
+    double* face = fm + line_size_;  // face[i] = F_{i+1/2}, i = -1 .. n-1 (conservative form)
     const std::vector<double>& u = u_[a];
     for (int j = 0; j < n; ++j) {
       r[j] = rho[base + j * s];
@@ -361,17 +362,10 @@ class StrongOperator {
         fm[j] = 0.0;
       }
     }
-    if (conservative_) {
-      for (int j = 0; j < n; ++j) {
-        double rate = 0;
-        for (int o = -R; o <= R; ++o) rate += plus[o] * fp[j + o];
-        if (diff_.upwind)
-          for (int o = -R; o <= R; ++o) rate += minus[o] * fm[j + o];
-        out[base + j * s] -= rate * inv_dx;
-      }
-    }
-    if (periodic) return;
-    // Net outflow through the pencil's two faces: F_{n-1/2} - F_{-1/2}, F the flux form of the difference.
+    // The flux form of the difference: F_{i+1/2} from the point fluxes, then F_{j+1/2} - F_{j-1/2}. Each face
+    // value is used by both of its points, so the sum over a periodic line telescopes; applied as derivative
+    // weights on f_j, weights such as central4's (1, -8, 0, 8, -1)/12, which do not sum to zero in double, lost
+    // mass at round-off growing with N (upwind3: 3e-14 at N = 1024).
     auto face_flux = [&](int i) {
       double f = 0;
       const auto& wp = diff_.face_plus;
@@ -384,7 +378,14 @@ class StrongOperator {
       }
       return f;
     };
-    ax.rate[p] = (face_flux(n - 1) - face_flux(-1)) * ax.area;
+    if (conservative_) {
+      for (int i = -1; i < n; ++i) face[i] = face_flux(i);
+      for (int j = 0; j < n; ++j) out[base + j * s] -= (face[j] - face[j - 1]) * inv_dx;
+    }
+    if (periodic) return;
+    if (!conservative_) face[-1] = face_flux(-1), face[n - 1] = face_flux(n - 1);
+    // Net outflow through the pencil's two faces: F_{n-1/2} - F_{-1/2}.
+    ax.rate[p] = (face[n - 1] - face[-1]) * ax.area;
   }
 
   const core::Grid<D>& grid_;

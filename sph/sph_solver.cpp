@@ -425,11 +425,17 @@ double SphSolver<D>::total_mass() const {
 
 template <int D>
 double SphSolver<D>::volume_consistency() const {
+  // Over the particles that carry mass: their volume estimate m_j / rho_j against the exact volume they stand
+  // for, V0 J_j. Empty particles (rho0 = 0 on their lattice cell) estimate no volume, and dividing by |Omega|
+  // counted their region as a deficit (-0.49 on square_1d).
   const auto in = inside_mask();
-  core::NeumaierSum s;
+  core::NeumaierSum s, v;
   for (std::size_t i = 0; i < n_; ++i)
-    if (in[i] && rho_out_[i] > 0) s.add(m_[i] / rho_out_[i]);
-  return (s.value() - box_.volume()) / box_.volume();
+    if (in[i] && m_[i] > 0 && rho_out_[i] > 0) {
+      s.add(m_[i] / rho_out_[i]);
+      v.add(cell_volume_ * std::exp(y_[n_ * D + i]));
+    }
+  return v.value() > 0 ? (s.value() - v.value()) / v.value() : 0.0;
 }
 
 template <int D>

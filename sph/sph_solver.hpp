@@ -90,8 +90,9 @@ class SphSolver final : public core::Solver<D> {
   // The exact volume of each particle's lattice cell carried by the flow, V0 J_j (positive where rho is 0 too).
   std::vector<double> material_volumes() const;
   std::vector<char> inside_mask() const;      // 1 for the particles inside the box
-  // (sum over particles inside of m_j / rho_j - |Omega|) / |Omega|; particles of zero density carry no volume, so
-  // profiles with empty regions (and steep tails, where m_j / rho_j is ill-conditioned) read far from 0.
+  // (sum m_j / rho_j - sum V0 J_j) / sum V0 J_j over the particles inside that carry mass: SPH's volume estimate
+  // against the exact volume those particles stand for (on a full periodic lattice, |Omega|). Empty particles are
+  // left out (they estimate no volume); steep tails, where m_j / rho_j is ill-conditioned, still read below 0.
   double volume_consistency() const;
 
   KernelKind kernel() const { return kernel_; }

@@ -59,6 +59,14 @@ TEST_CASE(
   // advective form, -1.6e-13 for the flux form.
   CHECK(std::abs(drift("fv", {})) <= 1e-12);
   CHECK(std::abs(drift("strong", {"strong.form=conservative", "strong.difference=central2"})) <= 1e-12);
+  // The conservative form in flux form (F_{j+1/2} - F_{j-1/2}) telescopes for every difference. With the
+  // derivative weights applied to the point fluxes upwind3 drifted 3.0e-14 at N = 1024 (weights summing to
+  // -5.6e-17 in double); in flux form it is 2.2e-16.
+  for (const char* d : {"upwind1", "upwind3", "central2", "central4"}) {
+    INFO(d);
+    CHECK(std::abs(drift("strong", {"strong.form=conservative", std::string("strong.difference=") + d,
+                                    "strong.cells=1024"})) <= 5e-15);
+  }
   const double d128 = drift("strong", {"strong.cells=128"}), d256 = drift("strong", {"strong.cells=256"}),
                d512 = drift("strong", {"strong.cells=512"});
   CHECK(std::abs(d128) >= 1e-4);
