@@ -111,7 +111,7 @@ std::string png_header(const std::string& stem, int width, int height) {
 // "x,y,value".
 template <int D>
 std::string slice_csv(const std::vector<int>& n, const core::Box<D>& box, const std::vector<double>& v) {
-  std::string s = "x,y,value\n";
+  std::string s = "# x,y,value\n";
   const int nx = n[0], ny = D > 1 ? n[1] : 1, k = D == 3 ? n[2] / 2 : 0;
   for (int j = 0; j < ny; ++j) {
     for (int i = 0; i < nx; ++i) {
@@ -295,6 +295,10 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
         emax = std::max(emax, std::abs(error[i]));
       }
       if (!(emax > 0)) emax = 1e-300;
+      // Density and exact share one colour range, so that the two panels of a row compare by colour.
+      const auto [rlo, rhi] = std::minmax_element(rho.begin(), rho.end());
+      const auto [xlo, xhi] = std::minmax_element(exact.begin(), exact.end());
+      const double lo = std::min(*rlo, *xlo), hi = std::max({*rhi, *xhi, lo + 1e-300});
       const std::string base = fmt::format("slice_{}", r.solver);
       put(base + "_rho.csv", slice_csv<D>(cells, c.box, rho));
       put(base + "_exact.csv", slice_csv<D>(cells, c.box, exact));
@@ -302,12 +306,12 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
       for (const auto& [what, label] :
            {std::pair<std::string, std::string>{"rho", "density"}, {"exact", "exact"}, {"error", "error"}})
         panels += fmt::format(
-            "set title {}\n{}splot {} using 1:2:3 with pm3d notitle\n",
+            "set title {}\n{}plot {} using 1:2:3 with image notitle\n",
             gnuplot_quote(fmt::format("{}: {}{}", r.solver, label, what == "error" ? " (rho - exact)" : "")),
             what == "error" ? fmt::format("set palette defined (-1 'blue', 0 'white', 1 'red')\n"
                                           "set cbrange [{:.6e}:{:.6e}]\n",
                                           -emax, emax)
-                            : std::string("set palette rgbformulae 33,13,10\nset cbrange [*:*]\n"),
+                            : fmt::format("set palette rgbformulae 33,13,10\nset cbrange [{:.6e}:{:.6e}]\n", lo, hi),
             gnuplot_quote(base + "_" + what + ".csv"));
       ++rows;
     }
@@ -316,7 +320,7 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
       const std::string script =
           png_header("slices", 1200, 380 * rows) +
           fmt::format(
-              "set view map\nset size ratio -1\nset xlabel 'x'\nset ylabel 'y'\nunset key\n"
+              "set size ratio -1\nset xlabel 'x'\nset ylabel 'y'\nunset key\nset autoscale xfix\nset autoscale yfix\n"
               "set multiplot layout {},3 title {}\n{}unset multiplot\n",
               rows, gnuplot_quote(fmt::format("{}: {} at t = {:g}", c.name, where, c.t_end)), panels);
       if (plot("slices", script))

@@ -77,3 +77,21 @@ TEST_CASE(
   CHECK(p2 > 0.8);
   CHECK(p2 < 1.2);
 }
+
+TEST_CASE("run and compare in 2D write mid-plane slices, VTK per solver and the mass plot", "[verification][compare]") {
+  const auto dir = std::filesystem::temp_directory_path() / ("masslab_compare2d_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  const std::string common = tests::case_path("swirl_2d") + " --set fv.cells=32 --set sph.particles=32 --set t_end=0.2 --set output.snapshots=[0.0,0.2] ";
+  for (const std::string& cmd : {"run " + common + "--out " + (dir / "run").string(),
+                                "compare " + common + "--out " + (dir / "compare").string()}) {
+    const int status = std::system((std::string(MASSLAB_EXECUTABLE) + " " + cmd + " > /dev/null 2>&1").c_str());
+    REQUIRE(WIFEXITED(status));
+    CHECK(WEXITSTATUS(status) == 0);
+  }
+  CHECK(std::filesystem::exists(dir / "run" / "fv.pvd"));
+  for (const char* s : {"fv.pvd", "strong.pvd", "sph.pvd"}) CHECK(std::filesystem::exists(dir / "compare" / s));
+  if (compare::gnuplot_available())
+    for (const char* png : {"run/slices.png", "run/mass_drift.png", "compare/slices.png", "compare/mass_drift.png"})
+      CHECK(std::filesystem::exists(dir / png));
+  std::filesystem::remove_all(dir);
+}
