@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <string_view>
 
 #include "compare/json_writer.hpp"
 
@@ -157,6 +158,55 @@ std::string tex(const ConvergenceTable& t) {
 }
 
 }  // namespace
+
+std::string format_tables(const std::vector<ConvergenceTable>& tables, const std::string& format) {
+  if (tables.size() == 1) return format_table(tables.front(), format);
+  std::string out;
+  if (format == "json") {
+    out = "[\n";
+    for (std::size_t k = 0; k < tables.size(); ++k) {
+      std::string t = json(tables[k]);
+      t.pop_back();  // the newline
+      out += t + (k + 1 < tables.size() ? ",\n" : "\n");
+    }
+    return out + "]\n";
+  }
+  if (format == "csv") {
+    for (std::size_t k = 0; k < tables.size(); ++k) {
+      const std::string t = csv(tables[k]);
+      std::size_t line = 0;
+      for (std::size_t pos = 0; pos < t.size();) {
+        const std::size_t end = t.find('\n', pos);
+        if (line > 0 || k == 0) {
+          out.append(line == 0 ? std::string_view("solver") : std::string_view(tables[k].solver));
+          out.push_back(',');
+          out.append(t, pos, end - pos + 1);
+        }
+        pos = end + 1;
+        ++line;
+      }
+    }
+    return out;
+  }
+  for (std::size_t k = 0; k < tables.size(); ++k) {
+    if (k) out.push_back('\n');
+    out += format_table(tables[k], format);
+  }
+  if (format != "md") return out;
+  out += "\nL1 error against N (each method's native error)\n\n| N |";
+  for (const auto& t : tables) out += fmt::format(" {} | order |", t.solver);
+  out += "\n| ---: |";
+  for (std::size_t k = 0; k < tables.size(); ++k) out += " ---: | ---: |";
+  out += "\n";
+  for (std::size_t i = 0; i < tables.front().levels.size(); ++i) {
+    out += fmt::format("| {} |", tables.front().levels[i].N);
+    for (const auto& t : tables)
+      out += i < t.levels.size() ? fmt::format(" {:.3e} | {} |", t.levels[i].L1, opt(t.levels[i].order_L1))
+                                 : std::string(" - | - |");
+    out += "\n";
+  }
+  return out;
+}
 
 std::string format_table(const ConvergenceTable& t, const std::string& format) {
   if (format == "json") return json(t);

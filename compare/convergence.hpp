@@ -35,4 +35,8 @@ void compute_orders(ConvergenceTable& table);
 
 std::string format_table(const ConvergenceTable& table, const std::string& format);  // md, csv, tex, json
 
+// Several solvers' tables on the same levels: one table as format_table; more: md gives each table and a combined
+// L1-against-N table, csv one block with a leading solver column, json an array of the tables, tex one table each.
+std::string format_tables(const std::vector<ConvergenceTable>& tables, const std::string& format);
+
 }  // namespace masslab::compare

@@ -206,28 +206,12 @@ int cmd_converge(const Common& o, const std::vector<int>& levels, std::optional<
   return std::visit(
       [&](const auto& c) {
         std::vector<ml::compare::ConvergenceTable> tables;
-        for (const auto* e : chosen_solvers(o, false)) {
+        for (const auto* e : chosen_solvers(o, false))
           tables.push_back(ml::compare::converge(*e, c, levels, dt_power, progress.callback()));
-          const std::string text = ml::compare::format_table(tables.back(), format);
-          fmt::print("{}{}", tables.size() > 1 && format == "md" ? "\n" : "", text);
-        }
-        if (tables.size() > 1 && format == "md") {
-          std::string combined = "\nL1 error against N (each method's native error)\n\n| N |";
-          for (const auto& t : tables) combined += fmt::format(" {} | order |", t.solver);
-          combined += "\n| ---: |";
-          for (std::size_t k = 0; k < tables.size(); ++k) combined += " ---: | ---: |";
-          combined += "\n";
-          for (std::size_t i = 0; i < levels.size(); ++i) {
-            combined += fmt::format("| {} |", levels[i]);
-            for (const auto& t : tables)
-              combined +=
-                  fmt::format(" {:.3e} | {} |", t.levels[i].L1,
-                              t.levels[i].order_L1 ? fmt::format("{:.2f}", *t.levels[i].order_L1) : "-");
-            combined += "\n";
-          }
-          fmt::print("{}", combined);
-        }
+        fmt::print("{}", ml::compare::format_tables(tables, format));
         const auto dir = output_dir(out, c.output.dir, "converge");
+        for (const std::string f : {"md", "csv", "json", "tex"})
+          ml::compare::write_file_atomic(dir / ("convergence." + f), ml::compare::format_tables(tables, f));
         write_convergence_plot(c.name, tables, dir);
         return 0;
       },

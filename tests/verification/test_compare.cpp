@@ -95,3 +95,21 @@ TEST_CASE("run and compare in 2D write mid-plane slices, VTK per solver and the 
       CHECK(std::filesystem::exists(dir / png));
   std::filesystem::remove_all(dir);
 }
+
+TEST_CASE("converge across solvers on compressible_sine_1d: FV WENO5-Z 5, strong upwind3 3 and central4 4, SPH 2",
+          "[verification][compare][converge]") {
+  // Issue 8 acceptance 3, through the generic driver the command uses. Native errors: FV cell averages, strong-form
+  // point values, SPH particles. Measured: fv 5.01, upwind3 3.00, central4 3.99, sph 2.00 at the
+  // last pair of levels.
+  const auto last_order = [](const compare::ConvergenceTable& t) { return *t.levels.back().order_L1; };
+  const auto c = [](const std::vector<std::string>& sets) { return tests::load<1>("compressible_sine_1d", sets); };
+  const auto fv = compare::converge(compare::solver_entry("fv"), c({"fv.scheme=weno5z"}), {64, 128, 256}, 5.0 / 3);
+  CHECK(last_order(fv) > 4.7);
+  const auto up3 = compare::converge(compare::solver_entry("strong"), c({"strong.difference=upwind3"}), {128, 256, 512});
+  CHECK(last_order(up3) > 2.8);
+  const auto c4 = compare::converge(compare::solver_entry("strong"), c({"strong.difference=central4"}), {128, 256, 512});
+  CHECK(last_order(c4) > 3.8);
+  const auto sph = compare::converge(compare::solver_entry("sph"), c({}), {128, 256, 512});
+  CHECK(last_order(sph) > 1.8);
+  CHECK(last_order(sph) < 2.2);
+}
