@@ -197,25 +197,29 @@ SolverReport run_solver(const std::string& name, const core::Case<D>& c, bool ke
 }
 
 template <int D>
+MeasureOptions<D> StudyLevels<D>::options(int n) {
+  MeasureOptions<D> o;
+  o.solver.resolution = n;
+  if (!dt_power_) return o;
+  const double dx = (base_.box.hi - base_.box.lo).minCoeff() / n;
+  if (!dx0_) {
+    dt0_ = entry_.make(level_case(), o.solver)->cfl_time_step();
+    dx0_ = dx;
+  }
+  if (dt0_) o.solver.fixed_dt = *dt0_ * std::pow(dx / *dx0_, *dt_power_);
+  return o;
+}
+
+template <int D>
 ConvergenceTable converge(const SolverEntry& entry, const core::Case<D>& base, const std::vector<int>& levels,
                           std::optional<double> dt_power, ProgressFn progress, TableNorms norms) {
   ConvergenceTable table;
   table.case_name = base.name;
   table.solver = entry.name();
-  std::optional<double> dt0, dx0;
+  StudyLevels<D> study(entry, base, dt_power);
+  const core::Case<D> c = study.level_case();
   for (int n : levels) {
-    core::Case<D> c = base;
-    c.output.snapshots = {c.t_end};
-    MeasureOptions<D> o;
-    o.solver.resolution = n;
-    const double dx = (c.box.hi - c.box.lo).minCoeff() / n;
-    if (dt_power) {
-      if (!dt0) {
-        dt0 = entry.make(c, o.solver)->cfl_time_step();
-        dx0 = dx;
-      }
-      if (dt0) o.solver.fixed_dt = *dt0 * std::pow(dx / *dx0, *dt_power);
-    }
+    MeasureOptions<D> o = study.options(n);
     if (progress)
       o.progress = [&, n](const std::string& label, double t, double t_end, long steps) {
         progress(fmt::format("{} N={}", label, n), t, t_end, steps);
@@ -224,7 +228,7 @@ ConvergenceTable converge(const SolverEntry& entry, const core::Case<D>& base, c
     if (table.settings.empty()) {
       const bool native = norms == TableNorms::kNative && r.native_norms;
       table.settings =
-          r.settings + (dt_power && dt0 ? fmt::format(", dt ~ dx^{:g}", *dt_power) : std::string());
+          r.settings + (study.fixed_steps() ? fmt::format(", dt ~ dx^{:g}", *dt_power) : std::string());
       table.settings += native ? ", " + r.native_kind + " against exact point values"
                                : ", cell averages against exact cell averages";
     }
@@ -246,6 +250,7 @@ ConvergenceTable converge(const SolverEntry& entry, const core::Case<D>& base, c
 }
 
 #define MASSLAB_INSTANTIATE(D)                                                                               \
+  template class StudyLevels<D>;                                                                             \
   template ReferenceGrid<D> make_reference_grid<D>(const core::Case<D>&, const std::vector<int>&);           \
   template SolverReport measure<D>(const SolverEntry&, const core::Case<D>&, const MeasureOptions<D>&);      \
   template SolverReport run_solver<D>(const std::string&, const core::Case<D>&, bool, std::optional<double>, \

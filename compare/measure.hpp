@@ -89,6 +89,27 @@ template <int D>
 SolverReport run_solver(const std::string& name, const core::Case<D>& c, bool keep_snapshots = false,
                         std::optional<double> fixed_dt = std::nullopt, ProgressFn progress = {});
 
+// The levels of a study (converge, bench): level n runs at resolution n with only t_end as snapshot; with
+// dt_power, dt = dt0 (dx / dx0)^P, dt0 the CFL step of the first level (solvers without one ignore dt_power).
+template <int D>
+class StudyLevels {
+ public:
+  StudyLevels(const SolverEntry& entry, const core::Case<D>& base, std::optional<double> dt_power)
+      : entry_(entry), base_(base), dt_power_(dt_power) {}
+  core::Case<D> level_case() const {
+    core::Case<D> c = base_;
+    c.output.snapshots = {c.t_end};
+    return c;
+  }
+  MeasureOptions<D> options(int n);
+  bool fixed_steps() const { return dt_power_ && dt0_; }
+
+ private:
+  const SolverEntry& entry_;
+  const core::Case<D>& base_;
+  std::optional<double> dt_power_, dt0_, dx0_;
+};
+
 // Which errors a convergence table reports: the native ones (cell averages for FV; point values for the
 // strong form and particles for SPH) or those on the solver's own grid (cell averages against exact cell
 // averages).

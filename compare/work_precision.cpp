@@ -66,21 +66,11 @@ WorkPrecisionStudy work_precision(const std::function<core::Case<D>(const std::v
         const core::Case<D> base = load(sets);
         study.case_name = base.name;
         std::string method;
-        std::optional<double> dt0, dx0;
+        StudyLevels<D> levels(*e, base, o.dt_power);
+        const core::Case<D> c = levels.level_case();
         for (std::size_t level = 0; level < o.levels.size(); ++level) {
           const int n = o.levels[level];
-          core::Case<D> c = base;
-          c.output.snapshots = {c.t_end};
-          MeasureOptions<D> mo;
-          mo.solver.resolution = n;
-          const double dx = (c.box.hi - c.box.lo).minCoeff() / n;
-          if (o.dt_power) {
-            if (!dt0) {
-              dt0 = e->make(c, mo.solver)->cfl_time_step();
-              dx0 = dx;
-            }
-            if (dt0) mo.solver.fixed_dt = *dt0 * std::pow(dx / *dx0, *o.dt_power);
-          }
+          const MeasureOptions<D> mo = levels.options(n);
           WorkPrecisionPoint p;
           p.solver = e->name();
           p.N = n;

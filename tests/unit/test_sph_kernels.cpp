@@ -310,7 +310,7 @@ TEST_CASE("Figure 2 with the quintic kernel and h = 0.5: the chunks sum to the d
 }
 
 TEST_CASE(
-    "The kernels command refuses an unknown --kernel and an --h outside (0, 10], before writing anything",
+    "The kernels command refuses an unknown --kernel and an --h not positive or above 10, before writing anything",
     "[unit][sph][kernel][report][kernels]") {
   const auto dir =
       std::filesystem::temp_directory_path() / ("masslab_kernels_bad_" + std::to_string(::getpid()));
