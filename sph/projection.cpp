@@ -1,7 +1,8 @@
-// Particle-to-grid projection of the SPH interpolant, scattered per particle with thread-local grids that are
-// added in thread order (deterministic for a given thread count).
+// Particle-to-grid projection of the SPH interpolant, scattered per particle into the grids of a fixed number
+// of particle chunks, added in chunk order: the chunks depend on the particle count only, so the result is
+// the same to the last bit for any thread count (per-thread grids added in thread order differed by 1.4e-15
+// between 1 and 2 threads).
 #include "sph/projection.hpp"
-#include "sph/parallel.hpp"
 
 #include <omp.h>
 
@@ -10,19 +11,21 @@
 #include <stdexcept>
 
 #include "core/quadrature.hpp"
+#include "sph/parallel.hpp"
 
 namespace masslab::sph {
 namespace {
 
 template <class S, int D>
-std::vector<double> project_impl(const core::Box<D>& box, const core::Grid<D>& grid, std::span<const Vec<D>> x,
-                                 std::span<const double> m, std::span<const double> h, int points) {
+std::vector<double> project_impl(const core::Box<D>& box, const core::Grid<D>& grid,
+                                 std::span<const Vec<D>> x, std::span<const double> m,
+                                 std::span<const double> h, int points) {
   using K = Kernel<S, D>;  // support only: the shares need f(r/h), not sigma h^-D
   for (int a = 0; a < D; ++a)
     if (box.periodic(a) && (grid.lo()[a] != box.lo[a] || grid.hi()[a] != box.hi[a]))
       throw std::invalid_argument("project_to_grid: on a periodic axis the grid must span the box");
-  // Gauss-Legendre rules by point count; the default (points <= 0) is 6 per knot interval in 1D (exact for the
-  // polynomial kernels, degree <= 11) and about 6 nodes per h in 2D/3D (3 to 8 per cell).
+  // Gauss-Legendre rules by point count; the default (points <= 0) is 6 per knot interval in 1D (exact for
+  // the polynomial kernels, degree <= 11) and about 6 nodes per h in 2D/3D (3 to 8 per cell).
   std::vector<core::GaussLegendre> rules;
   for (int p = 1; p <= std::max(points, 8); ++p) rules.emplace_back(p);
   const double dx_max = grid.dx().maxCoeff();
@@ -33,113 +36,122 @@ std::vector<double> project_impl(const core::Box<D>& box, const core::Grid<D>& g
   };
   const int n = static_cast<int>(x.size());
   const std::size_t cells = grid.interior_size();
-  const int threads = worth_threads(n) ? std::max(1, omp_get_max_threads()) : 1;
-  std::vector<std::vector<double>> part(threads);
+  constexpr int kChunks = 8;  // at most this many threads share the work; memory: kChunks grids
+  const int chunks = worth_threads(n) ? kChunks : 1;
+  const int threads = std::min(chunks, std::max(1, omp_get_max_threads()));
+  std::vector<std::vector<double>> part(chunks);
 #pragma omp parallel num_threads(threads)
   {
-    auto& acc = part[omp_get_thread_num()];
-    acc.assign(cells, 0.0);
     std::vector<int> first(D), count(D);
     // Per axis: the overlapped virtual cells and, for each, the nodes and weights inside the support.
     std::vector<std::vector<double>> node(D), weight(D);
     std::vector<std::vector<int>> cell_of(D);  // node -> virtual cell index along the axis
     std::vector<double> fraction, inner, cuts;
-#pragma omp for schedule(static)
-    for (int j = 0; j < n; ++j) {
-      const double hj = h.size() == 1 ? h[0] : h[j];
-      const double s = K::support(hj);
-      const Vec<D> xj = box.wrap(x[j]);
-      bool touches = true;  // a reservoir particle far outside an open side gives nothing
-      for (int a = 0; a < D; ++a)
-        if (xj[a] + s <= grid.lo()[a] || xj[a] - s >= grid.hi()[a]) touches = false;
-      if (!touches) continue;
-      int widest = 1;
-      for (int a = 0; a < D; ++a) {
-        const double lo = grid.lo()[a], dx = grid.dx()[a];
-        first[a] = static_cast<int>(std::floor((xj[a] - s - lo) / dx));
-        count[a] = static_cast<int>(std::floor((xj[a] + s - lo) / dx)) - first[a] + 1;
-        widest = std::max(widest, count[a]);
-      }
-      // 3D: at most about 16 nodes per axis across the support (3 per cell at least), the cost per particle being
-      // their cube.
-      int p_j = points_for(hj);
-      if (D == 3 && points <= 0) p_j = std::min(p_j, std::max(3, 16 / widest));
-      const core::GaussLegendre& rule = rules[p_j - 1];
-      for (int a = 0; a < D; ++a) {
-        const double lo = grid.lo()[a], dx = grid.dx()[a];
-        node[a].clear();
-        weight[a].clear();
-        cell_of[a].clear();
-        for (int c = 0; c < count[a]; ++c) {
-          const double c_lo = std::max(lo + (first[a] + c) * dx, xj[a] - s);
-          const double c_hi = std::min(lo + (first[a] + c + 1) * dx, xj[a] + s);
-          if (!(c_hi > c_lo)) continue;
-          // 1D: split at the knots x_j + k h so every piece is one polynomial of the kernel.
-          cuts.assign(1, c_lo);
-          if constexpr (D == 1)
-            for (int k = -static_cast<int>(S::kSupport); k <= static_cast<int>(S::kSupport); ++k) {
-              const double knot = xj[a] + k * hj;
-              if (knot > c_lo && knot < c_hi) cuts.push_back(knot);
-            }
-          cuts.push_back(c_hi);
-          for (std::size_t p = 0; p + 1 < cuts.size(); ++p) {
-            const double mid = 0.5 * (cuts[p] + cuts[p + 1]), half = 0.5 * (cuts[p + 1] - cuts[p]);
-            for (std::size_t q = 0; q < rule.nodes.size(); ++q) {
-              node[a].push_back(mid + half * rule.nodes[q] - xj[a]);
-              weight[a].push_back(half * rule.weights[q]);
-              cell_of[a].push_back(c);
+#pragma omp for schedule(dynamic, 1)
+    for (int chunk = 0; chunk < chunks; ++chunk) {
+      auto& acc = part[chunk];
+      acc.assign(cells, 0.0);
+      const int j_end = static_cast<int>(static_cast<long>(n) * (chunk + 1) / chunks);
+      for (int j = static_cast<int>(static_cast<long>(n) * chunk / chunks); j < j_end; ++j) {
+        const double hj = h.size() == 1 ? h[0] : h[j];
+        const double s = K::support(hj);
+        const Vec<D> xj = box.wrap(x[j]);
+        bool touches = true;  // a reservoir particle far outside an open side gives nothing
+        for (int a = 0; a < D; ++a)
+          if (xj[a] + s <= grid.lo()[a] || xj[a] - s >= grid.hi()[a]) touches = false;
+        if (!touches) continue;
+        int widest = 1;
+        for (int a = 0; a < D; ++a) {
+          const double lo = grid.lo()[a], dx = grid.dx()[a];
+          first[a] = static_cast<int>(std::floor((xj[a] - s - lo) / dx));
+          count[a] = static_cast<int>(std::floor((xj[a] + s - lo) / dx)) - first[a] + 1;
+          widest = std::max(widest, count[a]);
+        }
+        // 3D: at most about 16 nodes per axis across the support (3 per cell at least), the cost per particle
+        // being their cube.
+        int p_j = points_for(hj);
+        if (D == 3 && points <= 0) p_j = std::min(p_j, std::max(3, 16 / widest));
+        const core::GaussLegendre& rule = rules[p_j - 1];
+        for (int a = 0; a < D; ++a) {
+          const double lo = grid.lo()[a], dx = grid.dx()[a];
+          node[a].clear();
+          weight[a].clear();
+          cell_of[a].clear();
+          for (int c = 0; c < count[a]; ++c) {
+            const double c_lo = std::max(lo + (first[a] + c) * dx, xj[a] - s);
+            const double c_hi = std::min(lo + (first[a] + c + 1) * dx, xj[a] + s);
+            if (!(c_hi > c_lo)) continue;
+            // 1D: split at the knots x_j + k h so every piece is one polynomial of the kernel.
+            cuts.assign(1, c_lo);
+            if constexpr (D == 1)
+              for (int k = -static_cast<int>(S::kSupport); k <= static_cast<int>(S::kSupport); ++k) {
+                const double knot = xj[a] + k * hj;
+                if (knot > c_lo && knot < c_hi) cuts.push_back(knot);
+              }
+            cuts.push_back(c_hi);
+            for (std::size_t p = 0; p + 1 < cuts.size(); ++p) {
+              const double mid = 0.5 * (cuts[p] + cuts[p + 1]), half = 0.5 * (cuts[p + 1] - cuts[p]);
+              for (std::size_t q = 0; q < rule.nodes.size(); ++q) {
+                node[a].push_back(mid + half * rule.nodes[q] - xj[a]);
+                weight[a].push_back(half * rule.weights[q]);
+                cell_of[a].push_back(c);
+              }
             }
           }
         }
-      }
-      // Integrals of f(r/h) over each virtual cell (the constant sigma h^-D cancels in the shares): tensor product
-      // of the per-axis nodes, the last axis innermost and vectorised with the outer r^2 hoisted.
-      std::size_t virtual_cells = 1, last_stride = 1;
-      for (int a = 0; a < D; ++a) virtual_cells *= static_cast<std::size_t>(count[a]);
-      for (int a = 0; a + 1 < D; ++a) last_stride *= static_cast<std::size_t>(count[a]);
-      fraction.assign(virtual_cells, 0.0);
-      const std::size_t nl = node[D - 1].size();
-      inner.resize(nl);
-      const double inv_h = 1.0 / hj;
-      auto sweep = [&](double r2_outer, double w_outer, std::size_t vc_outer) {
-        const double* __restrict zl = node[D - 1].data();
-        const double* __restrict wl = weight[D - 1].data();
-        double* __restrict out = inner.data();
+        // Integrals of f(r/h) over each virtual cell (the constant sigma h^-D cancels in the shares): tensor
+        // product of the per-axis nodes, the last axis innermost and vectorised with the outer r^2 hoisted.
+        std::size_t virtual_cells = 1, last_stride = 1;
+        for (int a = 0; a < D; ++a) virtual_cells *= static_cast<std::size_t>(count[a]);
+        for (int a = 0; a + 1 < D; ++a) last_stride *= static_cast<std::size_t>(count[a]);
+        fraction.assign(virtual_cells, 0.0);
+        const std::size_t nl = node[D - 1].size();
+        inner.resize(nl);
+        const double inv_h = 1.0 / hj;
+        auto sweep = [&](double r2_outer, double w_outer, std::size_t vc_outer) {
+          const double* __restrict zl = node[D - 1].data();
+          const double* __restrict wl = weight[D - 1].data();
+          double* __restrict out = inner.data();
 #pragma omp simd
-        for (std::size_t i = 0; i < nl; ++i) out[i] = wl[i] * S::template f<D>(std::sqrt(r2_outer + zl[i] * zl[i]) * inv_h);
-        for (std::size_t i = 0; i < nl; ++i)
-          fraction[vc_outer + last_stride * static_cast<std::size_t>(cell_of[D - 1][i])] += w_outer * out[i];
-      };
-      if constexpr (D == 1) {
-        sweep(0.0, 1.0, 0);
-      } else if constexpr (D == 2) {
-        for (std::size_t i0 = 0; i0 < node[0].size(); ++i0)
-          sweep(node[0][i0] * node[0][i0], weight[0][i0], static_cast<std::size_t>(cell_of[0][i0]));
-      } else {
-        for (std::size_t i0 = 0; i0 < node[0].size(); ++i0)
-          for (std::size_t i1 = 0; i1 < node[1].size(); ++i1)
-            sweep(node[0][i0] * node[0][i0] + node[1][i1] * node[1][i1], weight[0][i0] * weight[1][i1],
-                  static_cast<std::size_t>(cell_of[0][i0]) +
-                      static_cast<std::size_t>(count[0]) * static_cast<std::size_t>(cell_of[1][i1]));
-      }
-      double total = 0;
-      for (double f : fraction) total += f;
-      if (!(total > 0)) continue;
-      const double share = m[j] / total;
-      for (std::size_t vc = 0; vc < virtual_cells; ++vc) {
-        if (fraction[vc] == 0) continue;
-        std::size_t rest = vc, offset = 0, stride = 1;
-        bool in = true;
-        for (int a = 0; a < D; ++a) {
-          int c = first[a] + static_cast<int>(rest % count[a]);
-          rest /= count[a];
-          const int nc = grid.cells(a);
-          if (box.periodic(a)) c = ((c % nc) + nc) % nc;
-          else if (c < 0 || c >= nc) in = false;
-          offset += static_cast<std::size_t>(c) * stride;
-          stride *= static_cast<std::size_t>(nc);
+          for (std::size_t i = 0; i < nl; ++i)
+            out[i] = wl[i] * S::template f<D>(std::sqrt(r2_outer + zl[i] * zl[i]) * inv_h);
+          for (std::size_t i = 0; i < nl; ++i)
+            fraction[vc_outer + last_stride * static_cast<std::size_t>(cell_of[D - 1][i])] +=
+                w_outer * out[i];
+        };
+        if constexpr (D == 1) {
+          sweep(0.0, 1.0, 0);
+        } else if constexpr (D == 2) {
+          for (std::size_t i0 = 0; i0 < node[0].size(); ++i0)
+            sweep(node[0][i0] * node[0][i0], weight[0][i0], static_cast<std::size_t>(cell_of[0][i0]));
+        } else {
+          for (std::size_t i0 = 0; i0 < node[0].size(); ++i0)
+            for (std::size_t i1 = 0; i1 < node[1].size(); ++i1)
+              sweep(node[0][i0] * node[0][i0] + node[1][i1] * node[1][i1], weight[0][i0] * weight[1][i1],
+                    static_cast<std::size_t>(cell_of[0][i0]) +
+                        static_cast<std::size_t>(count[0]) * static_cast<std::size_t>(cell_of[1][i1]));
         }
-        if (in) acc[offset] += share * fraction[vc];
+        double total = 0;
+        for (double f : fraction) total += f;
+        if (!(total > 0)) continue;
+        const double share = m[j] / total;
+        for (std::size_t vc = 0; vc < virtual_cells; ++vc) {
+          if (fraction[vc] == 0) continue;
+          std::size_t rest = vc, offset = 0, stride = 1;
+          bool in = true;
+          for (int a = 0; a < D; ++a) {
+            int c = first[a] + static_cast<int>(rest % count[a]);
+            rest /= count[a];
+            const int nc = grid.cells(a);
+            if (box.periodic(a))
+              c = ((c % nc) + nc) % nc;
+            else if (c < 0 || c >= nc)
+              in = false;
+            offset += static_cast<std::size_t>(c) * stride;
+            stride *= static_cast<std::size_t>(nc);
+          }
+          if (in) acc[offset] += share * fraction[vc];
+        }
       }
     }
   }
@@ -156,9 +168,10 @@ std::vector<double> project_impl(const core::Box<D>& box, const core::Grid<D>& g
 
 template <int D>
 std::vector<double> project_to_grid(KernelKind kernel, const core::Box<D>& box, const core::Grid<D>& grid,
-                                    std::span<const Vec<D>> x, std::span<const double> m, std::span<const double> h,
-                                    int points) {
-  return with_kernel(kernel, [&](auto s) { return project_impl<decltype(s), D>(box, grid, x, m, h, points); });
+                                    std::span<const Vec<D>> x, std::span<const double> m,
+                                    std::span<const double> h, int points) {
+  return with_kernel(kernel,
+                     [&](auto s) { return project_impl<decltype(s), D>(box, grid, x, m, h, points); });
 }
 
 template std::vector<double> project_to_grid<1>(KernelKind, const core::Box<1>&, const core::Grid<1>&,

@@ -3,6 +3,8 @@
 // bit (issue 4, acceptance 5); ARKODE and RK4 agree; every case of the catalogue runs with its [sph] defaults.
 #include <catch2/catch.hpp>
 
+#include <omp.h>
+
 #include <filesystem>
 #include <string>
 
@@ -141,4 +143,24 @@ TEST_CASE("Every case of the catalogue runs with its [sph] settings", "[unit][sp
         any);
   }
   CHECK(ran >= 8);
+}
+
+TEST_CASE("The SPH grid projection is bit-identical on 1 and 2 threads", "[unit][sph][solver][threads]") {
+  // Issue 9: per-thread partial grids added in thread order differed by up to 1.4e-15 between 1 and 2 threads.
+  // 2D, 64^2 particles (above the threading threshold), jittered so that the sums are not symmetric.
+  const auto c = tests::load<2>("rotation_2d", {"sph.particles=64", "sph.grid=48", "sph.jitter=0.2", "t_end=0.05",
+                                                "output.snapshots=[0.05]"});
+  const int previous = omp_get_max_threads();
+  std::vector<std::vector<double>> fields;
+  for (int threads : {1, 2}) {
+    omp_set_num_threads(threads);
+    sph::SphSolver<2> s(c);
+    s.advance_to(c.t_end);
+    fields.push_back(s.cell_averages(s.grid()));
+  }
+  omp_set_num_threads(previous);
+  REQUIRE(fields[0].size() == fields[1].size());
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < fields[0].size(); ++i) differ += fields[0][i] != fields[1][i];
+  CHECK(differ == 0);
 }
