@@ -101,8 +101,17 @@ std::filesystem::path output_dir(const std::string& out, const std::string& case
   return out.empty() ? std::filesystem::path(case_dir) / sub : std::filesystem::path(out);
 }
 
-// The lines `run` and `compare` print for one solver.
+// A warning on stderr when a solver ran above a stability bound.
+void warn_cfl_regime(const ml::compare::SolverReport& r) {
+  if (r.cfl_regime == "unstable" || r.cfl_regime == "above TVD bound")
+    fmt::print(stderr, "masslab: warning: {} ran {} (CFL used {:.4g})\n", r.solver,
+               r.cfl_regime == "unstable" ? "above its linear stability limit" : "above the TVD bound of its limiter",
+               r.extra("cfl_used").value_or(0.0));
+}
+
+// The lines `run` prints for one solver.
 void print_report(const ml::compare::SolverReport& r) {
+  warn_cfl_regime(r);
   fmt::print("{}: {} on grid {} ({} {})\n", r.solver, r.settings, fmt::join(r.grid_cells, "x"), r.samples,
              r.native_kind == "cell averages" ? "cells" : "samples");
   if (r.native_norms)
@@ -163,6 +172,7 @@ int cmd_compare(const Common& o, const std::string& out) {
                    fmt::join(c.default_cells, "x"));
         fmt::print("{:<8} {:>11} {:>11} {:>11} {:>11} {:>8} {:>9}  {}\n", "solver", "L1", "Linf", "rel L1",
                    "mass drift", "steps", "wall s", "settings");
+        for (const auto& r : reports) warn_cfl_regime(r);
         for (const auto& r : reports)
           fmt::print("{:<8} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.2e} {:>8} {:>9.3g}  {}\n", r.solver,
                      r.reference_norms->L1, r.reference_norms->Linf, r.reference_norms->rel_L1, r.mass_drift,

@@ -95,13 +95,28 @@ template <int D>
 SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const MeasureOptions<D>& o) {
   core::SolverOptions so = o.solver;
   if (o.progress) so.progress = [&](double t, long steps) { o.progress(entry.name(), t, c.t_end, steps); };
-  const auto start = std::chrono::steady_clock::now();
+  // The mass history: at the first step past each of `history` equal times, so that sampling it changes no step
+  // (landing on those times would cut the steps and lower the CFL number actually run).
+  const core::Solver<D>* self = nullptr;
+  double mass0 = 0, scale = 1, next_history = o.history > 0 ? c.t_end / o.history : 0;
+  SolverReport r;
+  auto record = [&](double t) {
+    const double m = self->mass(), out = self->outflow();
+    r.mass_series.push_back({t, m, mass_drift(m, mass0, scale), out, (m + out - mass0) / scale});
+  };
+  double history_s = 0;  // time spent recording inside the steps: not the solver's
+  if (o.history > 0)
+    so.on_step = [&](double t) {
+      if (!self || t < next_history * (1 - 1e-12)) return;
+      const auto start = std::chrono::steady_clock::now();
+      record(t);
+      while (next_history <= t * (1 + 1e-12)) next_history += c.t_end / o.history;
+      history_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    };
   const std::unique_ptr<core::Solver<D>> solver = entry.make(c, so);
-  const double setup_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  (void)setup_s;
+  self = solver.get();
   const auto& grid = solver->grid();
 
-  SolverReport r;
   r.solver = entry.name();
   r.settings = solver->settings();
   r.native_kind = solver->sample_kind() == core::SampleKind::kCellAverages ? "cell averages" : "point values";
@@ -110,14 +125,13 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
   r.open_domain = !c.box.all_periodic();
   r.work_unit = solver->work_unit();
   const std::vector<double> avg0 = solver->cell_averages(grid);
-  r.mass0 = solver->mass();
-  const double scale = mass_scale(avg0, grid.volume());
+  r.mass0 = mass0 = solver->mass();
+  scale = mass_scale(avg0, grid.volume());
 
-  // The snapshot times, t_end, and `history` equal intervals for the mass series.
+  // The snapshot times and t_end (the history rows come from on_step).
   std::set<double> times;
   for (double t : c.output.snapshots)
     if (t <= c.t_end) times.insert(t);
-  for (int k = 1; k <= o.history; ++k) times.insert(c.t_end * k / o.history);
   times.insert(c.t_end);
   const std::set<double> wanted(c.output.snapshots.begin(), c.output.snapshots.end());
   double wall = 0;
@@ -126,8 +140,7 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
     const auto step_start = std::chrono::steady_clock::now();
     solver->advance_to(t);
     wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - step_start).count();
-    const double m = solver->mass(), out = solver->outflow();
-    r.mass_series.push_back({t, m, mass_drift(m, r.mass0, scale), out, (m + out - r.mass0) / scale});
+    if (r.mass_series.empty() || r.mass_series.back().t != t) record(t);
     if (!(o.keep_snapshots && wanted.count(t))) continue;
     Snapshot s;
     s.t = t;
@@ -179,10 +192,12 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
   }
   r.steps = solver->steps();
   r.stage_evaluations = solver->stage_evaluations();
+  wall = std::max(0.0, wall - history_s);
   r.wall_s = wall;
   r.work = solver->work();
   r.throughput = wall > 0 ? r.work / wall : 0;
   r.extras = solver->extras();
+  r.cfl_regime = solver->cfl_regime();
   return r;
 }
 

@@ -52,6 +52,7 @@ struct SolverReport {
   double wall_s = 0, work = 0, throughput = 0;  // throughput: work / wall_s, in work_unit per second
   std::string work_unit;
   std::vector<core::SolverExtra> extras;
+  std::string cfl_regime;  // "stable", "above TVD bound", "unstable", or empty
   std::vector<MassSample> mass_series;
   std::vector<Snapshot> snapshots;
   bool interrupted = false;

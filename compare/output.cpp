@@ -81,6 +81,7 @@ std::string summary_json(const std::string& case_name, const std::vector<SolverR
     if (r.work_unit == "cell-stage updates")
       w.field("cell_updates_per_s", r.wall_s > 0 ? static_cast<double>(r.cells) * r.steps / r.wall_s : 0.0);
     for (const auto& e : r.extras) w.field(e.key, e.value);
+    if (!r.cfl_regime.empty()) w.field("cfl_regime", r.cfl_regime);
     if (r.native_norms) {
       w.key("native").begin_object().field("measured_as", r.native_kind + " against exact point values");
       norms_fields(w, *r.native_norms);
@@ -336,8 +337,18 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
     report += fmt::format("- **{}**: {}; grid {}; {} steps, {} stage evaluations", r.solver, r.settings,
                           fmt::join(r.grid_cells, " x "), r.steps, r.stage_evaluations);
     for (const auto& e : r.extras) report += fmt::format("; {} {:.4g}", e.key, e.value);
+    if (!r.cfl_regime.empty()) report += "; CFL regime: " + r.cfl_regime;
     report += "\n";
   }
+  for (const auto& r : reports)
+    if (r.cfl_regime == "unstable")
+      report += fmt::format("\n**Warning: {} ran above its linear stability limit** (--allow-unstable or a fixed "
+                            "step): its numbers measure an unstable run.\n",
+                            r.solver);
+    else if (r.cfl_regime == "above TVD bound")
+      report += fmt::format("\n**Note: {} ran above the TVD bound of its limiter** (linearly stable, but new "
+                            "extrema may appear: see min and max).\n",
+                            r.solver);
   report +=
       "\nFiles: summary.json (every number above), mass.csv (mass history of every method), the CSV or VTK "
       "fields, and the gnuplot scripts (*.gp) that drew the pictures.\n";

@@ -22,6 +22,9 @@ struct SolverOptions {
   std::optional<double> fixed_dt;
   bool allow_unstable = false;
   std::function<void(double t, long steps)> progress;
+  // Called after every step (adaptive integrators: after each advance_to) with the new time, for histories
+  // that must not change the steps taken.
+  std::function<void(double t)> on_step;
 };
 
 // A named number for summary.json and the report (the CFL number used, a stability limit, pairs per second
@@ -68,6 +71,10 @@ class Solver {
   virtual double work() const = 0;
   virtual std::string work_unit() const = 0;
   virtual std::vector<SolverExtra> extras() const { return {}; }
+  // Where the CFL numbers used so far stand against the method's limits: "stable", "above TVD bound" (linearly
+  // stable, but a limited scheme may make new extrema) or "unstable" (above the linear stability limit, run
+  // with --allow-unstable or a fixed step); empty where the solver has no such limit.
+  virtual std::string cfl_regime() const { return {}; }
   // The step the CFL number gives now; empty for solvers whose steps are not set that way.
   virtual std::optional<double> cfl_time_step() const { return std::nullopt; }
 };

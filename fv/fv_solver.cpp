@@ -54,6 +54,8 @@ FvSolver<D>::FvSolver(const core::Case<D>& c, FvRunOptions options)
     try {
       const auto& tableau = core::butcher_tableau(fv_.integrator);
       stability_limit_ = max_stable_cfl(scheme->name, tableau);
+      linear_limit_ = linear_cfl_limit(linear_counterpart(scheme->name), tableau);
+      tvd_bound_ = tvd_cfl_limit(scheme->name, tableau);
     } catch (const std::out_of_range&) {
       source_.fail("fv.integrator", "unknown integrator (known: euler, ssprk2, ssprk3, rk4, arkode)");
     }
@@ -128,6 +130,7 @@ void FvSolver<D>::advance_to(double t_end) {
     steps_ += integrator_->evolve(y_, t_, t_end);
     t_ = t_end;
     check_finite();
+    if (options_.on_step) options_.on_step(t_);
     return;
   }
   auto cfl_dt = [&](double t) {
@@ -145,6 +148,7 @@ void FvSolver<D>::advance_to(double t_end) {
     ++steps_;
     t_ = plan.time();
     if (check_finite_) check_finite();
+    if (options_.on_step) options_.on_step(t_);
     if (options_.progress && steps_ % options_.progress_every == 0) options_.progress(t_, steps_);
   }
 }
@@ -193,7 +197,19 @@ std::vector<double> FvSolver<D>::cell_averages(const core::Grid<D>& grid) const 
 
 template <int D>
 std::vector<core::SolverExtra> FvSolver<D>::extras() const {
-  return {{"cfl_used", cfl_used_}, {"cfl_stability_limit", stability_limit_}};
+  std::vector<core::SolverExtra> e{{"cfl_used", cfl_used_}, {"cfl_stability_limit", stability_limit_}};
+  if (!integrator_) e.push_back({"cfl_linear_limit", linear_limit_}), e.push_back({"cfl_tvd_bound", tvd_bound_});
+  return e;
+}
+
+template <int D>
+std::string FvSolver<D>::cfl_regime() const {
+  if (integrator_) return {};  // ARKODE chooses its own steps
+  // A tiny tolerance: equal steps are the CFL step up to rounding.
+  const double used = cfl_used_ * (1 - 1e-12);
+  if (used > stability_limit_) return "unstable";
+  if (tvd_bound_ > 0 && used > tvd_bound_) return "above TVD bound";
+  return "stable";
 }
 
 template <int D>
@@ -203,6 +219,7 @@ std::unique_ptr<core::Solver<D>> FvMethod::make(const core::Case<D>& c, const co
   options.allow_unstable = o.allow_unstable;
   options.fixed_dt = o.fixed_dt;
   options.progress = o.progress;
+  options.on_step = o.on_step;
   return std::make_unique<FvSolver<D>>(c, std::move(options));
 }
 

@@ -27,6 +27,7 @@ struct FvRunOptions {
   bool allow_unstable = false;             // as fv.allow_unstable = true
   std::optional<double> fixed_dt;          // overrides the CFL step (convergence studies with --dt-power)
   std::function<void(double t, long steps)> progress;  // called about every progress_every steps
+  std::function<void(double t)> on_step;               // called after every step
   long progress_every = 1000;
 };
 
@@ -65,6 +66,7 @@ class FvSolver final : public core::Solver<D> {
   double work() const override { return cell_stage_updates(); }
   std::string work_unit() const override { return "cell-stage updates"; }
   std::vector<core::SolverExtra> extras() const override;
+  std::string cfl_regime() const override;
 
  private:
   void check_finite() const;
@@ -78,7 +80,7 @@ class FvSolver final : public core::Solver<D> {
   std::unique_ptr<core::TimeIntegrator> integrator_;
   mutable std::vector<double> y_;  // cell averages, then the accumulated outflow (a copy of fused_'s, when stale)
   mutable bool y_stale_ = false;
-  double t_ = 0.0, cfl_ = 0.4, cfl_used_ = 0.0, stability_limit_ = 0.0;
+  double t_ = 0.0, cfl_ = 0.4, cfl_used_ = 0.0, stability_limit_ = 0.0, linear_limit_ = 0.0, tvd_bound_ = 0.0;
   long steps_ = 0;
   bool steady_ = true, check_finite_ = true;
 };

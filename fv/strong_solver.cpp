@@ -453,6 +453,7 @@ void StrongSolver<D>::advance_to(double t_end) {
     steps_ += integrator_->evolve(y_, t_, t_end);
     t_ = t_end;
     check_finite();
+    if (options_.on_step) options_.on_step(t_);
     return;
   }
   const double cfl = settings_.cfl;
@@ -469,6 +470,7 @@ void StrongSolver<D>::advance_to(double t_end) {
     ++steps_;
     t_ = plan.time();
     if (settings_.check_finite) check_finite();
+    if (options_.on_step) options_.on_step(t_);
     if (options_.progress && steps_ % 1000 == 0) options_.progress(t_, steps_);
   }
 }
@@ -605,6 +607,12 @@ std::vector<core::SolverExtra> StrongSolver<D>::extras() const {
   std::vector<core::SolverExtra> e{{"cfl_used", cfl_used_}};
   if (settings_.integrator != "arkode") e.push_back({"cfl_stability_limit", stability_limit_});
   return e;
+}
+
+template <int D>
+std::string StrongSolver<D>::cfl_regime() const {
+  if (settings_.integrator == "arkode") return {};
+  return cfl_used_ * (1 - 1e-12) > stability_limit_ ? "unstable" : "stable";
 }
 
 template <int D>

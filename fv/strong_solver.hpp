@@ -61,6 +61,7 @@ class StrongSolver final : public core::Solver<D> {
   std::string work_unit() const override { return "point-stage updates"; }
   // cfl_used (largest CFL number of any step), cfl_stability_limit (native integrators only).
   std::vector<core::SolverExtra> extras() const override;
+  std::string cfl_regime() const override;
 
   std::span<const double> density() const { return std::span<const double>(y_).first(y_.size() - 1); }
   const StrongSettings& strong_settings() const { return settings_; }

@@ -181,6 +181,7 @@ std::unique_ptr<core::Solver<D>> SphMethod::make(const core::Case<D>& c, const c
   SphRunOptions options;
   options.resolution = o.resolution;
   options.progress = o.progress;
+  options.on_step = o.on_step;
   return std::make_unique<SphSolver<D>>(c, std::move(options));
 }
 
@@ -299,6 +300,7 @@ void SphSolver<D>::advance_to(double t_end) {
     t_ = t_end;
     wrap_positions();
     compute_output_density();
+    if (options_.on_step) options_.on_step(t_);
     return;
   }
   auto cfl_dt = [&](double t) {
@@ -319,6 +321,7 @@ void SphSolver<D>::advance_to(double t_end) {
         if (!std::isfinite(rho[i]))
           throw core::NumericalError(steps_, t_, fmt::format("particle {}", i), "non-finite continuity density");
     }
+    if (options_.on_step) options_.on_step(t_);
     if (options_.progress && steps_ % options_.progress_every == 0) options_.progress(t_, steps_);
   }
   compute_output_density();

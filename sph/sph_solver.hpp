@@ -26,6 +26,7 @@ namespace masslab::sph {
 struct SphRunOptions {
   std::optional<int> resolution;  // particles per axis, overriding sph.particles (the projection grid follows)
   std::function<void(double t, long steps)> progress;  // called about every progress_every steps
+  std::function<void(double t)> on_step;               // called after every step
   long progress_every = 200;
 };
 
