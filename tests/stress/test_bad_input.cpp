@@ -153,3 +153,28 @@ TEST_CASE("A quote in the output folder or the case name runs no command (gnuplo
     CHECK(std::filesystem::exists(out2 / "profiles.png"));
   }
 }
+
+TEST_CASE("A run above the TVD bound or the stability limit says so on stderr and in summary.json", "[stress][input]") {
+  // PLM-MC + SSPRK3: linear limit 1.176 (Fromm), TVD bound 0.5. At CFL 0.95 the square wave undershoots.
+  const auto read = [](const std::filesystem::path& p) {
+    std::ifstream in(p);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  };
+  const std::string base = "run " + masslab::tests::case_path("square_1d") + " --set t_end=0.2 --set output.snapshots=[0.0]";
+  const auto tvd = scratch() / "tvd";
+  const auto a = run(base + " --set fv.cfl=0.95 --out " + tvd.string());
+  CHECK(a.code == 0);
+  CHECK_THAT(a.output, Catch::Contains("warning") && Catch::Contains("TVD bound"));
+  CHECK_THAT(read(tvd / "summary.json"), Catch::Contains("\"cfl_regime\": \"above TVD bound\""));
+  const auto unstable = scratch() / "unstable";
+  const auto b = run(base + " --set fv.cfl=1.5 --allow-unstable --out " + unstable.string());
+  CHECK(b.code == 0);
+  CHECK_THAT(b.output, Catch::Contains("linear stability limit"));
+  CHECK_THAT(read(unstable / "summary.json"), Catch::Contains("\"cfl_regime\": \"unstable\""));
+  CHECK_THAT(read(unstable / "report.md"), Catch::Contains("Warning"));
+  const auto stable = scratch() / "stable";
+  CHECK(run(base + " --set fv.cfl=0.4 --out " + stable.string()).output.empty());
+  CHECK_THAT(read(stable / "summary.json"), Catch::Contains("\"cfl_regime\": \"stable\""));
+}
