@@ -2,11 +2,13 @@
 // codes: 0 success, 1 numerical failure, 2 bad input.
 #include <fmt/format.h>
 #include <omp.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -31,6 +33,28 @@
 namespace ml = masslab;
 
 namespace {
+
+// The signal that asked the run to stop (SIGINT, SIGTERM), 0 while none did. A signal handler can reach nothing
+// else, hence the one file-level variable of the program.
+volatile std::sig_atomic_t stop_signal = 0;
+
+extern "C" void request_stop(int signal) { stop_signal = signal; }
+
+// SIGINT and SIGTERM stop a run at the next step boundary (the outputs are still written, marked interrupted);
+// a second one ends the program at once.
+void install_stop_handlers() {
+  struct sigaction action {};
+  action.sa_handler = request_stop;
+  action.sa_flags = SA_RESETHAND;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+}
+
+bool stop_requested() { return stop_signal != 0; }
+
+// The exit status of a stopped run: 128 + the signal (130 for SIGINT, 143 for SIGTERM).
+int stopped_status() { return 128 + static_cast<int>(stop_signal); }
 
 struct Common {
   std::string case_file;
@@ -138,12 +162,19 @@ int cmd_run(const Common& o, const std::string& out) {
         mo.history = 200;
         mo.solver.allow_unstable = o.allow_unstable;
         mo.progress = progress.callback();
+        mo.stop_requested = stop_requested;
         const auto report = ml::compare::measure(ml::compare::solver_entry(o.solver), c, mo);
         const auto dir = output_dir(out, c.output.dir);
         const auto files = ml::compare::write_run_outputs(c, {report}, dir);
-        fmt::print("{}: t = {:g}, {} threads\n", c.name, c.t_end, omp_get_max_threads());
+        fmt::print("{}: t = {:g}{}, {} threads\n", c.name, report.t_reached,
+                   report.interrupted ? fmt::format(" of {:g} (interrupted)", c.t_end) : std::string(),
+                   omp_get_max_threads());
         print_report(report);
         fmt::print("  wrote {} files to {}\n", files.size(), dir.string());
+        if (report.interrupted) {
+          fmt::print(stderr, "masslab: interrupted at t = {:g}: outputs hold the state reached\n", report.t_reached);
+          return stopped_status();
+        }
         return 0;
       },
       any);
@@ -164,7 +195,9 @@ int cmd_compare(const Common& o, const std::string& out) {
           mo.solver.allow_unstable = o.allow_unstable;
           mo.reference = &reference;
           mo.progress = progress.callback();
+          mo.stop_requested = stop_requested;
           reports.push_back(ml::compare::measure(*e, c, mo));
+          if (reports.back().interrupted) break;  // the solvers after it are not run
         }
         const auto dir = output_dir(out, c.output.dir);
         const auto files = ml::compare::write_run_outputs(c, reports, dir, &reference);
@@ -178,6 +211,10 @@ int cmd_compare(const Common& o, const std::string& out) {
                      r.reference_norms->L1, r.reference_norms->Linf, r.reference_norms->rel_L1, r.mass_drift,
                      r.steps, r.wall_s, r.settings);
         fmt::print("wrote {} files to {} (open report.md)\n", files.size(), dir.string());
+        if (reports.back().interrupted) {
+          fmt::print(stderr, "masslab: interrupted: outputs hold what was measured\n");
+          return stopped_status();
+        }
         return 0;
       },
       any);
@@ -425,6 +462,7 @@ int main(int argc, char** argv) {
 
   try {
     if (threads > 0) omp_set_num_threads(threads);
+    install_stop_handlers();
     if (*cases) return cmd_cases(cases_dir);
     if (*bench) return cmd_bench(common, bench_options);
     if (*kernels) return ml::compare::run_kernels_command(kernel_dim, kernels_out, figure_kernel, figure_h);

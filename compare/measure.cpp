@@ -105,9 +105,11 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
     r.mass_series.push_back({t, m, mass_drift(m, mass0, scale), out, (m + out - mass0) / scale});
   };
   double history_s = 0;  // time spent recording inside the steps: not the solver's
-  if (o.history > 0)
+  struct Stopped {};      // thrown from the step hook, caught around advance_to: the state is a whole step
+  if (o.history > 0 || o.stop_requested)
     so.on_step = [&](double t) {
-      if (!self || t < next_history * (1 - 1e-12)) return;
+      if (o.stop_requested && o.stop_requested()) throw Stopped{};
+      if (o.history <= 0 || !self || t < next_history * (1 - 1e-12)) return;
       const auto start = std::chrono::steady_clock::now();
       record(t);
       while (next_history <= t * (1 + 1e-12)) next_history += c.t_end / o.history;
@@ -136,11 +138,17 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
   const std::set<double> wanted(c.output.snapshots.begin(), c.output.snapshots.end());
   double wall = 0;
   std::vector<double> grid_end;
-  for (double t : times) {
+  for (double target : times) {
     const auto step_start = std::chrono::steady_clock::now();
-    solver->advance_to(t);
+    try {
+      solver->advance_to(target);
+    } catch (const Stopped&) {
+      r.interrupted = true;
+    }
     wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - step_start).count();
+    const double t = solver->time();
     if (r.mass_series.empty() || r.mass_series.back().t != t) record(t);
+    if (r.interrupted) break;
     if (!(o.keep_snapshots && wanted.count(t))) continue;
     Snapshot s;
     s.t = t;
@@ -164,17 +172,21 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
     r.snapshots.push_back(std::move(s));
   }
   // The snapshot at t_end already holds the exact averages: quadrature is the costliest part of a short run.
-  const bool at_end = !r.snapshots.empty() && r.snapshots.back().t == c.t_end;
+  r.t_reached = solver->time();
+  const double t_final = r.t_reached;
+  const bool at_end = !r.snapshots.empty() && r.snapshots.back().t == t_final;
   const std::vector<double> grid_rho = at_end ? r.snapshots.back().grid_rho : solver->cell_averages(grid);
-  const std::vector<double> exact = at_end ? r.snapshots.back().grid_exact : exact_averages(c, grid, c.t_end);
+  const std::vector<double> exact = at_end ? r.snapshots.back().grid_exact : exact_averages(c, grid, t_final);
   r.norms = error_norms(grid_rho, exact, grid.volume(), grid.domain_volume());
   if (solver->sample_kind() == core::SampleKind::kPointValues) {
-    const auto n = native_samples(*solver, c, c.t_end);
+    const auto n = native_samples(*solver, c, t_final);
     r.native_norms = weighted_error_norms(n.samples.values, n.exact, n.samples.volumes);
   }
   if (o.reference) {
     const auto ref = at_end ? r.snapshots.back().ref_rho : solver->cell_averages(o.reference->grid);
-    r.reference_norms = error_norms(ref, o.reference->exact.at(c.t_end), o.reference->grid.volume(),
+    const auto it = o.reference->exact.find(t_final);
+    const auto ref_exact = it != o.reference->exact.end() ? it->second : exact_averages(c, o.reference->grid, t_final);
+    r.reference_norms = error_norms(ref, ref_exact, o.reference->grid.volume(),
                                     o.reference->grid.domain_volume());
   }
   for (const auto& m : r.mass_series) r.max_abs_mass_drift = std::max(r.max_abs_mass_drift, std::abs(m.drift));

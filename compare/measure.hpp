@@ -56,6 +56,7 @@ struct SolverReport {
   std::vector<MassSample> mass_series;
   std::vector<Snapshot> snapshots;
   bool interrupted = false;
+  double t_reached = 0;  // t_end, or the time the run was stopped at
 
   // The extra `key`, or std::nullopt.
   std::optional<double> extra(const std::string& key) const;
@@ -80,6 +81,9 @@ struct MeasureOptions {
   core::SolverOptions solver;
   const ReferenceGrid<D>* reference = nullptr;
   ProgressFn progress;
+  // Polled after every step: true stops the run at that step boundary, and the report measures the state
+  // reached (interrupted = true, t_reached < t_end). Adaptive integrators are polled at snapshot times only.
+  std::function<bool()> stop_requested;
 };
 
 template <int D>

@@ -92,7 +92,7 @@ std::string summary_json(const std::string& case_name, const std::vector<SolverR
       norms_fields(w, *r.reference_norms);
       w.end_object();
     }
-    if (r.interrupted) w.field("interrupted", true);
+    w.field("interrupted", r.interrupted).field("t_reached", r.t_reached);
     w.end_object();
   }
   w.end_object().end_object();
@@ -157,6 +157,11 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
 
   // report.md: the case, the side-by-side table, the pictures, the settings.
   std::string report = fmt::format("# {}\n\n{}\n\n", c.name, c.description);
+  for (const auto& r : reports)
+    if (r.interrupted)
+      report += fmt::format("**Interrupted**: {} was stopped at t = {:g} of t_end = {:g}; its numbers measure the "
+                            "state it reached, against the exact solution at that time.\n\n",
+                            r.solver, r.t_reached, c.t_end);
   report += fmt::format("Dimension {}, domain [{}] to [{}], t_end = {:g}. ", D,
                         fmt::join(std::vector<double>(c.box.lo.data(), c.box.lo.data() + D), ", "),
                         fmt::join(std::vector<double>(c.box.hi.data(), c.box.hi.data() + D), ", "), c.t_end);

@@ -2,15 +2,18 @@
 // names the file, the key and the value; a numerical failure exits 1; a failed run leaves no file behind.
 #include <catch2/catch.hpp>
 
+#include <fcntl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <array>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "compare/gnuplot.hpp"
 #include "tests/case_path.hpp"
@@ -177,4 +180,49 @@ TEST_CASE("A run above the TVD bound or the stability limit says so on stderr an
   const auto stable = scratch() / "stable";
   CHECK(run(base + " --set fv.cfl=0.4 --out " + stable.string()).output.empty());
   CHECK_THAT(read(stable / "summary.json"), Catch::Contains("\"cfl_regime\": \"stable\""));
+}
+
+namespace {
+
+// Starts `masslab args...` (no shell), sends `signal` after `delay_ms`, returns the exit status (-1: not exited).
+int run_and_signal(const std::vector<std::string>& args, int signal, int delay_ms) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int null = ::open("/dev/null", O_WRONLY);
+    ::dup2(null, 1);
+    ::dup2(null, 2);
+    std::vector<char*> argv{const_cast<char*>(MASSLAB_EXECUTABLE)};
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    ::execv(MASSLAB_EXECUTABLE, argv.data());
+    ::_exit(127);
+  }
+  ::usleep(static_cast<useconds_t>(delay_ms) * 1000);
+  ::kill(pid, signal);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+}  // namespace
+
+TEST_CASE("Ctrl-C or SIGTERM stops a long run at a step boundary with a valid summary marked interrupted",
+          "[stress][interrupt]") {
+  // Issue 9: all outputs were written at the end, so an interrupt lost everything.
+  for (const auto& [signal, status] : {std::pair{SIGINT, 130}, std::pair{SIGTERM, 143}}) {
+    const auto out = scratch() / ("interrupt_" + std::to_string(signal));
+    std::filesystem::remove_all(out);
+    // 2 x 10^7 steps would take minutes; the signal comes after 1.5 s (set-up is milliseconds).
+    CHECK(run_and_signal({"run", masslab::tests::case_path("square_1d"), "--set", "t_end=20000", "--set",
+                          "output.snapshots=[0.0]", "--out", out.string()},
+                         signal, 1500) == status);
+    std::ifstream in(out / "summary.json");
+    std::stringstream ss;
+    ss << in.rdbuf();
+    const std::string json = ss.str();
+    CHECK_THAT(json, Catch::Contains("\"interrupted\": true") && Catch::EndsWith("}\n"));
+    CHECK_THAT(json, Catch::Contains("\"t_reached\": "));
+    for (const auto& e : std::filesystem::directory_iterator(out))
+      CHECK(e.path().filename().string().find(".tmp") == std::string::npos);
+  }
 }
