@@ -74,6 +74,7 @@ std::string json(const ConvergenceTable& t) {
         .field("order_L2", l.order_L2)
         .field("order_Linf", l.order_Linf)
         .field("mass_drift", l.mass_drift)
+        .field("max_abs_mass_drift", l.max_abs_mass_drift)
         .field("wall_s", l.wall_s)
         .end_object();
   }
@@ -85,22 +86,23 @@ std::string json(const ConvergenceTable& t) {
 }
 
 std::string csv(const ConvergenceTable& t) {
-  std::string s = "N,dx,steps,L1,L2,Linf,order_L1,order_L2,order_Linf,mass_drift,wall_s\n";
+  std::string s = "N,dx,steps,L1,L2,Linf,order_L1,order_L2,order_Linf,mass_drift,max_abs_mass_drift,wall_s\n";
   auto o = [](const std::optional<double>& v) { return v ? fmt::format("{:.6g}", *v) : std::string(); };
   for (const auto& l : t.levels)
-    s += fmt::format("{},{:.10g},{},{:.6e},{:.6e},{:.6e},{},{},{},{:.3e},{:.4g}\n", l.N, l.dx, l.steps, l.L1,
-                     l.L2, l.Linf, o(l.order_L1), o(l.order_L2), o(l.order_Linf), l.mass_drift, l.wall_s);
+    s += fmt::format("{},{:.10g},{},{:.6e},{:.6e},{:.6e},{},{},{},{:.3e},{:.3e},{:.4g}\n", l.N, l.dx, l.steps, l.L1,
+                     l.L2, l.Linf, o(l.order_L1), o(l.order_L2), o(l.order_Linf), l.mass_drift,
+                     l.max_abs_mass_drift, l.wall_s);
   return s;
 }
 
 std::string markdown(const ConvergenceTable& t) {
   std::string s = fmt::format("Convergence of {} on {} ({})\n\n", t.solver, t.case_name, t.settings);
-  s += "| N | dx | steps | L1 | order | L2 | order | Linf | order | mass drift | wall s |\n";
-  s += "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n";
+  s += "| N | dx | steps | L1 | order | L2 | order | Linf | order | mass drift | max abs drift | wall s |\n";
+  s += "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n";
   for (const auto& l : t.levels)
-    s += fmt::format("| {} | {:.4g} | {} | {:.3e} | {} | {:.3e} | {} | {:.3e} | {} | {:.1e} | {:.3g} |\n",
+    s += fmt::format("| {} | {:.4g} | {} | {:.3e} | {} | {:.3e} | {} | {:.3e} | {} | {:.1e} | {:.1e} | {:.3g} |\n",
                      l.N, l.dx, l.steps, l.L1, opt(l.order_L1), l.L2, opt(l.order_L2), l.Linf,
-                     opt(l.order_Linf), l.mass_drift, l.wall_s);
+                     opt(l.order_Linf), l.mass_drift, l.max_abs_mass_drift, l.wall_s);
   s += fmt::format("\nFitted order (least squares over all levels): L1 {}, L2 {}, Linf {}\n",
                    opt(t.fitted_L1), opt(t.fitted_L2), opt(t.fitted_Linf));
   return s;

@@ -17,7 +17,8 @@ struct Level {
   double L1 = 0, L2 = 0, Linf = 0;
   double rel_L1 = 0;  // L1 over the exact solution's L1 norm
   std::optional<double> order_L1, order_L2, order_Linf;
-  double mass_drift = 0;
+  double mass_drift = 0;          // at t_end
+  double max_abs_mass_drift = 0;  // over the run's history (200 equal intervals)
   double wall_s = 0;
 };
 

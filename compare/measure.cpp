@@ -100,8 +100,9 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
   const core::Solver<D>* self = nullptr;
   double mass0 = 0, scale = 1, next_history = o.history > 0 ? c.t_end / o.history : 0;
   SolverReport r;
-  auto record = [&](double t) {
-    const double m = self->mass(), out = self->outflow();
+  // history rows use the solver's cheapest exact-to-round-off sum; snapshot rows and t_end its mass().
+  auto record = [&](double t, bool history = false) {
+    const double m = history ? self->history_mass() : self->mass(), out = self->outflow();
     r.mass_series.push_back({t, m, mass_drift(m, mass0, scale), out, (m + out - mass0) / scale});
   };
   double history_s = 0;  // time spent recording inside the steps: not the solver's
@@ -111,7 +112,7 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
       if (o.stop_requested && o.stop_requested()) throw Stopped{};
       if (o.history <= 0 || !self || t < next_history * (1 - 1e-12)) return;
       const auto start = std::chrono::steady_clock::now();
-      record(t);
+      record(t, true);
       while (next_history <= t * (1 + 1e-12)) next_history += c.t_end / o.history;
       history_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     };
@@ -247,6 +248,7 @@ ConvergenceTable converge(const SolverEntry& entry, const core::Case<D>& base, c
   const core::Case<D> c = study.level_case();
   for (int n : levels) {
     MeasureOptions<D> o = study.options(n);
+    o.history = 200;  // the history changes no step (on_step), and gives the largest drift over the run
     if (progress)
       o.progress = [&, n](const std::string& label, double t, double t_end, long steps) {
         progress(fmt::format("{} N={}", label, n), t, t_end, steps);
@@ -269,6 +271,7 @@ ConvergenceTable converge(const SolverEntry& entry, const core::Case<D>& base, c
     l.Linf = e.Linf;
     l.rel_L1 = e.rel_L1;
     l.mass_drift = r.mass_drift;
+    l.max_abs_mass_drift = r.max_abs_mass_drift;
     l.wall_s = r.wall_s;
     table.levels.push_back(l);
   }

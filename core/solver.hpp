@@ -50,6 +50,9 @@ class Solver {
 
   // The mass the method itself keeps: sum rho_i V_i over cells or points; SPH: its interpolant on grid().
   virtual double mass() const = 0;
+  // mass() to round-off but in the cheapest order, for histories sampled during the run (mass() may sort its
+  // terms so that permuted fields give the same bits: 0.2 s at 128^3, 200 times a run).
+  virtual double history_mass() const { return mass(); }
   // Mass that has left through open boundaries so far (0 on closed domains).
   virtual double outflow() const { return 0.0; }
 

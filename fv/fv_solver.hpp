@@ -14,6 +14,7 @@
 #include "core/grid.hpp"
 #include "core/samples.hpp"
 #include "core/solver.hpp"
+#include "core/summation.hpp"
 #include "core/time_integrator.hpp"
 #include "fv/flux_divergence.hpp"
 #include "fv/fused_runge_kutta.hpp"
@@ -46,6 +47,7 @@ class FvSolver final : public core::Solver<D> {
   // Cell-stage updates so far: cells times right-hand-side evaluations.
   double cell_stage_updates() const { return static_cast<double>(grid_.interior_size()) * stage_evaluations(); }
   double mass() const override;  // order-independent sum of rho_bar_i V_i
+  double history_mass() const override { return core::neumaier_sum(density(), grid_.volume()); }
   // Mass that has left through the domain boundary so far (net, time-integrated with the same Runge-Kutta
   // weights as the cells): mass() + outflow() is conserved to round-off on open domains too.
   double outflow() const override { return fused_ ? fused_->outflow() : y_.back(); }

@@ -491,6 +491,11 @@ void StrongSolver<D>::check_finite() const {
 }
 
 template <int D>
+double StrongSolver<D>::history_mass() const {
+  return core::neumaier_sum(density(), grid_.volume());
+}
+
+template <int D>
 double StrongSolver<D>::mass() const {
   return core::order_independent_sum(std::vector<double>(density().begin(), density().end())) *
          grid_.volume();

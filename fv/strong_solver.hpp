@@ -40,6 +40,7 @@ class StrongSolver final : public core::Solver<D> {
   long stage_evaluations() const override;
 
   double mass() const override;  // order-independent sum of rho_i V_i
+  double history_mass() const override;  // Neumaier sum in storage order
   // Net mass that has left through the non-periodic boundaries, integrated with the same Runge-Kutta weights
   // as the points (an extra ODE component): the rate is sum over boundary faces of F A, F the numerical flux
   // of the conservative form of the same difference. Conservative form: mass() + outflow() is conserved to

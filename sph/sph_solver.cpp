@@ -303,9 +303,11 @@ void SphSolver<D>::advance_to(double t_end) {
     if (options_.on_step) options_.on_step(t_);
     return;
   }
+  // The rule of the grid solvers (core::cfl_step): a field that is still at the step's start (a reversing swirl
+  // at T/2) must not hand out one huge step; rate = max |u| / spacing.
   auto cfl_dt = [&](double t) {
-    const double v = max_speed(t);
-    return v > 0 ? cfl_ * min_spacing_ / v : t_end - t;
+    return core::cfl_step([&](double time) { return max_speed(time) / min_spacing_; }, t, t_end, cfl_,
+                          velocity_.steady);
   };
   core::StepPlan plan(t_, t_end, velocity_.steady ? cfl_dt(t_) : 0.0);
   while (!plan.done()) {

@@ -164,3 +164,16 @@ TEST_CASE("The SPH grid projection is bit-identical on 1 and 2 threads", "[unit]
   for (std::size_t i = 0; i < fields[0].size(); ++i) differ += fields[0][i] != fields[1][i];
   CHECK(differ == 0);
 }
+
+TEST_CASE("A snapshot where a reversing field is at rest does not hand SPH one huge step", "[unit][sph][solver]") {
+  // swirl_2d reverses at T/2 = 0.75, where u = 0: the step rule looked at the step's start only and took one
+  // step of 0.75 from the snapshot to T (error 2.6e-2 against 1.8e-3 without the snapshot, 64^2 particles).
+  const std::vector<std::string> common{"sph.particles=32", "fv.cells=32"};
+  auto with = common, without = common;
+  with.push_back("output.snapshots=[0.0,0.75,1.5]");
+  without.push_back("output.snapshots=[0.0,1.5]");
+  const auto a = compare::run_solver("sph", tests::load<2>("swirl_2d", with));
+  const auto b = compare::run_solver("sph", tests::load<2>("swirl_2d", without));
+  CHECK(std::abs(a.steps - b.steps) <= 3);
+  CHECK(a.norms.L1 == Approx(b.norms.L1).epsilon(0.05));
+}
