@@ -224,9 +224,9 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
     const std::string script =
         png_header("mass_drift", 1000, 600) +
         fmt::format(
-            "set logscale y\nset format y '%.0e'\nset key outside below\n"
+            "set logscale y\nset format y '%.0e'\nset key outside below left vertical\nset bmargin 9\n"
             "set xlabel 't'\nset ylabel '|M(t) - M(0)| / M(0)'\n"
-            "set title {}\nset yrange [1e-17:*]\nplot {}\n",
+            "set title {}\nset yrange [3e-18:*]\nplot {}\n",
             gnuplot_quote(c.name + ": mass drift of each method (1e-17 = exact)"), curves);
     if (plot("mass_drift", script)) report += "\n![mass drift](mass_drift.png)\n";
   }
@@ -236,7 +236,9 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
         "\nProfiles: each method's own samples (FV cell averages, strong-form point values, SPH particles) "
         "against the exact solution, and the error:\n\n";
     std::string top, bottom;
-    for (const auto& r : reports)
+    int colour = 0;  // one colour per method in both panels
+    for (const auto& r : reports) {
+      ++colour;
       for (const auto& s : r.snapshots) {
         std::string csv = "x,rho,rho_exact,error\n";
         for (std::size_t i = 0; i < s.x.size(); ++i)
@@ -246,14 +248,15 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
         put(name, csv);
         report += fmt::format("- {} t = {:g}: [{}]({})\n", r.solver, s.t, name, name);
         if (s.t != c.t_end) continue;  // the pictures show the final time
-        top += fmt::format("{}{} using 1:2 with points pt 7 ps 0.5 title {}", top.empty() ? "" : ", ",
-                           gnuplot_quote(name), gnuplot_quote(r.solver + ": " + r.native_kind));
+        top += fmt::format("{}{} using 1:2 with points pt 7 ps 0.5 lc {} title {}", top.empty() ? "" : ", ",
+                           gnuplot_quote(name), colour, gnuplot_quote(r.solver + ": " + r.native_kind));
         if (bottom.empty())
           top += fmt::format(", {} using 1:3 with lines lw 2 lc 'black' dt 2 title 'exact'",
                              gnuplot_quote(name));
-        bottom += fmt::format("{}{} using 1:4 with linespoints pt 7 ps 0.3 title {}",
-                              bottom.empty() ? "" : ", ", gnuplot_quote(name), gnuplot_quote(r.solver));
+        bottom += fmt::format("{}{} using 1:4 with linespoints pt 7 ps 0.3 lc {} title {}",
+                              bottom.empty() ? "" : ", ", gnuplot_quote(name), colour, gnuplot_quote(r.solver));
       }
+    }
     if (!top.empty()) {
       const std::string script =
           png_header("profiles", 1000, 800) +
