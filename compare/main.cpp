@@ -7,9 +7,13 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <iostream>
 
@@ -34,14 +38,16 @@ namespace ml = masslab;
 
 namespace {
 
-// The signal that asked the run to stop (SIGINT, SIGTERM), 0 while none did. A signal handler can reach nothing
-// else, hence the one file-level variable of the program.
+// The signal that asked the run to stop (SIGINT, SIGTERM), 0 while none did. A signal handler can reach
+// nothing else, hence the one file-level variable of the program.
 volatile std::sig_atomic_t stop_signal = 0;
 
-extern "C" void request_stop(int signal) { stop_signal = signal; }
+extern "C" void request_stop(int signal) {
+  stop_signal = signal;
+}
 
-// SIGINT and SIGTERM stop a run at the next step boundary (the outputs are still written, marked interrupted);
-// a second one ends the program at once.
+// SIGINT and SIGTERM stop a run at the next step boundary (the outputs are still written, marked
+// interrupted); a second one ends the program at once.
 void install_stop_handlers() {
   struct sigaction action {};
   action.sa_handler = request_stop;
@@ -51,10 +57,14 @@ void install_stop_handlers() {
   sigaction(SIGTERM, &action, nullptr);
 }
 
-bool stop_requested() { return stop_signal != 0; }
+bool stop_requested() {
+  return stop_signal != 0;
+}
 
 // The exit status of a stopped run: 128 + the signal (130 for SIGINT, 143 for SIGTERM).
-int stopped_status() { return 128 + static_cast<int>(stop_signal); }
+int stopped_status() {
+  return 128 + static_cast<int>(stop_signal);
+}
 
 struct Common {
   std::string case_file;
@@ -62,8 +72,94 @@ struct Common {
   bool allow_unstable = false;
   bool progress = false;
   std::string solver = "fv";
-  std::vector<std::string> solvers;  // compare, converge: several solvers
+  std::vector<std::string> solvers;               // compare, converge: several solvers
+  double max_steps = ml::core::kDefaultMaxSteps;  // --max-steps: more estimated time steps are refused
 };
+
+// Limits of the command-line numbers: more threads than this made libgomp crash (100000: SIGSEGV); more
+// repeats than this is no benchmark.
+constexpr int kMaxThreads = 1024;
+constexpr int kMaxRepeats = 1000;
+constexpr int kMaxCount = 1 << 24;  // cells or particles per axis, as the case files' counts
+// --max-steps at most: the solvers count steps in a long (9.2e18), and no run takes 1e15 steps.
+constexpr double kMaxMaxSteps = 1e15;
+// The smallest memory per cell of any solver's estimate (fv/fv_settings.cpp, fv/strong_settings.cpp,
+// sph/sph_settings.cpp): a --levels entry whose grid needs more than the machine has is refused up front.
+constexpr double kMinBytesPerCell = 96;
+
+// Control characters as C escapes: every message is one line, whatever a path or a --set held.
+std::string one_line(const std::string& s) {
+  std::string out;
+  for (unsigned char ch : s) {
+    if (ch == '\n')
+      out += "\\n";
+    else if (ch == '\r')
+      out += "\\r";
+    else if (ch == '\t')
+      out += "\\t";
+    else if (ch < 0x20 || ch == 0x7f)
+      out += fmt::format("\\x{:02x}", ch);
+    else
+      out.push_back(static_cast<char>(ch));
+  }
+  return out;
+}
+
+// Why the outputs cannot go to `dir`, or empty. An existing `dir` must be a folder; a missing one must lie
+// below an existing folder with no regular file on the way; in that folder a probe folder is made and removed
+// at once (access() says yes to root on /proc, where nothing can be made). Nothing else is created: a refused
+// run leaves no folder behind.
+std::optional<std::string> unwritable(const std::filesystem::path& dir) {
+  namespace fs = std::filesystem;
+  if (dir.empty()) return std::string("names no folder");
+  std::error_code ec;
+  fs::path target = fs::absolute(dir, ec);
+  if (ec) return "cannot be resolved: " + ec.message();
+  if (!target.has_filename() && target.has_relative_path()) target = target.parent_path();  // "a/b/": "a/b"
+  fs::file_status st = fs::status(target, ec);
+  if (fs::exists(st) && !fs::is_directory(st)) return std::string("exists and is not a folder");
+  fs::path existing = target;
+  while (!fs::exists(st) && existing.has_relative_path()) {
+    existing = existing.parent_path();
+    st = fs::status(existing, ec);
+  }
+  if (!fs::is_directory(st))
+    return fmt::format("lies below {}, which is {}", existing.string(),
+                       fs::exists(st) ? "not a folder" : "not reachable");
+  std::string probe = (existing / ".masslab-write-probe-XXXXXX").string();
+  if (::mkdtemp(probe.data()) == nullptr)
+    return fmt::format("cannot be written: no folder can be made in {} ({})", existing.string(),
+                       std::strerror(errno));
+  ::rmdir(probe.c_str());
+  return std::nullopt;
+}
+
+// Refuses an output folder that cannot be written before anything runs: naming --out when it came from the
+// command line, output.dir (file, line, value) otherwise.
+template <int D>
+void check_output_dir(const std::filesystem::path& dir, const std::string& out, const ml::core::Case<D>& c) {
+  const auto why = unwritable(dir);
+  if (!why) return;
+  if (!out.empty())
+    throw ml::core::InputError("command line", "--out", one_line(out), "the output folder " + *why);
+  std::string shown = dir.lexically_normal().string();
+  while (shown.size() > 1 && shown.back() == '/') shown.pop_back();
+  c.source.fail("output.dir", "the output folder " + one_line(shown) + " " + *why);
+}
+
+// Cells per axis of converge and bench --levels: each in 1..2^24, and a grid of that many per axis must fit
+// in memory (checked before the first level runs).
+void check_levels(const std::vector<int>& levels, int dim) {
+  for (int n : levels) {
+    if (n < 1 || n > kMaxCount)
+      throw ml::core::InputError("command line", "--levels", std::to_string(n),
+                                 "each level (cells per axis) must be in 1..16777216");
+    if (const auto why =
+            ml::core::memory_shortfall(std::pow(static_cast<double>(n), dim), kMinBytesPerCell, "cell"))
+      throw ml::core::InputError("command line", "--levels", std::to_string(n),
+                                 fmt::format("{}^{} cells: {}", n, dim, *why));
+  }
+}
 
 // A progress line on stderr, at most twice a second; in place on a terminal, one line each otherwise.
 class ProgressLine {
@@ -91,7 +187,7 @@ class ProgressLine {
 };
 
 ml::core::AnyCase load(const Common& o) {
-  auto any = ml::core::load_case(o.case_file, o.sets);
+  auto any = ml::core::load_case(o.case_file, o.sets, o.max_steps);
   std::visit([](const auto& c) { ml::compare::validate_solver_tables(c); }, any);
   return any;
 }
@@ -129,7 +225,8 @@ std::filesystem::path output_dir(const std::string& out, const std::string& case
 void warn_cfl_regime(const ml::compare::SolverReport& r) {
   if (r.cfl_regime == "unstable" || r.cfl_regime == "above TVD bound")
     fmt::print(stderr, "masslab: warning: {} ran {} (CFL used {:.4g})\n", r.solver,
-               r.cfl_regime == "unstable" ? "above its linear stability limit" : "above the TVD bound of its limiter",
+               r.cfl_regime == "unstable" ? "above its linear stability limit"
+                                          : "above the TVD bound of its limiter",
                r.extra("cfl_used").value_or(0.0));
 }
 
@@ -163,8 +260,9 @@ int cmd_run(const Common& o, const std::string& out) {
         mo.solver.allow_unstable = o.allow_unstable;
         mo.progress = progress.callback();
         mo.stop_requested = stop_requested;
-        const auto report = ml::compare::measure(ml::compare::solver_entry(o.solver), c, mo);
         const auto dir = output_dir(out, c.output.dir);
+        check_output_dir(dir, out, c);
+        const auto report = ml::compare::measure(ml::compare::solver_entry(o.solver), c, mo);
         const auto files = ml::compare::write_run_outputs(c, {report}, dir);
         fmt::print("{}: t = {:g}{}, {} threads\n", c.name, report.t_reached,
                    report.interrupted ? fmt::format(" of {:g} (interrupted)", c.t_end) : std::string(),
@@ -172,7 +270,8 @@ int cmd_run(const Common& o, const std::string& out) {
         print_report(report);
         fmt::print("  wrote {} files to {}\n", files.size(), dir.string());
         if (report.interrupted) {
-          fmt::print(stderr, "masslab: interrupted at t = {:g}: outputs hold the state reached\n", report.t_reached);
+          fmt::print(stderr, "masslab: interrupted at t = {:g}: outputs hold the state reached\n",
+                     report.t_reached);
           return stopped_status();
         }
         return 0;
@@ -186,6 +285,8 @@ int cmd_compare(const Common& o, const std::string& out) {
   return std::visit(
       [&](const auto& c) {
         constexpr int D = std::decay_t<decltype(c)>::kDim;
+        const auto dir = output_dir(out, c.output.dir);
+        check_output_dir(dir, out, c);
         const auto reference = ml::compare::make_reference_grid(c, c.default_cells);
         std::vector<ml::compare::SolverReport> reports;
         for (const auto* e : chosen_solvers(o, true)) {
@@ -199,7 +300,6 @@ int cmd_compare(const Common& o, const std::string& out) {
           reports.push_back(ml::compare::measure(*e, c, mo));
           if (reports.back().interrupted) break;  // the solvers after it are not run
         }
-        const auto dir = output_dir(out, c.output.dir);
         const auto files = ml::compare::write_run_outputs(c, reports, dir, &reference);
         fmt::print("{}: t = {:g}; every method measured on the reference grid {}\n", c.name, c.t_end,
                    fmt::join(c.default_cells, "x"));
@@ -231,10 +331,10 @@ void write_convergence_plot(const std::string& case_name,
     const std::string name = fmt::format("convergence_{}.csv", t.solver);
     ml::compare::write_file_atomic(dir / name, csv);
     const std::string slope = t.fitted_L1 ? fmt::format("{:.2f}", *t.fitted_L1) : std::string("-");
-    curves += fmt::format(
-        "{}{} using 1:2 with linespoints lw 2 pt 7 title {}", curves.empty() ? "" : ", ",
-        ml::compare::gnuplot_quote(name),
-        ml::compare::gnuplot_quote(fmt::format("{} (fitted L1 order {})", t.solver, slope)));
+    curves +=
+        fmt::format("{}{} using 1:2 with linespoints lw 2 pt 7 title {}", curves.empty() ? "" : ", ",
+                    ml::compare::gnuplot_quote(name),
+                    ml::compare::gnuplot_quote(fmt::format("{} (fitted L1 order {})", t.solver, slope)));
   }
   const std::string script = fmt::format(
       "set terminal pngcairo size 1100,650 noenhanced font ',10'\nset output {}\nset datafile separator ','\n"
@@ -252,11 +352,13 @@ int cmd_converge(const Common& o, const std::vector<int>& levels, std::optional<
   ProgressLine progress(o.progress || ::isatty(2));
   return std::visit(
       [&](const auto& c) {
+        check_levels(levels, std::decay_t<decltype(c)>::kDim);
+        const auto dir = output_dir(out, c.output.dir, "converge");
+        check_output_dir(dir, out, c);
         std::vector<ml::compare::ConvergenceTable> tables;
         for (const auto* e : chosen_solvers(o, false))
           tables.push_back(ml::compare::converge(*e, c, levels, dt_power, progress.callback()));
         fmt::print("{}", ml::compare::format_tables(tables, format));
-        const auto dir = output_dir(out, c.output.dir, "converge");
         for (const std::string f : {"md", "csv", "json", "tex"})
           ml::compare::write_file_atomic(dir / ("convergence." + f), ml::compare::format_tables(tables, f));
         write_convergence_plot(c.name, tables, dir);
@@ -282,6 +384,8 @@ int cmd_bench(const Common& o, const BenchOptions& b) {
       [&](const auto& c) {
         const std::filesystem::path dir =
             b.out.empty() ? std::filesystem::path(c.output.dir) / "bench" : std::filesystem::path(b.out);
+        check_output_dir(dir, b.out, c);
+        check_levels(b.levels, std::decay_t<decltype(c)>::kDim);
         if (b.throughput && o.solver == "sph") {
           const auto t = ml::compare::sph_throughput(c, omp_get_max_threads());
           fmt::print(
@@ -341,7 +445,7 @@ int cmd_bench(const Common& o, const BenchOptions& b) {
             [&](const std::vector<std::string>& extra) {
               std::vector<std::string> sets = o.sets;
               sets.insert(sets.end(), extra.begin(), extra.end());
-              return std::get<CaseT>(ml::core::load_case(o.case_file, sets));
+              return std::get<CaseT>(ml::core::load_case(o.case_file, sets, o.max_steps));
             },
             wo);
         const std::string md = ml::compare::work_precision_markdown(study);
@@ -358,6 +462,33 @@ int cmd_bench(const Common& o, const BenchOptions& b) {
       any);
 }
 
+// The numbers of the command line that CLI11 parses but does not range-check, each named with its value.
+void check_command_line(const Common& o, const BenchOptions& b, const std::optional<int>& threads,
+                        double figure_h) {
+  auto fail = [](const std::string& key, const std::string& value, const std::string& why) {
+    throw ml::core::InputError("command line", key, value, why);
+  };
+  if (!(o.max_steps >= 1 && o.max_steps <= kMaxMaxSteps))
+    fail("--max-steps", fmt::format("{}", o.max_steps),
+         "must be in 1..1e15 (a step counter of more steps would come near overflowing)");
+  if (threads && (*threads < 1 || *threads > kMaxThreads))
+    fail("--threads", std::to_string(*threads), fmt::format("must be in 1..{}", kMaxThreads));
+  if (b.steps < 1 || static_cast<double>(b.steps) > o.max_steps)
+    fail("--steps", std::to_string(b.steps),
+         fmt::format("must be in 1..{:g} (--max-steps raises the limit)", o.max_steps));
+  if (b.repeats < 1 || b.repeats > kMaxRepeats)
+    fail("--repeats", std::to_string(b.repeats), fmt::format("must be in 1..{}", kMaxRepeats));
+  if (static_cast<double>(b.steps) * b.repeats > o.max_steps)
+    fail("--steps", std::to_string(b.steps),
+         fmt::format("times --repeats {} is more than {:g} steps (--max-steps raises the limit)", b.repeats,
+                     o.max_steps));
+  if (!(std::isfinite(b.budget_s) && b.budget_s > 0))
+    fail("--budget-s", fmt::format("{}", b.budget_s), "must be > 0");
+  if (b.dt_power && !(std::isfinite(*b.dt_power) && *b.dt_power > 0))
+    fail("--dt-power", fmt::format("{}", *b.dt_power), "must be > 0");
+  if (!(std::isfinite(figure_h) && figure_h > 0)) fail("--h", fmt::format("{}", figure_h), "must be > 0");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -372,6 +503,8 @@ int main(int argc, char** argv) {
     sub->add_flag("--allow-unstable", common.allow_unstable,
                   "run above the linear stability limit of the CFL number");
     sub->add_flag("--progress", common.progress, "progress lines on stderr even when it is not a terminal");
+    sub->add_option("--max-steps", common.max_steps,
+                    "refuse a run estimated to take more time steps than this (default 1e8)");
   };
 
   std::string cases_dir = MASSLAB_CASES_DIR;
@@ -406,18 +539,16 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"md", "csv", "tex", "json"}));
 
   BenchOptions bench_options;
-  int threads = 0;
+  std::optional<int> threads;
   auto* bench =
       app.add_subcommand("bench", "benchmarks: --throughput, or error against run time over schemes");
   add_common(bench);
   bench->add_flag("--throughput", bench_options.throughput,
                   "cell-stage updates per second of the case's settings");
-  bench->add_option("--steps", bench_options.steps, "time steps to time (throughput)")
-      ->check(CLI::PositiveNumber);
-  bench->add_option("--repeats", bench_options.repeats, "timed repeats; the fastest counts (throughput)")
-      ->check(CLI::PositiveNumber);
-  bench->add_option("--threads", threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)")
-      ->check(CLI::PositiveNumber);
+  bench->add_option("--steps", bench_options.steps, "time steps to time (throughput)");
+  bench->add_option("--repeats", bench_options.repeats,
+                    "timed repeats; the fastest counts (throughput, 1..1000)");
+  bench->add_option("--threads", threads, "OpenMP threads, 1..1024 (default: OMP_NUM_THREADS or all cores)");
   bench
       ->add_option(
           "--schemes", bench_options.schemes,
@@ -432,10 +563,8 @@ int main(int argc, char** argv) {
   bench->add_option("--levels", bench_options.levels, "cells per axis of the work-precision sweep")
       ->delimiter(',');
   bench->add_option("--dt-power", bench_options.dt_power, "as for converge");
-  bench
-      ->add_option("--budget-s", bench_options.budget_s,
-                   "stop a method's sweep once a level takes longer (s)")
-      ->check(CLI::PositiveNumber);
+  bench->add_option("--budget-s", bench_options.budget_s,
+                    "stop a method's sweep once a level takes longer (s)");
   bench->add_option("--out", bench_options.out, "output directory (default: the case's output.dir/bench)");
 
   int kernel_dim = 0;
@@ -456,34 +585,38 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForAllHelp& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::cerr << "masslab: error: command line: " << e.what() << "\n";
+    std::cerr << "masslab: error: command line: " << one_line(e.what()) << "\n";
     return 2;
   }
 
   try {
-    if (threads > 0) omp_set_num_threads(threads);
+    check_command_line(common, bench_options, threads, figure_h);
+    if (threads) omp_set_num_threads(*threads);
     install_stop_handlers();
     if (*cases) return cmd_cases(cases_dir);
     if (*bench) return cmd_bench(common, bench_options);
-    if (*kernels) return ml::compare::run_kernels_command(kernel_dim, kernels_out, figure_kernel, figure_h);
+    if (*kernels) {
+      if (const auto why = unwritable(kernels_out))
+        throw ml::core::InputError("command line", "--out", one_line(kernels_out),
+                                   "the output folder " + *why);
+      return ml::compare::run_kernels_command(kernel_dim, kernels_out, figure_kernel, figure_h);
+    }
     if (*run) return cmd_run(common, out);
     if (*compare) return cmd_compare(common, out);
     if (*converge) {
-      for (int n : levels)
-        if (n < 1)
-          throw ml::core::InputError("command line", "--levels", std::to_string(n), "levels must be >= 1");
+      check_levels(levels, 1);
       if (dt_power && !(*dt_power > 0))
         throw ml::core::InputError("command line", "--dt-power", fmt::format("{}", *dt_power), "must be > 0");
       return cmd_converge(common, levels, dt_power, format, out);
     }
   } catch (const ml::core::InputError& e) {
-    std::cerr << "masslab: error: " << e.what() << "\n";
+    std::cerr << "masslab: error: " << one_line(e.what()) << "\n";
     return 2;
   } catch (const ml::core::NumericalError& e) {
-    std::cerr << "masslab: numerical failure: " << e.what() << "\n";
+    std::cerr << "masslab: numerical failure: " << one_line(e.what()) << "\n";
     return 1;
   } catch (const std::exception& e) {
-    std::cerr << "masslab: failure: " << e.what() << "\n";
+    std::cerr << "masslab: failure: " << one_line(e.what()) << "\n";
     return 1;
   }
   return 0;

@@ -4,6 +4,7 @@
 // (a scheme name, a CFL limit) can still name the file, line, key and value.
 #pragma once
 
+#include <array>
 #include <map>
 #include <optional>
 #include <string>
@@ -44,6 +45,12 @@ struct Case {
   // Every other top-level table, raw, by name ([strong], and [fv] and [sph] too): each solver reads its own
   // (SolverTable::reader); compare/ rejects a table that no registered solver reads.
   std::map<std::string, SolverTable> solver_tables;
+  // The most time steps a run may take (--max-steps; default kDefaultMaxSteps), and the largest |u_a| per
+  // axis and |u| seen on a probe lattice of the box at several times in [0, t_end]: the solvers' settings
+  // readers estimate the step count from them before anything runs (check_step_count).
+  double max_steps = kDefaultMaxSteps;
+  std::array<double, D> speed_bound{};
+  double speed_norm_bound = 0.0;
   // The table `name`, or an empty one when the case has none.
   SolverTable solver_table(const std::string& name) const {
     auto it = solver_tables.find(name);
@@ -54,8 +61,23 @@ struct Case {
 using AnyCase = std::variant<Case<1>, Case<2>, Case<3>>;
 
 // Reads and validates a case file; `overrides` are "key=value" strings (--set), the value in TOML syntax or a bare
-// string. Every unknown key, wrong type or out-of-range value throws InputError naming file, line, key and value.
-AnyCase load_case(const std::string& path, const std::vector<std::string>& overrides = {});
+// string. Every unknown key, wrong type or out-of-range value throws InputError naming file, line, key and value;
+// so does an initial density or velocity that is not finite on a probe lattice of the box. `max_steps` becomes
+// Case::max_steps.
+AnyCase load_case(const std::string& path, const std::vector<std::string>& overrides = {},
+                  double max_steps = kDefaultMaxSteps);
+
+// Refuses, as bad input naming t_end and `cfl_key` with their values and places, a run whose estimated step
+// count t_end * rate / cfl exceeds c.max_steps. `rate` is the solver's signal rate per unit CFL number from
+// the case's speed bound (FV and strong form: sum over axes of speed_bound[a] / dx_a; SPH: speed_norm_bound /
+// the smallest lattice spacing).
+template <int D>
+void check_step_count(const Case<D>& c, const CaseSource& source, const std::string& cfl_key, double cfl,
+                      double rate);
+
+// The FV and strong-form signal rate on `cells` per axis: sum over axes of speed_bound[a] * cells[a] / length.
+template <int D>
+double grid_signal_rate(const Case<D>& c, const std::vector<int>& cells);
 
 // Name and description of a case file, for `masslab cases`, without building the case.
 std::pair<std::string, std::string> case_summary(const std::string& path);

@@ -2,6 +2,7 @@
 #include "core/settings_reader.hpp"
 
 #include <fmt/format.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <sstream>
@@ -12,7 +13,15 @@ namespace masslab::core {
 std::string node_text(const toml::node& n) {
   if (n.is_string()) {
     std::string s(1, '"');
-    s.append(*n.value<std::string>());
+    const std::string text = *n.value<std::string>();
+    for (unsigned char ch : text) {  // control characters escaped: messages stay on one line
+      if (ch == '\n')
+        s += "\\n";
+      else if (ch < 0x20 || ch == 0x7f)
+        s += fmt::format("\\x{:02x}", ch);
+      else
+        s.push_back(static_cast<char>(ch));
+    }
     s.push_back('"');
     return s;
   }
@@ -27,6 +36,21 @@ std::string node_text(const toml::node& n) {
   std::string s = os.str();
   std::replace(s.begin(), s.end(), '\n', ' ');  // messages stay on one line
   return s;
+}
+
+double physical_memory_bytes() {
+  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
+  return pages > 0 && page > 0 ? static_cast<double>(pages) * static_cast<double>(page) : 0.0;
+}
+
+std::optional<std::string> memory_shortfall(double items, double bytes_per_item, const std::string& item) {
+  const double memory = physical_memory_bytes();
+  const double need = items * bytes_per_item;
+  if (memory <= 0 || need <= memory) return std::nullopt;
+  return fmt::format(
+      "{:.3g} {}s need at least {:.3g} GB ({:g} bytes per {}), more than the {:.3g} GB of "
+      "memory of this machine",
+      items, item, need * 1e-9, bytes_per_item, item, memory * 1e-9);
 }
 
 SolverTable::SolverTable(std::string name, std::shared_ptr<const toml::table> table, std::string file,

@@ -119,7 +119,10 @@ class SettingsReader {
   std::optional<std::vector<double>> numbers(const std::string& k, std::size_t size) {
     const toml::node* n = get(k);
     if (!n) return std::nullopt;
-    if (n->is_number()) return std::vector<double>(size, *n->value<double>());
+    if (n->is_number()) {
+      if (!std::isfinite(*n->value<double>())) fail(k, "must be finite");
+      return std::vector<double>(size, *n->value<double>());
+    }
     const toml::array* a = n->as_array();
     if (!a) fail(k, "expected a number or a list of numbers");
     if (size && a->size() != size) fail(k, "expected " + std::to_string(size) + " values (one per axis)");
@@ -127,6 +130,7 @@ class SettingsReader {
     for (const auto& e : *a) {
       if (!e.is_number()) fail(k, "expected a list of numbers");
       out.push_back(*e.value<double>());
+      if (!std::isfinite(out.back())) fail(k, "every value must be finite");
     }
     return out;
   }
@@ -175,15 +179,39 @@ class SettingsReader {
   std::set<std::string> used_;
 };
 
-// The time-step keys the solvers share: cfl (> 0), rtol (in (0, 1)) and atol (> 0) of ARKODE.
+// ARKODE's relative tolerance: below 1e-14 it asks for more than double precision gives (ARKODE fails with
+// TOO_MUCH_ACC mid-run), at 1 or above it asks for nothing.
+inline constexpr double kMinRtol = 1e-14;
+inline void check_rtol(const SettingsReader& r, double rtol) {
+  if (!(rtol >= kMinRtol && rtol < 1))
+    r.fail("rtol",
+           "must be in [1e-14, 1): a smaller relative tolerance asks for more digits than double "
+           "precision holds");
+}
+
+// The time-step keys the solvers share: cfl (> 0), rtol (in [1e-14, 1)) and atol (> 0) of ARKODE.
 inline void read_time_stepping(SettingsReader& r, double& cfl, double& rtol, double& atol) {
   cfl = r.number("cfl", cfl);
   if (!(cfl > 0)) r.fail("cfl", "the CFL number must be > 0");
   rtol = r.number("rtol", rtol);
-  if (!(rtol > 0 && rtol < 1)) r.fail("rtol", "must be in (0, 1)");
+  check_rtol(r, rtol);
   atol = r.number("atol", atol);
   if (!(atol > 0)) r.fail("atol", "must be > 0");
 }
+
+// The physical memory of this machine in bytes (sysconf _SC_PHYS_PAGES x _SC_PAGE_SIZE); 0 when unknown.
+double physical_memory_bytes();
+
+// Checked before anything is allocated: `items` cells, points or particles (`item`: "cell", "point",
+// "particle") of at least `bytes_per_item` bytes each. Empty when they fit in the physical memory; otherwise
+// why not, for an InputError ("1e+21 cells need at least 9.6e+13 GB (96 bytes per cell), more than the 25 GB
+// of memory of this machine").
+std::optional<std::string> memory_shortfall(double items, double bytes_per_item, const std::string& item);
+
+// A run of more steps than this is refused as bad input before it starts, unless --max-steps raises it: the
+// step count is estimated from t_end, the CFL number and the largest velocity of the case (a t_end of 1e20 or
+// a CFL number of 1e-300 overflowed the step count).
+inline constexpr double kDefaultMaxSteps = 1e8;
 
 // A solver's own table of the case file ([fv], [strong], [sph] ...), kept raw by the case loader and read by
 // the solver: SolverTable::reader() gives a SettingsReader over it (an empty table when the case has none),

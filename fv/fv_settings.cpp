@@ -5,6 +5,19 @@
 
 namespace masslab::fv {
 
+namespace {
+
+// Memory of a run per cell, at least: cell averages, Runge-Kutta stages, face fluxes, samples and snapshots
+// (measured: about 170 bytes per cell on 64^3 and 128^3 grids, outputs included). A grid that needs more than
+// the machine has is refused before anything is allocated.
+constexpr double kBytesPerCell = 96;
+
+// ARKODE picks its own steps; an explicit method's are bounded by stability near CFL 1 to 2, so the
+// step-count estimate takes CFL 2.
+constexpr double kAdaptiveCfl = 2.0;
+
+}  // namespace
+
 template <int D>
 FvSettings read_fv_settings(const core::Case<D>& c, core::CaseSource& source) {
   FvSettings s;
@@ -12,19 +25,32 @@ FvSettings read_fv_settings(const core::Case<D>& c, core::CaseSource& source) {
   s.cells = r.counts("cells", D).value_or(c.default_cells);
   s.scheme = r.text("scheme", s.scheme);
   s.integrator = r.text("integrator", s.integrator);
+  double cells = 1;
+  for (int n : s.cells) cells *= n;
+  if (const auto why = core::memory_shortfall(cells, kBytesPerCell, "cell")) {
+    if (r.has("cells")) r.fail("cells", *why);
+    source.fail("fv.cells", *why);
+  }
   core::read_time_stepping(r, s.cfl, s.rtol, s.atol);
   s.arkode_table = r.text("arkode_table", s.arkode_table);
   s.allow_unstable = r.boolean("allow_unstable").value_or(false);
   s.check_finite = r.boolean("check_finite").value_or(true);
   s.sparse = r.boolean("sparse").value_or(true);
   r.finish();
+  const double rate = core::grid_signal_rate(c, s.cells);
+  if (s.integrator == "arkode")
+    core::check_step_count(c, source, "fv.integrator", kAdaptiveCfl, rate);
+  else
+    core::check_step_count(c, source, "fv.cfl", s.cfl, rate);
   return s;
 }
 
 std::string fv_settings_line(const FvSettings& s) {
   std::string line = fmt::format("fv {}, {}", s.scheme, s.integrator);
-  if (s.integrator == "arkode") line += fmt::format(" {} rtol {:g} atol {:g}", s.arkode_table, s.rtol, s.atol);
-  else line += fmt::format(", CFL {:g}", s.cfl);
+  if (s.integrator == "arkode")
+    line += fmt::format(" {} rtol {:g} atol {:g}", s.arkode_table, s.rtol, s.atol);
+  else
+    line += fmt::format(", CFL {:g}", s.cfl);
   return line;
 }
 

@@ -24,6 +24,15 @@ bool contains(const std::vector<std::string>& names, const std::string& name) {
   return std::find(names.begin(), names.end(), name) != names.end();
 }
 
+// Memory of a run per point, at least: point values, Runge-Kutta stages, velocities, samples and snapshots
+// (measured: about 170 bytes per point on 64^3 and 128^3 grids, outputs included). More points than the
+// machine holds are refused before anything is allocated.
+constexpr double kBytesPerPoint = 96;
+
+// ARKODE picks its own steps; the step-count estimate takes CFL 2 (explicit stability bounds them near 1 to
+// 2).
+constexpr double kAdaptiveCfl = 2.0;
+
 }  // namespace
 
 std::vector<std::string> strong_form_names() {
@@ -55,6 +64,13 @@ StrongSettings parse_strong_settings(const core::Case<D>& c, core::CaseSource& s
     source.record("strong.cells", {fv.where + " (fv.cells; strong.cells not set)", text + "]"});
   }
 
+  double points = 1;
+  for (int n : s.cells) points *= n;
+  if (const auto why = core::memory_shortfall(points, kBytesPerPoint, "point")) {
+    if (r.has("cells")) r.fail("cells", *why);
+    source.fail("strong.cells", *why);
+  }
+
   s.form = r.text("form", s.form);
   if (!contains(strong_form_names(), s.form))
     r.fail("form", "unknown form (known: " + joined(strong_form_names()) + ")");
@@ -83,7 +99,7 @@ StrongSettings parse_strong_settings(const core::Case<D>& c, core::CaseSource& s
   if (!(s.cfl > 0)) r.fail("cfl", "the CFL number must be > 0");
   record_default("cfl", fmt::format("{}", s.cfl));
   s.rtol = r.number("rtol", s.rtol);
-  if (!(s.rtol > 0 && s.rtol < 1)) r.fail("rtol", "must be in (0, 1)");
+  core::check_rtol(r, s.rtol);
   s.atol = r.number("atol", s.atol);
   if (!(s.atol > 0)) r.fail("atol", "must be > 0");
 
@@ -105,6 +121,11 @@ StrongSettings parse_strong_settings(const core::Case<D>& c, core::CaseSource& s
   s.allow_unstable = r.boolean("allow_unstable").value_or(false);
   s.check_finite = r.boolean("check_finite").value_or(true);
   r.finish();
+  const double rate = core::grid_signal_rate(c, s.cells);
+  if (s.integrator == "arkode")
+    core::check_step_count(c, source, "strong.integrator", kAdaptiveCfl, rate);
+  else
+    core::check_step_count(c, source, "strong.cfl", s.cfl, rate);
   return s;
 }
 

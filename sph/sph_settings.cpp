@@ -3,39 +3,73 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+
 namespace masslab::sph {
 
 std::string density_method_name(DensityMethod m) {
   switch (m) {
-    case DensityMethod::kSummation: return "summation";
-    case DensityMethod::kContinuity: return "continuity";
-    case DensityMethod::kContinuityCorrected: return "continuity-corrected";
+    case DensityMethod::kSummation:
+      return "summation";
+    case DensityMethod::kContinuity:
+      return "continuity";
+    case DensityMethod::kContinuityCorrected:
+      return "continuity-corrected";
   }
   return "summation";
 }
+
+namespace {
+
+// Memory of a run per particle, at least: positions, masses, densities, smoothing lengths, integrator stages,
+// cell lists and neighbour lists (measured: about 400 bytes per particle on 32^3 and 64^3 lattices); per cell
+// of the projection grid, at least its cell averages and their scratch. More than the machine holds is
+// refused before anything is allocated.
+constexpr double kBytesPerParticle = 256, kBytesPerGridCell = 32;
+
+// ARKODE picks its own steps; the step-count estimate takes CFL 2.
+constexpr double kAdaptiveCfl = 2.0;
+
+void check_memory(core::SettingsReader& r, core::CaseSource& source, const std::string& key,
+                  const std::vector<int>& counts, double bytes, const std::string& item) {
+  double n = 1;
+  for (int k : counts) n *= k;
+  if (const auto why = core::memory_shortfall(n, bytes, item)) {
+    if (r.has(key)) r.fail(key, *why);
+    source.fail("sph." + key, *why);
+  }
+}
+
+}  // namespace
 
 template <int D>
 SphSettings read_sph_settings(const core::Case<D>& c, core::CaseSource& source) {
   SphSettings s;
   core::SettingsReader r = c.solver_table("sph").reader(source);
   s.particles = r.counts("particles", D).value_or(c.default_cells);
+  check_memory(r, source, "particles", s.particles, kBytesPerParticle, "particle");
   s.grid = r.counts("grid", D).value_or(s.particles);
+  check_memory(r, source, "grid", s.grid, kBytesPerGridCell, "grid cell");
   s.kernel = r.text("kernel", s.kernel);
-  if (const auto k = kernel_from_name(s.kernel)) s.kernel_kind = *k;
-  else r.fail("kernel", "unknown kernel (known: " + kernel_names() + ")");
+  if (const auto k = kernel_from_name(s.kernel))
+    s.kernel_kind = *k;
+  else
+    r.fail("kernel", "unknown kernel (known: " + kernel_names() + ")");
   s.h_over_dx = r.number("h_over_dx", s.h_over_dx);
   if (!(s.h_over_dx > 0 && s.h_over_dx <= 10)) r.fail("h_over_dx", "must be in (0, 10]");
   s.density = r.text("density", s.density);
   bool known = false;
-  for (DensityMethod m : {DensityMethod::kSummation, DensityMethod::kContinuity, DensityMethod::kContinuityCorrected})
+  for (DensityMethod m :
+       {DensityMethod::kSummation, DensityMethod::kContinuity, DensityMethod::kContinuityCorrected})
     if (s.density == density_method_name(m)) {
       s.method = m;
       known = true;
     }
-  if (!known) r.fail("density", "unknown density method (known: summation, continuity, continuity-corrected)");
+  if (!known)
+    r.fail("density", "unknown density method (known: summation, continuity, continuity-corrected)");
   s.integrator = r.text("integrator", s.integrator);
-  if (s.integrator != "euler" && s.integrator != "ssprk2" && s.integrator != "ssprk3" && s.integrator != "rk4" &&
-      s.integrator != "arkode")
+  if (s.integrator != "euler" && s.integrator != "ssprk2" && s.integrator != "ssprk3" &&
+      s.integrator != "rk4" && s.integrator != "arkode")
     r.fail("integrator", "unknown integrator (known: euler, ssprk2, ssprk3, rk4, arkode)");
   core::read_time_stepping(r, s.cfl, s.rtol, s.atol);
   s.shepard = r.boolean("shepard").value_or(false);
@@ -49,6 +83,14 @@ SphSettings read_sph_settings(const core::Case<D>& c, core::CaseSource& source) 
   if (!(s.jitter >= 0 && s.jitter < 0.5)) r.fail("jitter", "must be in [0, 0.5) lattice spacings");
   s.seed = r.integer("seed").value_or(s.seed);
   r.finish();
+  // dt = cfl * (smallest lattice spacing) / max |u|.
+  double spacing = c.box.length(0) / s.particles[0];
+  for (int a = 1; a < D; ++a) spacing = std::min(spacing, c.box.length(a) / s.particles[a]);
+  const double rate = c.speed_norm_bound / spacing;
+  if (s.integrator == "arkode")
+    core::check_step_count(c, source, "sph.integrator", kAdaptiveCfl, rate);
+  else
+    core::check_step_count(c, source, "sph.cfl", s.cfl, rate);
   return s;
 }
 
@@ -58,8 +100,10 @@ std::string sph_settings_line(const SphSettings& s) {
   if (s.shepard) out += ", Shepard";
   if (s.dehnen_aly) out += ", Dehnen-Aly";
   if (s.jitter > 0) out += fmt::format(", jitter {:g} (seed {})", s.jitter, s.seed);
-  if (s.integrator == "arkode") out += fmt::format(", arkode rtol {:g} atol {:g}", s.rtol, s.atol);
-  else out += fmt::format(", {}, CFL {:g}", s.integrator, s.cfl);
+  if (s.integrator == "arkode")
+    out += fmt::format(", arkode rtol {:g} atol {:g}", s.rtol, s.atol);
+  else
+    out += fmt::format(", {}, CFL {:g}", s.integrator, s.cfl);
   return out;
 }
 

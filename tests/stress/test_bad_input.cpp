@@ -141,19 +141,19 @@ TEST_CASE("A quote in the output folder or the case name runs no command (gnuplo
   INFO(r.output);
   CHECK(r.code == 0);
   CHECK(std::filesystem::exists(out / "summary.json"));
-  // A name that would close a gnuplot string and call system() there: quoted with gnuplot's own escape.
+  // A name that would close a gnuplot string and call system() there: refused as bad input (a case name holds
+  // only letters, digits, '_', '-' and '.'; issue 9), so it reaches neither gnuplot nor the file system.
   const auto out2 = base / "named";
   const auto r2 = run("run " + masslab::tests::case_path("sine_1d") +
                       " --set fv.cells=[40] --set \"name=n'.system('touch PWNED2').'\" --out \"" + out2.string() + "\"");
-  INFO(r2.output);
-  CHECK(r2.code == 0);
+  expect_one_line_error(r2, {"name = \"n'.system('touch PWNED2').'\"", "only letters, digits"});
+  CHECK_FALSE(std::filesystem::exists(out2));
   for (const auto& dir : {base, out, out2, std::filesystem::current_path()}) {
     CHECK_FALSE(std::filesystem::exists(dir / "PWNED"));
     CHECK_FALSE(std::filesystem::exists(dir / "PWNED2"));
   }
   if (masslab::compare::gnuplot_available()) {
     CHECK(std::filesystem::exists(out / "profiles.png"));
-    CHECK(std::filesystem::exists(out2 / "profiles.png"));
   }
 }
 
