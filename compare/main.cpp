@@ -303,13 +303,13 @@ int cmd_compare(const Common& o, const std::string& out) {
         const auto files = ml::compare::write_run_outputs(c, reports, dir, &reference);
         fmt::print("{}: t = {:g}; every method measured on the reference grid {}\n", c.name, c.t_end,
                    fmt::join(c.default_cells, "x"));
-        fmt::print("{:<8} {:>11} {:>11} {:>11} {:>11} {:>8} {:>9}  {}\n", "solver", "L1", "Linf", "rel L1",
-                   "mass drift", "steps", "wall s", "settings");
+        fmt::print("{:<8} {:>11} {:>11} {:>11} {:>11} {:>11} {:>8} {:>9}  {}\n", "solver", "L1", "Linf", "rel L1",
+                   "mass drift", "max |drift|", "steps", "wall s", "settings");
         for (const auto& r : reports) warn_cfl_regime(r);
         for (const auto& r : reports)
-          fmt::print("{:<8} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.2e} {:>8} {:>9.3g}  {}\n", r.solver,
+          fmt::print("{:<8} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.2e} {:>11.2e} {:>8} {:>9.3g}  {}\n", r.solver,
                      r.reference_norms->L1, r.reference_norms->Linf, r.reference_norms->rel_L1, r.mass_drift,
-                     r.steps, r.wall_s, r.settings);
+                     r.max_abs_mass_drift, r.steps, r.wall_s, r.settings);
         fmt::print("wrote {} files to {} (open report.md)\n", files.size(), dir.string());
         if (reports.back().interrupted) {
           fmt::print(stderr, "masslab: interrupted: outputs hold what was measured\n");
@@ -324,6 +324,13 @@ int cmd_compare(const Common& o, const std::string& out) {
 void write_convergence_plot(const std::string& case_name,
                             const std::vector<ml::compare::ConvergenceTable>& tables,
                             const std::filesystem::path& dir) {
+  // "strong advective upwind3, ssprk3": the table's settings up to the CFL number.
+  auto method_of = [](const ml::compare::ConvergenceTable& t) {
+    const auto cut = t.settings.find(", CFL");
+    return cut == std::string::npos ? t.solver : t.settings.substr(0, cut);
+  };
+  double n_lo = 1e300, n_hi = 0;
+  std::string tics;  // the levels, "32,64,128,"
   std::string curves;
   for (const auto& t : tables) {
     std::string csv = "N,L1\n";
@@ -334,14 +341,20 @@ void write_convergence_plot(const std::string& case_name,
     curves +=
         fmt::format("{}{} using 1:2 with linespoints lw 2 pt 7 title {}", curves.empty() ? "" : ", ",
                     ml::compare::gnuplot_quote(name),
-                    ml::compare::gnuplot_quote(fmt::format("{} (fitted L1 order {})", t.solver, slope)));
+                    ml::compare::gnuplot_quote(fmt::format("{} (fitted L1 order {})", method_of(t), slope)));
+    for (const auto& l : t.levels) {
+      n_lo = std::min(n_lo, double(l.N)), n_hi = std::max(n_hi, double(l.N));
+      if (tics.find(fmt::format("{},", l.N)) == std::string::npos) tics += fmt::format("{},", l.N);
+    }
   }
   const std::string script = fmt::format(
-      "set terminal pngcairo size 1100,650 noenhanced font ',10'\nset output {}\nset datafile separator ','\n"
-      "set logscale xy\nset format y '%.0e'\nset key outside right\nset grid\nset xlabel 'N (cells or "
+      "set terminal pngcairo size 1000,750 noenhanced font ',10'\nset output {}\nset datafile separator ','\n"
+      "set xrange [{}:{}]\nset xtics ({})\n"
+      "set logscale xy\nset format y '%.0e'\nset key below left vertical\nset grid\nset xlabel 'N (cells or "
       "particles per "
       "axis)'\nset ylabel 'L1 error'\nset title {}\nplot {}\n",
-      ml::compare::gnuplot_quote(ml::compare::gnuplot_temporary("convergence")),
+      ml::compare::gnuplot_quote(ml::compare::gnuplot_temporary("convergence")), n_lo / 1.25, n_hi * 1.25,
+      tics.empty() ? std::string("1") : tics.substr(0, tics.size() - 1),
       ml::compare::gnuplot_quote(case_name + ": L1 error against resolution"), curves);
   ml::compare::plot_png(dir, "convergence", script);
 }
