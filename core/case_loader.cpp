@@ -419,8 +419,11 @@ double grid_signal_rate(const Case<D>& c, const std::vector<int>& cells) {
 }
 
 template <int D>
-void check_step_count(const Case<D>& c, const CaseSource& source, const std::string& cfl_key, double cfl,
-                      double rate) {
+void check_step_count(const Case<D>& c, const CaseSource& source, const std::string& table,
+                      const std::string& integrator, double cfl, double rate) {
+  const bool adaptive = integrator == "arkode";
+  const std::string cfl_key = table + (adaptive ? ".integrator" : ".cfl");
+  if (adaptive) cfl = 2.0;
   const double steps = c.t_end * rate / cfl;
   if (!(steps > c.max_steps)) return;
   const SourceLocation t = source.at("t_end"), k = source.at(cfl_key);
@@ -431,9 +434,10 @@ void check_step_count(const Case<D>& c, const CaseSource& source, const std::str
                   cfl_key, k.text.empty() ? fmt::format("{}", cfl) : k.text, k.where, steps, c.max_steps));
 }
 
-#define MASSLAB_INSTANTIATE(D)                                                  \
-  template double grid_signal_rate<D>(const Case<D>&, const std::vector<int>&); \
-  template void check_step_count<D>(const Case<D>&, const CaseSource&, const std::string&, double, double);
+#define MASSLAB_INSTANTIATE(D)                                                             \
+  template double grid_signal_rate<D>(const Case<D>&, const std::vector<int>&);            \
+  template void check_step_count<D>(const Case<D>&, const CaseSource&, const std::string&, \
+                                    const std::string&, double, double);
 MASSLAB_INSTANTIATE(1)
 MASSLAB_INSTANTIATE(2)
 MASSLAB_INSTANTIATE(3)

@@ -12,10 +12,6 @@ namespace {
 // the machine has is refused before anything is allocated.
 constexpr double kBytesPerCell = 96;
 
-// ARKODE picks its own steps; an explicit method's are bounded by stability near CFL 1 to 2, so the
-// step-count estimate takes CFL 2.
-constexpr double kAdaptiveCfl = 2.0;
-
 }  // namespace
 
 template <int D>
@@ -38,10 +34,7 @@ FvSettings read_fv_settings(const core::Case<D>& c, core::CaseSource& source) {
   s.sparse = r.boolean("sparse").value_or(true);
   r.finish();
   const double rate = core::grid_signal_rate(c, s.cells);
-  if (s.integrator == "arkode")
-    core::check_step_count(c, source, "fv.integrator", kAdaptiveCfl, rate);
-  else
-    core::check_step_count(c, source, "fv.cfl", s.cfl, rate);
+  core::check_step_count(c, source, "fv", s.integrator, s.cfl, rate);
   return s;
 }
 

@@ -29,10 +29,6 @@ bool contains(const std::vector<std::string>& names, const std::string& name) {
 // machine holds are refused before anything is allocated.
 constexpr double kBytesPerPoint = 96;
 
-// ARKODE picks its own steps; the step-count estimate takes CFL 2 (explicit stability bounds them near 1 to
-// 2).
-constexpr double kAdaptiveCfl = 2.0;
-
 }  // namespace
 
 std::vector<std::string> strong_form_names() {
@@ -122,10 +118,7 @@ StrongSettings parse_strong_settings(const core::Case<D>& c, core::CaseSource& s
   s.check_finite = r.boolean("check_finite").value_or(true);
   r.finish();
   const double rate = core::grid_signal_rate(c, s.cells);
-  if (s.integrator == "arkode")
-    core::check_step_count(c, source, "strong.integrator", kAdaptiveCfl, rate);
-  else
-    core::check_step_count(c, source, "strong.cfl", s.cfl, rate);
+  core::check_step_count(c, source, "strong", s.integrator, s.cfl, rate);
   return s;
 }
 

@@ -27,9 +27,6 @@ namespace {
 // refused before anything is allocated.
 constexpr double kBytesPerParticle = 256, kBytesPerGridCell = 32;
 
-// ARKODE picks its own steps; the step-count estimate takes CFL 2.
-constexpr double kAdaptiveCfl = 2.0;
-
 void check_memory(core::SettingsReader& r, core::CaseSource& source, const std::string& key,
                   const std::vector<int>& counts, double bytes, const std::string& item) {
   double n = 1;
@@ -87,10 +84,7 @@ SphSettings read_sph_settings(const core::Case<D>& c, core::CaseSource& source) 
   double spacing = c.box.length(0) / s.particles[0];
   for (int a = 1; a < D; ++a) spacing = std::min(spacing, c.box.length(a) / s.particles[a]);
   const double rate = c.speed_norm_bound / spacing;
-  if (s.integrator == "arkode")
-    core::check_step_count(c, source, "sph.integrator", kAdaptiveCfl, rate);
-  else
-    core::check_step_count(c, source, "sph.cfl", s.cfl, rate);
+  core::check_step_count(c, source, "sph", s.integrator, s.cfl, rate);
   return s;
 }
 
