@@ -56,8 +56,7 @@ namespace {
 
 template <int D>
 std::vector<double> exact_averages(const core::Case<D>& c, const core::Grid<D>& grid, double t) {
-  return core::cell_averages<D>(
-      grid, [&](const Vec<D>& x) { return c.exact(x, t); }, c.quadrature);
+  return c.exact.cell_averages(grid, t, c.quadrature);
 }
 
 // The native samples with their exact values and weights.

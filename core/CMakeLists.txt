@@ -6,6 +6,7 @@ add_library(masslab_core
   expression.cpp
   profile.cpp
   velocity.cpp
+  characteristics.cpp
   exact_solution.cpp
   quadrature.cpp
   remap.cpp

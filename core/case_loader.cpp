@@ -219,7 +219,12 @@ Case<D> build_case(const std::shared_ptr<const toml::table>& root, SettingsReade
     vel->fail("vector_potential",
               "give one of velocity.stream_function (2D) and velocity.vector_potential (3D)");
   if (vel->has("expr")) {
-    c.velocity = make_expression_velocity<D>(expressions("expr"), vel->where("expr", vel->raw().get("expr")));
+    c.velocity =
+        make_expression_velocity<D>(expressions("expr"), c.box, vel->where("expr", vel->raw().get("expr")));
+    if (auto div = vel->text("div")) {
+      if (has_potential) vel->fail("div", "a field with a potential is divergence-free: drop velocity.div");
+      attach_expression_divergence<D>(c.velocity, *div, c.box, c.t_end, vel->where("div", vel->raw().get("div")));
+    }
     if (has_potential) {
       if ((D == 2) != (std::string(potential_key) == "stream_function") || D == 1)
         vel->fail(potential_key, D == 3 ? "dim = 3 takes velocity.vector_potential"
@@ -229,6 +234,7 @@ Case<D> build_case(const std::shared_ptr<const toml::table>& root, SettingsReade
                                      vel->where(potential_key, vel->raw().get(potential_key)));
     }
   } else {
+    if (vel->has("div")) vel->fail("div", "goes with velocity.expr (catalogue fields know their divergence)");
     const std::string vname = *vel->text("field");
     Params params = to_params(*vel, "params");
     c.velocity = make_velocity<D>(vname, params, vel->where("field", vel->raw().get("field")));
@@ -240,6 +246,8 @@ Case<D> build_case(const std::shared_ptr<const toml::table>& root, SettingsReade
   auto method = ExactSolution<D>::Path::kClosedFormIfKnown;
   c.quadrature.adaptive = (D == 1) && c.rho0.discontinuous;
   c.quadrature.points = c.rho0.discontinuous ? 16 : 8;
+  // An expression's smoothness is unknown: every cell checks its rule and a cell cut by a jump gets more.
+  c.quadrature.error_controlled = c.rho0.name == "expr";
   if (auto ex = top.table("exact")) {
     const std::string m = ex->text("method", "auto");
     if (m == "characteristics")
@@ -249,6 +257,8 @@ Case<D> build_case(const std::shared_ptr<const toml::table>& root, SettingsReade
     if (auto q = ex->integer("quadrature")) {
       if (*q < 1 || *q > 64) ex->fail("quadrature", "Gauss-Legendre points per axis must be in 1..64");
       c.quadrature.points = static_cast<int>(*q);
+      c.quadrature.traced_points = static_cast<int>(*q);
+      c.quadrature.error_controlled = false;  // the rule asked for, exactly
     }
     if (auto ad = ex->boolean("adaptive")) {
       if (*ad && D != 1) ex->fail("adaptive", "adaptive quadrature is one-dimensional only");
@@ -257,6 +267,12 @@ Case<D> build_case(const std::shared_ptr<const toml::table>& root, SettingsReade
     ex->finish();
   }
   c.exact = ExactSolution<D>(c.box, c.rho0, c.velocity, method);
+  try {
+    c.exact.check_traceable(c.t_end);
+  } catch (const TraceError& e) {
+    const std::string key = vel->has("expr") ? "expr" : "field";
+    vel->fail(key, fmt::format("has no exact solution: {}", e.what()));
+  }
 
   // The default resolution: [fv].cells (read by the FV solver too, which checks it the same way).
   c.default_cells.assign(D, 100);

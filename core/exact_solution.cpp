@@ -1,12 +1,9 @@
-// ExactSolution: closed-form characteristics or backward integration with GSL odeiv2.
+// ExactSolution: closed-form characteristics, batched backward tracing, and 1D face preimages.
 #include "core/exact_solution.hpp"
 
-#include <gsl/gsl_errno.h>
-#include <gsl/gsl_odeiv2.h>
-
+#include <algorithm>
 #include <cmath>
-#include <memory>
-#include <stdexcept>
+#include <span>
 
 namespace masslab::core {
 
@@ -20,7 +17,11 @@ std::pair<Vec<D>, double> ExactSolution<D>::characteristic(const Vec<D>& x, doub
   if (t == 0.0) return {x, 1.0};
   if (use_closed_form_)
     if (auto closed = u_.characteristic(x, t)) return *closed;
-  return integrate_backwards(x, t);
+  Vec<D> foot;
+  double factor = 1.0;
+  CharacteristicTracer<D>(u_, box_).trace(std::span<const Vec<D>>(&x, 1), t, std::span<Vec<D>>(&foot, 1),
+                                          std::span<double>(&factor, 1));
+  return {foot, factor};
 }
 
 template <int D>
@@ -30,34 +31,93 @@ double ExactSolution<D>::operator()(const Vec<D>& x, double t) const {
 }
 
 template <int D>
-std::pair<Vec<D>, double> ExactSolution<D>::integrate_backwards(const Vec<D>& x, double t) const {
-  // State y = (X, L) with dX/ds = u(X, s), dL/ds = div u(X, s), from s = t (X = x, L = 0) down to s = 0;
-  // then L(0) = -integral_0^t div u ds and the factor is exp(L(0)).
-  struct Context {
-    const VelocityField<D>* u;
-  } ctx{&u_};
-  auto rhs = [](double s, const double y[], double f[], void* params) -> int {
-    const auto* c = static_cast<const Context*>(params);
-    Vec<D> X;
-    for (int a = 0; a < D; ++a) X[a] = y[a];
-    const Vec<D> v = c->u->u(X, s);
-    for (int a = 0; a < D; ++a) f[a] = v[a];
-    f[D] = c->u->div(X, s);
-    return std::isfinite(f[D]) ? GSL_SUCCESS : GSL_EBADFUNC;
-  };
-  gsl_odeiv2_system sys{rhs, nullptr, static_cast<size_t>(D + 1), &ctx};
-  std::unique_ptr<gsl_odeiv2_driver, decltype(&gsl_odeiv2_driver_free)> driver(
-      gsl_odeiv2_driver_alloc_y_new(&sys, gsl_odeiv2_step_rk8pd, -1e-3 * t, 1e-13, 1e-13), &gsl_odeiv2_driver_free);
-  double y[D + 1];
-  for (int a = 0; a < D; ++a) y[a] = x[a];
-  y[D] = 0.0;
-  double s = t;
-  const int status = gsl_odeiv2_driver_apply(driver.get(), &s, 0.0, y);
-  if (status != GSL_SUCCESS)
-    throw std::runtime_error(std::string("exact solution: backward characteristic failed: ") + gsl_strerror(status));
-  Vec<D> foot;
-  for (int a = 0; a < D; ++a) foot[a] = y[a];
-  return {foot, std::exp(y[D])};
+std::vector<double> ExactSolution<D>::cell_averages(const Grid<D>& grid, double t, const QuadratureSpec& spec) const {
+  if (t == 0.0) return core::cell_averages<D>(grid, rho0_.value, spec);
+  // A closed form, unless it does not apply at this time (a reversing field between periods).
+  const Vec<D> centre = 0.5 * (box_.lo + box_.hi);
+  if (!u_.u || (use_closed_form_ && u_.characteristic(centre, t)))
+    return core::cell_averages<D>(grid, [&](const Vec<D>& x) { return (*this)(x, t); }, spec);
+  if (D == 1 && box_.all_periodic()) return face_preimage_averages(grid, t, spec);
+  const CharacteristicTracer<D> tracer(u_, box_);
+  QuadratureSpec traced = spec;
+  if (D > 1) traced.points = spec.traced_points;
+  return core::cell_averages<D>(
+      grid,
+      PointBatch<D>([&](std::span<const Vec<D>> x, std::span<double> out) {
+        std::vector<Vec<D>> feet(x.size());
+        tracer.trace(x, t, feet, out);
+        for (std::size_t k = 0; k < x.size(); ++k) out[k] *= rho0_.value(box_.wrap(feet[k]));
+      }),
+      traced);
+}
+
+template <int D>
+std::vector<double> ExactSolution<D>::face_preimage_averages(const Grid<D>& grid, double t,
+                                                             const QuadratureSpec& spec) const {
+  const long n = grid.cells(0);
+  const double lo = box_.lo[0], length = box_.length(0), dx = grid.dx()[0];
+  // The feet of the n + 1 faces, in blocks traced in parallel (a fixed block size: thread-count independent).
+  std::vector<Vec<D>> faces(n + 1), feet(n + 1);
+  for (long f = 0; f < n; ++f) faces[f] = Vec<D>::Constant(grid.cell_lo(Index<D>{static_cast<int>(f)})[0]);
+  faces[n] = Vec<D>::Constant(faces[n - 1][0] + dx);
+  // A face off by delta moves delta * rho0 / dx of mass: the faces are traced 100 times tighter than points.
+  TraceTolerance tight;
+  tight.position = 1e-14;
+  const CharacteristicTracer<D> tracer(u_, box_, tight);
+  constexpr long kBlock = 64;
+  const long blocks = (n + 1 + kBlock - 1) / kBlock;
+  std::exception_ptr error;
+#pragma omp parallel for schedule(dynamic) if (blocks > 1)
+  for (long b = 0; b < blocks; ++b) {
+    const long first = b * kBlock, count = std::min(kBlock, n + 1 - first);
+    try {
+      tracer.trace(std::span<const Vec<D>>(faces).subspan(first, count), t,
+                   std::span<Vec<D>>(feet).subspan(first, count), {});
+    } catch (...) {
+#pragma omp critical(masslab_face_preimages)
+      if (!error) error = std::current_exception();
+    }
+  }
+  if (error) std::rethrow_exception(error);
+  // Mass of rho0 on [a, b] (b - a <= one period): split where the line wraps, each piece shifted by whole periods.
+  auto rho0 = [&](double s) { return rho0_.value(Vec<D>::Constant(s)); };
+  std::vector<double> out(n);
+  for (long i = 0; i < n; ++i) {
+    double a = feet[i][0];
+    const double b = feet[i + 1][0];
+    double mass = 0.0;
+    while (a < b) {
+      const double periods = std::floor((a - lo) / length);
+      const double shift = periods * length, end = std::min(b, lo + shift + length);
+      if (!(end > a)) break;
+      mass += (end - a) * interval_average([&](double s) { return rho0(s); }, a - shift, end - shift, spec);
+      a = end;
+    }
+    out[i] = mass / dx;
+  }
+  return out;
+}
+
+template <int D>
+void ExactSolution<D>::check_traceable(double t_end) const {
+  if (use_closed_form_ || !u_.u || !(t_end > 0)) return;
+  constexpr int kPerAxis = D == 1 ? 17 : (D == 2 ? 7 : 4);
+  std::vector<Vec<D>> probes;
+  Index<D> k{};
+  for (;;) {
+    Vec<D> x;
+    for (int a = 0; a < D; ++a) x[a] = box_.lo[a] + (k[a] + 0.5) / kPerAxis * box_.length(a);
+    probes.push_back(x);
+    int a = 0;
+    while (a < D && ++k[a] == kPerAxis) k[a++] = 0;
+    if (a == D) break;
+  }
+  TraceTolerance budget;
+  budget.max_steps = 20000;
+  const CharacteristicTracer<D> tracer(u_, box_, budget);
+  std::vector<Vec<D>> feet(1);
+  std::vector<double> factors(1);
+  for (const auto& x : probes) tracer.trace(std::span<const Vec<D>>(&x, 1), t_end, feet, factors);
 }
 
 template class ExactSolution<1>;

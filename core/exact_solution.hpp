@@ -1,13 +1,20 @@
 // Exact density of rho_t + div(rho u) = 0 for a prescribed u (DESIGN.md section 3):
 //   rho(x, t) = rho0(X) * exp(-integral_0^t div u(X(s), s) ds),  X the foot at t = 0 of the characteristic through x.
-// Closed form where the velocity field offers one; otherwise the characteristic and the divergence integral are
-// integrated backwards with GSL's odeiv2 (Runge-Kutta-Prince-Dormand 8(9)) to a tight tolerance.
+// Closed form where the velocity field offers one; otherwise the characteristics (and the divergence integral)
+// are traced backwards in batches by CharacteristicTracer. Exact cell averages in 1D on a periodic line need no
+// divergence at all: the mass of a cell at t is the mass of rho0 between the feet of its faces,
+//   avg_i(t) = (1/dx) integral_{X(x_{i-1/2})}^{X(x_{i+1/2})} rho0(xi) d xi.
 #pragma once
 
+#include <string>
 #include <utility>
+#include <vector>
 
 #include "core/box.hpp"
+#include "core/characteristics.hpp"
+#include "core/grid.hpp"
 #include "core/profile.hpp"
+#include "core/quadrature.hpp"
 #include "core/velocity.hpp"
 
 namespace masslab::core {
@@ -21,11 +28,16 @@ class ExactSolution {
   double operator()(const Vec<D>& x, double t) const;
   // Foot X of the characteristic and the factor exp(-int div u), by the chosen path.
   std::pair<Vec<D>, double> characteristic(const Vec<D>& x, double t) const;
+  // Exact averages over the interior cells of `grid` at time t, by the rule `spec` names.
+  std::vector<double> cell_averages(const Grid<D>& grid, double t, const QuadratureSpec& spec) const;
+  // Traces a probe lattice of the box back from t_end; a field that cannot be traced (non-finite, singular,
+  // too stiff for the step budget) throws TraceError within seconds, before any run starts.
+  void check_traceable(double t_end) const;
   bool closed_form() const { return use_closed_form_; }
   const Profile<D>& initial() const { return rho0_; }
 
  private:
-  std::pair<Vec<D>, double> integrate_backwards(const Vec<D>& x, double t) const;
+  std::vector<double> face_preimage_averages(const Grid<D>& grid, double t, const QuadratureSpec& spec) const;
   Box<D> box_;
   Profile<D> rho0_;
   VelocityField<D> u_;

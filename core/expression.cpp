@@ -1,12 +1,14 @@
-// Expression: muparser with the variables x, y, z, t and the constants _pi and _e.
+// Expression: muparser with the variables x, y, z, t and the constants _pi and _e; derivatives by GSL.
 #include "core/expression.hpp"
 
+#include <gsl/gsl_deriv.h>
 #include <muParser.h>
 #include <omp.h>
 
 #include <algorithm>
 #include <memory>
 #include <mutex>
+#include <numbers>
 #include <vector>
 
 #include <stdexcept>
@@ -45,6 +47,10 @@ Expression::Expression(const std::string& text) : state_(std::make_shared<State>
       p.DefineVar("y", &slot->var[1]);
       p.DefineVar("z", &slot->var[2]);
       p.DefineVar("t", &slot->var[3]);
+      // Debian's muparser 2.3.3 defines _pi as 3.141592653589 (8e-13 short), so sin(2*_pi*x) is not periodic
+      // to round-off: the constants to full double precision.
+      p.DefineConst("_pi", std::numbers::pi);
+      p.DefineConst("_e", std::numbers::e);
       p.SetExpr(text);
       p.Eval();  // parses and reports undefined names or syntax errors now, not mid-run
       state_->slots.push_back(std::move(slot));
@@ -64,13 +70,44 @@ double Expression::operator()(double x, double y, double z, double t) const {
   });
 }
 
-double Expression::derivative(int variable, double x, double y, double z, double t) const {
+double Expression::derivative(int variable, double x, double y, double z, double t, double step) const {
   return state_->with_slot([&](State::Slot& s) {
     s.var[0] = x;
     s.var[1] = y;
     s.var[2] = z;
     s.var[3] = t;
-    return s.parser.Diff(&s.var[variable], s.var[variable]);
+    struct Along {
+      State::Slot* slot;
+      int variable;
+    } along{&s, variable};
+    gsl_function g;
+    g.function = [](double v, void* p) {
+      auto* a = static_cast<Along*>(p);
+      a->slot->var[a->variable] = v;
+      return a->slot->parser.Eval();
+    };
+    g.params = &along;
+    const double at = s.var[variable];
+    double result = 0.0, error = 0.0;
+    gsl_deriv_central(&g, at, step, &result, &error);
+    return result;
+  });
+}
+
+double Expression::central_difference(int variable, double x, double y, double z, double t, double h) const {
+  return state_->with_slot([&](State::Slot& s) {
+    s.var[0] = x;
+    s.var[1] = y;
+    s.var[2] = z;
+    s.var[3] = t;
+    const double at = s.var[variable];
+    auto f = [&](double offset) {
+      s.var[variable] = at + offset;
+      return s.parser.Eval();
+    };
+    const double a = f(-2 * h), b = f(-h), c = f(h), d = f(2 * h);
+    s.var[variable] = at;
+    return ((a - d) + 8 * (c - b)) / (12 * h);
   });
 }
 

@@ -12,8 +12,13 @@ class Expression {
   // Throws std::invalid_argument with muparser's message if the text does not parse or names other variables.
   explicit Expression(const std::string& text);
   double operator()(double x, double y, double z, double t) const;
-  // d/d(variable) by muparser's numerical differentiation; variable 0..3 = x, y, z, t.
-  double derivative(int variable, double x, double y, double z, double t) const;
+  // d/d(variable), variable 0..3 = x, y, z, t, by GSL's central difference with Richardson extrapolation
+  // (gsl_deriv_central) from an absolute first step `step` (a fraction of the domain, not of |x|: muparser's own
+  // Diff steps 1e-7 |x|, whose error grows without bound near x = 0). About 1e-11 relative on smooth data.
+  double derivative(int variable, double x, double y, double z, double t, double step) const;
+  // The fixed five-point central difference (f(-2h) - 8 f(-h) + 8 f(h) - f(2h)) / (12 h), itself a Richardson
+  // extrapolation of two centred differences: error h^4 f^(5) / 30, four evaluations (half of derivative()).
+  double central_difference(int variable, double x, double y, double z, double t, double h) const;
   const std::string& text() const;
 
  private:

@@ -1,6 +1,8 @@
 // Gauss-Legendre tensor rules and GSL adaptive quadrature for cell averages.
 #include "core/quadrature.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <exception>
 
 #include <gsl/gsl_errno.h>
@@ -59,40 +61,246 @@ double adaptive_average_1d(const std::function<double(double)>& f, double a, dou
   return result / (b - a);
 }
 
+namespace {
+
+// A tensor rule on [-1, 1]^D with its nodes in cell_average's order (x fastest) and the weight products.
 template <int D>
-std::vector<double> cell_averages(const Grid<D>& grid, const std::function<double(const Vec<D>&)>& f,
-                                  const QuadratureSpec& spec) {
+struct TensorRule {
+  std::vector<Vec<D>> xi;
+  std::vector<double> w;
+  explicit TensorRule(const GaussLegendre& rule) {
+    const int n = static_cast<int>(rule.nodes.size());
+    Index<D> k{};
+    for (;;) {
+      Vec<D> x;
+      double weight = 1.0;
+      for (int a = 0; a < D; ++a) {
+        x[a] = rule.nodes[k[a]];
+        weight *= rule.weights[k[a]];
+      }
+      xi.push_back(x);
+      w.push_back(weight);
+      int a = 0;
+      while (a < D && ++k[a] == n) k[a++] = 0;
+      if (a == D) break;
+    }
+  }
+};
+
+// The 3^D points {-1, 0, 1}^D of a cell (corners, edge and face centres, centre) and the Lagrange weights of a
+// rule's nodes at them: the rule's interpolant there, compared with f, shows a jump between the outermost nodes
+// and the cell's faces that no interior rule sees.
+template <int D>
+struct CheckPoints {
+  std::vector<Vec<D>> xi;
+  std::vector<std::vector<double>> weights;  // [check point][node]
+  explicit CheckPoints(const GaussLegendre& rule) {
+    const int n = static_cast<int>(rule.nodes.size());
+    auto lagrange = [&](int k, double s) {
+      double l = 1.0;
+      for (int j = 0; j < n; ++j)
+        if (j != k) l *= (s - rule.nodes[j]) / (rule.nodes[k] - rule.nodes[j]);
+      return l;
+    };
+    const TensorRule<D> nodes(rule);
+    Index<D> c{};
+    for (;;) {
+      Vec<D> s;
+      for (int a = 0; a < D; ++a) s[a] = c[a] - 1.0;
+      xi.push_back(s);
+      std::vector<double> row(nodes.xi.size());
+      Index<D> k{};
+      for (std::size_t m = 0; m < row.size(); ++m) {
+        double l = 1.0;
+        for (int a = 0; a < D; ++a) l *= lagrange(k[a], s[a]);
+        row[m] = l;
+        int a = 0;
+        while (a < D && ++k[a] == n) k[a++] = 0;
+      }
+      weights.push_back(std::move(row));
+      int a = 0;
+      while (a < D && ++c[a] == 3) c[a++] = 0;
+      if (a == D) break;
+    }
+  }
+};
+
+// Relative agreement (to the largest |f| of the block) that passes a cell: of the two rules' averages, and of the
+// interpolant with f at the check points (looser: extrapolation to a corner amplifies the rule's error).
+constexpr double kAverageAgreement = 1e-10;
+constexpr double kPointAgreement = 1e-8;
+
+// The rules of a spec, built once per call.
+template <int D>
+struct CellRules {
+  TensorRule<D> main;
+  TensorRule<D> low;
+  CheckPoints<D> check;
+  int max_depth;
+  CellRules(const QuadratureSpec& spec, int max_depth_)
+      : main(GaussLegendre(spec.points)), low(GaussLegendre(std::max(1, spec.points - 2))),
+        check(GaussLegendre(spec.points)), max_depth(max_depth_) {}
+};
+
+template <int D>
+struct Cell {
+  Vec<D> lo, hi;
+};
+
+// Averages over `cells` with one batch evaluation of all their nodes; with `controlled`, a cell that fails the
+// checks is bisected (depth < rules.max_depth) or, in 1D, flagged in `needs_adaptive` for QAG.
+template <int D>
+void block_averages(std::span<const Cell<D>> cells, const PointBatch<D>& f, const CellRules<D>& rules,
+                    bool controlled, int depth, std::span<double> out, std::vector<char>* needs_adaptive) {
+  const std::size_t nm = rules.main.xi.size(), nl = controlled ? rules.low.xi.size() : 0,
+                    nc = controlled ? rules.check.xi.size() : 0, per_cell = nm + nl + nc;
+  std::vector<Vec<D>> x(cells.size() * per_cell);
+  for (std::size_t c = 0; c < cells.size(); ++c) {
+    const Vec<D> mid = 0.5 * (cells[c].lo + cells[c].hi), half = 0.5 * (cells[c].hi - cells[c].lo);
+    Vec<D>* p = x.data() + c * per_cell;
+    auto place = [&](const Vec<D>& xi) {
+      Vec<D> y;
+      for (int a = 0; a < D; ++a) y[a] = mid[a] + half[a] * xi[a];
+      *p++ = y;
+    };
+    for (const auto& xi : rules.main.xi) place(xi);
+    for (std::size_t k = 0; k < nl; ++k) place(rules.low.xi[k]);
+    for (std::size_t k = 0; k < nc; ++k) place(rules.check.xi[k]);
+  }
+  std::vector<double> v(x.size());
+  f(x, v);
+  double scale = 0.0;
+  for (double value : v) scale = std::max(scale, std::abs(value));
+  std::vector<Cell<D>> refine;
+  std::vector<std::size_t> refine_of;
+  for (std::size_t c = 0; c < cells.size(); ++c) {
+    const double* fc = v.data() + c * per_cell;
+    double sum = 0.0;
+    for (std::size_t k = 0; k < nm; ++k) sum += rules.main.w[k] * fc[k];
+    out[c] = sum / (1 << D);  // weights on [-1, 1]^D sum to 2^D
+    if (!controlled) continue;
+    double low = 0.0;
+    for (std::size_t k = 0; k < nl; ++k) low += rules.low.w[k] * fc[nm + k];
+    bool ok = std::abs(out[c] - low / (1 << D)) <= kAverageAgreement * scale;
+    for (std::size_t q = 0; ok && q < nc; ++q) {
+      double interpolant = 0.0;
+      for (std::size_t k = 0; k < nm; ++k) interpolant += rules.check.weights[q][k] * fc[k];
+      ok = std::abs(interpolant - fc[nm + nl + q]) <= kPointAgreement * scale;
+    }
+    if (ok) continue;
+    if (D == 1) {
+      (*needs_adaptive)[c] = 1;
+    } else if (depth < rules.max_depth) {
+      refine_of.push_back(c);
+      const Vec<D> mid = 0.5 * (cells[c].lo + cells[c].hi);
+      for (int child = 0; child < (1 << D); ++child) {
+        Cell<D> s = cells[c];
+        for (int a = 0; a < D; ++a) (child >> a & 1 ? s.lo : s.hi)[a] = mid[a];
+        refine.push_back(s);
+      }
+    }
+  }
+  if (refine.empty()) return;
+  std::vector<double> children(refine.size());
+  block_averages<D>(refine, f, rules, true, depth + 1, children, nullptr);
+  for (std::size_t r = 0; r < refine_of.size(); ++r) {
+    double sum = 0.0;
+    for (int child = 0; child < (1 << D); ++child) sum += children[r * (1 << D) + child];
+    out[refine_of[r]] = sum / (1 << D);
+  }
+}
+
+// Cells per block: one batch (one system of characteristics for an exact solution), and the unit of parallel
+// work. Fixed, so that the averages do not depend on the thread count.
+constexpr long kBlockCells = 32;
+
+}  // namespace
+
+double interval_average(const std::function<double(double)>& f, double a, double b, const QuadratureSpec& spec) {
+  if (spec.adaptive) return adaptive_average_1d(f, a, b, spec.tolerance);
+  const CellRules<1> rules(spec, 0);
+  const Cell<1> cell{Vec<1>(a), Vec<1>(b)};
+  double average = 0.0;
+  std::vector<char> needs_adaptive(1, 0);
+  block_averages<1>(
+      std::span<const Cell<1>>(&cell, 1),
+      [&](std::span<const Vec<1>> x, std::span<double> out) {
+        for (std::size_t k = 0; k < x.size(); ++k) out[k] = f(x[k][0]);
+      },
+      rules, spec.error_controlled, 0, std::span<double>(&average, 1), &needs_adaptive);
+  return needs_adaptive[0] ? adaptive_average_1d(f, a, b, spec.tolerance) : average;
+}
+
+template <int D>
+std::vector<double> cell_averages(const Grid<D>& grid, const PointBatch<D>& f, const QuadratureSpec& spec) {
   const long n = static_cast<long>(grid.interior_size());
   std::vector<double> out(n);
-  const GaussLegendre rule(spec.points);
-  // Over cells in parallel (f must be safe to call from several OpenMP threads: profiles, exact solutions and
-  // expressions are); the 1D adaptive rule switches GSL's global error handler, so it stays serial.
-  const bool adaptive = D == 1 && spec.adaptive;
-  std::exception_ptr error;
-#pragma omp parallel for schedule(static) if (!adaptive && n >= 4096)
-  for (long k = 0; k < n; ++k) {
+  auto cell_at = [&](long k) {
     Index<D> i;
-    long r = k;
     for (int a = 0; a < D; ++a) {
-      i[a] = static_cast<int>(r % grid.cells(a));
-      r /= grid.cells(a);
+      i[a] = static_cast<int>(k % grid.cells(a));
+      k /= grid.cells(a);
     }
-    const Vec<D> lo = grid.cell_lo(i), hi = lo + grid.dx();
+    const Vec<D> lo = grid.cell_lo(i);
+    return Cell<D>{lo, lo + grid.dx()};
+  };
+  auto pointwise = [&](const Vec<D>& x) {
+    double value = 0.0;
+    f(std::span<const Vec<D>>(&x, 1), std::span<double>(&value, 1));
+    return value;
+  };
+  // The 1D adaptive rule switches GSL's global error handler, so it stays serial.
+  if (D == 1 && spec.adaptive) {
+    for (long k = 0; k < n; ++k) {
+      const Cell<D> c = cell_at(k);
+      out[k] = adaptive_average_1d([&](double s) { return pointwise(Vec<D>::Constant(s)); }, c.lo[0], c.hi[0],
+                                   spec.tolerance);
+    }
+    return out;
+  }
+  const CellRules<D> rules(spec, D == 2 ? 6 : 3);
+  std::vector<char> needs_adaptive(D == 1 ? n : 0, 0);
+  const long blocks = (n + kBlockCells - 1) / kBlockCells;
+  const long nodes = n * static_cast<long>(rules.main.xi.size());
+  std::exception_ptr error;
+  // Over blocks in parallel (f must be safe to call from several OpenMP threads: profiles, exact solutions and
+  // expressions are).
+#pragma omp parallel for schedule(dynamic) if (nodes >= 32768)
+  for (long b = 0; b < blocks; ++b) {
+    const long first = b * kBlockCells, count = std::min(kBlockCells, n - first);
+    std::vector<Cell<D>> cells(count);
+    for (long k = 0; k < count; ++k) cells[k] = cell_at(first + k);
     try {
-      if constexpr (D == 1) {
-        if (adaptive) {
-          out[k] = adaptive_average_1d([&](double x) { return f(Vec<1>(x)); }, lo[0], hi[0], spec.tolerance);
-          continue;
-        }
-      }
-      out[k] = cell_average<D>(f, lo, hi, rule);
+      std::vector<char> flags(count, 0);
+      block_averages<D>(cells, f, rules, spec.error_controlled, 0, std::span<double>(out).subspan(first, count),
+                        &flags);
+      if constexpr (D == 1)
+        for (long k = 0; k < count; ++k) needs_adaptive[first + k] = flags[k];
     } catch (...) {
 #pragma omp critical(masslab_cell_averages)
       if (!error) error = std::current_exception();
     }
   }
   if (error) std::rethrow_exception(error);
+  if constexpr (D == 1)
+    for (long k = 0; k < n; ++k)
+      if (needs_adaptive[k]) {
+        const Cell<D> c = cell_at(k);
+        out[k] = adaptive_average_1d([&](double s) { return pointwise(Vec<D>::Constant(s)); }, c.lo[0], c.hi[0],
+                                     spec.tolerance);
+      }
   return out;
+}
+
+template <int D>
+std::vector<double> cell_averages(const Grid<D>& grid, const std::function<double(const Vec<D>&)>& f,
+                                  const QuadratureSpec& spec) {
+  return cell_averages<D>(
+      grid,
+      PointBatch<D>([&f](std::span<const Vec<D>> x, std::span<double> out) {
+        for (std::size_t k = 0; k < x.size(); ++k) out[k] = f(x[k]);
+      }),
+      spec);
 }
 
 template double cell_average<1>(const std::function<double(const Vec<1>&)>&, const Vec<1>&, const Vec<1>&,
@@ -103,6 +311,9 @@ template double cell_average<3>(const std::function<double(const Vec<3>&)>&, con
                                 const GaussLegendre&);
 template std::vector<double> cell_averages<1>(const Grid<1>&, const std::function<double(const Vec<1>&)>&,
                                               const QuadratureSpec&);
+template std::vector<double> cell_averages<1>(const Grid<1>&, const PointBatch<1>&, const QuadratureSpec&);
+template std::vector<double> cell_averages<2>(const Grid<2>&, const PointBatch<2>&, const QuadratureSpec&);
+template std::vector<double> cell_averages<3>(const Grid<3>&, const PointBatch<3>&, const QuadratureSpec&);
 template std::vector<double> cell_averages<2>(const Grid<2>&, const std::function<double(const Vec<2>&)>&,
                                               const QuadratureSpec&);
 template std::vector<double> cell_averages<3>(const Grid<3>&, const std::function<double(const Vec<3>&)>&,

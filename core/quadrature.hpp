@@ -1,9 +1,11 @@
 // Cell averages of any function: tensor Gauss-Legendre (nodes from GSL's glfixed tables) for smooth data,
-// GSL's adaptive QAG in 1D for discontinuous data. Errors of schemes above order 2 must be measured against these,
-// never against point values (DESIGN.md section 10).
+// GSL's adaptive QAG in 1D for discontinuous data, and an error-controlled rule for data of unknown smoothness
+// (user expressions) that finds the cells a jump cuts. Errors of schemes above order 2 must be measured against
+// these, never against point values (DESIGN.md section 10).
 #pragma once
 
 #include <functional>
+#include <span>
 #include <vector>
 
 #include "core/grid.hpp"
@@ -16,10 +18,23 @@ struct GaussLegendre {
 };
 
 struct QuadratureSpec {
-  int points = 8;             // Gauss-Legendre points per axis
-  bool adaptive = false;      // 1D only: GSL QAG to `tolerance` (absolute and relative)
+  int points = 8;                 // Gauss-Legendre points per axis
+  bool adaptive = false;          // 1D only: GSL QAG to `tolerance` (absolute and relative) on every cell
+  // Per cell, the points-rule is checked against a rule of two fewer points and its interpolant against the
+  // values at the cell's corners, edge and face centres; a cell that fails (a jump inside it) gets QAG in 1D
+  // and is bisected in 2D (down to 1/64 of a cell) and 3D (down to 1/8).
+  bool error_controlled = false;
   double tolerance = 1e-13;
+  // Points per axis for exact averages traced along characteristics in 2D and 3D (every node is an ODE
+  // solve): 3 gives 1e-9 relative on a cosine bell of radius 10 cells, far below any scheme's error there.
+  // exact.quadrature sets it with `points`.
+  int traced_points = 3;
 };
+
+// A function evaluated at many points at once (a block of cells' quadrature nodes): out[k] = f(x[k]). Exact
+// solutions traced along characteristics integrate a whole block as one system.
+template <int D>
+using PointBatch = std::function<void(std::span<const Vec<D>> x, std::span<double> out)>;
 
 template <int D>
 double cell_average(const std::function<double(const Vec<D>&)>& f, const Vec<D>& lo, const Vec<D>& hi,
@@ -27,7 +42,13 @@ double cell_average(const std::function<double(const Vec<D>&)>& f, const Vec<D>&
 
 double adaptive_average_1d(const std::function<double(double)>& f, double a, double b, double tolerance);
 
-// Averages of f over every interior cell of the grid, x-fastest order.
+// The average of f over [a, b] by the rule `spec` names (Gauss-Legendre, adaptive or error-controlled).
+double interval_average(const std::function<double(double)>& f, double a, double b, const QuadratureSpec& spec);
+
+// Averages of f over every interior cell of the grid, x-fastest order. Blocks of cells are evaluated in
+// parallel; the result does not depend on the thread count.
+template <int D>
+std::vector<double> cell_averages(const Grid<D>& grid, const PointBatch<D>& f, const QuadratureSpec& spec);
 template <int D>
 std::vector<double> cell_averages(const Grid<D>& grid, const std::function<double(const Vec<D>&)>& f,
                                   const QuadratureSpec& spec);

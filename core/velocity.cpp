@@ -13,6 +13,11 @@
 #include "core/errors.hpp"
 #include "core/expression.hpp"
 
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <optional>
+
 namespace masslab::core {
 namespace {
 
@@ -204,7 +209,8 @@ VelocityField<D> make_velocity(const std::string& name, Params& p, const std::st
 }
 
 template <int D>
-VelocityField<D> make_expression_velocity(const std::vector<std::string>& components, const std::string& where) {
+VelocityField<D> make_expression_velocity(const std::vector<std::string>& components, const Box<D>& box,
+                                          const std::string& where) {
   if (components.size() != static_cast<std::size_t>(D))
     throw InputError(where, "velocity.expr", std::to_string(components.size()) + " components",
                      "needs one expression per axis (" + std::to_string(D) + ")");
@@ -232,11 +238,56 @@ VelocityField<D> make_expression_velocity(const std::vector<std::string>& compon
     for (int a = 0; a < D; ++a) out[a] = e[a](xyz(x, 0), xyz(x, 1), xyz(x, 2), t);
     return out;
   };
-  v.div = [=](const Vec<D>& x, double t) {
-    double d = 0;
-    for (int a = 0; a < D; ++a) d += e[a].derivative(a, xyz(x, 0), xyz(x, 1), xyz(x, 2), t);
-    return d;
-  };
+  // The divergence by numerical differentiation with steps scaled to the box, never to |x| (muparser's own Diff
+  // steps 1e-7 |x| and fails near x = 0): the five-point difference with h = 2e-4 of the box (error below 2e-11
+  // of |u| / box for wavelengths down to a quarter of the box, round-off 3e-13), unless on a probe lattice it
+  // differs from the same difference at h / 2 (which estimates its error, 15/16 C h^4) by more than 1e-10 of
+  // |u| / box: then GSL's adaptive Richardson extrapolation (gsl_deriv_central, twice the cost) is used.
+  if (v.uniform) {
+    v.div = [](const Vec<D>&, double) { return 0.0; };
+  } else {
+    v.numerical_divergence = true;
+    Vec<D> h, step;
+    double length = 0.0;
+    for (int a = 0; a < D; ++a) {
+      h[a] = 2e-4 * box.length(a);
+      step[a] = 1e-3 * box.length(a);
+      length = std::max(length, box.length(a));
+    }
+    auto fast = [=](const Vec<D>& x, double t) {
+      double d = 0;
+      for (int a = 0; a < D; ++a) d += e[a].central_difference(a, xyz(x, 0), xyz(x, 1), xyz(x, 2), t, h[a]);
+      return d;
+    };
+    auto half = [=](const Vec<D>& x, double t) {
+      double d = 0;
+      for (int a = 0; a < D; ++a) d += e[a].central_difference(a, xyz(x, 0), xyz(x, 1), xyz(x, 2), t, h[a] / 2);
+      return d;
+    };
+    auto adaptive = [=](const Vec<D>& x, double t) {
+      double d = 0;
+      for (int a = 0; a < D; ++a) d += e[a].derivative(a, xyz(x, 0), xyz(x, 1), xyz(x, 2), t, step[a]);
+      return d;
+    };
+    double scale = 0.0, worst = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      const double t = v.steady ? 0.0 : 0.5 * k;
+      Index<D> i{};
+      for (;;) {
+        Vec<D> x;
+        for (int a = 0; a < D; ++a) x[a] = box.lo[a] + (0.05 + 0.15 * i[a]) * box.length(a);
+        scale = std::max(scale, v.u(x, t).template lpNorm<Eigen::Infinity>() / length);
+        worst = std::max(worst, std::abs(fast(x, t) - half(x, t)));
+        int a = 0;
+        while (a < D && ++i[a] == 7) i[a++] = 0;
+        if (a == D) break;
+      }
+    }
+    if (worst <= 1e-10 * scale)
+      v.div = fast;
+    else
+      v.div = adaptive;
+  }
   return v;
 }
 
@@ -259,10 +310,12 @@ void attach_expression_potential(VelocityField<D>& v, const std::vector<std::str
         throw InputError(where, key, "\"" + text + "\"", std::string("malformed expression: ") + err.what());
       }
     }
-    // u from the potential by muparser's numerical derivative: 2D u = d psi/dy, v = -d psi/dx; 3D u = curl A.
-    auto from_potential = [e](const Vec<D>& x, double t) {
+    // u from the potential by numerical derivatives: 2D u = d psi/dy, v = -d psi/dx; 3D u = curl A.
+    Vec<D> step;
+    for (int a = 0; a < D; ++a) step[a] = 1e-3 * box.length(a);
+    auto from_potential = [e, step](const Vec<D>& x, double t) {
       const double z = D == 3 ? x[D - 1] : 0.0;
-      auto d = [&](int comp, int var) { return e[comp].derivative(var, x[0], x[1], z, t); };
+      auto d = [&](int comp, int var) { return e[comp].derivative(var, x[0], x[1], z, t, step[var]); };
       Vec<D> u;
       if constexpr (D == 2) {
         u[0] = d(0, 1);
@@ -316,15 +369,67 @@ void attach_expression_potential(VelocityField<D>& v, const std::vector<std::str
       };
     }
     v.div = [](const Vec<D>&, double) { return 0.0; };  // divergence-free by construction
+    v.numerical_divergence = false;
   }
+}
+
+template <int D>
+void attach_expression_divergence(VelocityField<D>& v, const std::string& text, const Box<D>& box, double t_end,
+                                  const std::string& where) {
+  std::optional<Expression> e;
+  try {
+    e.emplace(text);
+  } catch (const std::invalid_argument& err) {
+    throw InputError(where, "velocity.div", "\"" + text + "\"", std::string("malformed expression: ") + err.what());
+  }
+  auto given = [e = *e](const Vec<D>& x, double t) {
+    return e(component(x, 0), component(x, 1), component(x, 2), t);
+  };
+  // It must be the divergence of velocity.expr: checked against the numerical one on a 5^D lattice of the box at
+  // the start, middle and end of the run, to 1e-6 of |u| / (box size).
+  double scale = 0.0, length = 0.0;
+  for (int a = 0; a < D; ++a) length = std::max(length, box.length(a));
+  std::vector<std::pair<Vec<D>, double>> points;
+  const std::vector<double> times = v.steady ? std::vector<double>{0.0} : std::vector<double>{0.0, 0.5 * t_end, t_end};
+  Index<D> k{};
+  for (;;) {
+    Vec<D> x;
+    for (int a = 0; a < D; ++a) x[a] = box.lo[a] + (0.1 + 0.2 * k[a]) * box.length(a);
+    for (double t : times) {
+      points.push_back({x, t});
+      scale = std::max(scale, v.u(x, t).template lpNorm<Eigen::Infinity>() / length);
+    }
+    int a = 0;
+    while (a < D && ++k[a] == 5) k[a++] = 0;
+    if (a == D) break;
+  }
+  for (const auto& [x, t] : points) {
+    const double want = v.div(x, t), got = given(x, t);
+    if (!(std::abs(got - want) <= 1e-6 * std::max(scale, 1e-300)))
+      throw InputError(where, "velocity.div", "\"" + text + "\"",
+                       fmt::format("is not the divergence of velocity.expr: at x = ({}), t = {:g} it gives {:.10g} "
+                                   "against {:.10g} by numerical differentiation",
+                                   fmt::join(std::vector<double>(x.data(), x.data() + D), ", "), t, got, want));
+  }
+  v.div = given;
+  v.numerical_divergence = false;
 }
 
 template VelocityField<1> make_velocity<1>(const std::string&, Params&, const std::string&);
 template VelocityField<2> make_velocity<2>(const std::string&, Params&, const std::string&);
 template VelocityField<3> make_velocity<3>(const std::string&, Params&, const std::string&);
-template VelocityField<1> make_expression_velocity<1>(const std::vector<std::string>&, const std::string&);
-template VelocityField<2> make_expression_velocity<2>(const std::vector<std::string>&, const std::string&);
-template VelocityField<3> make_expression_velocity<3>(const std::vector<std::string>&, const std::string&);
+template VelocityField<1> make_expression_velocity<1>(const std::vector<std::string>&, const Box<1>&,
+                                                      const std::string&);
+template VelocityField<2> make_expression_velocity<2>(const std::vector<std::string>&, const Box<2>&,
+                                                      const std::string&);
+template VelocityField<3> make_expression_velocity<3>(const std::vector<std::string>&, const Box<3>&,
+                                                      const std::string&);
+template void attach_expression_divergence<1>(VelocityField<1>&, const std::string&, const Box<1>&, double,
+                                              const std::string&);
+template void attach_expression_divergence<2>(VelocityField<2>&, const std::string&, const Box<2>&, double,
+                                              const std::string&);
+template void attach_expression_divergence<3>(VelocityField<3>&, const std::string&, const Box<3>&, double,
+                                              const std::string&);
 template void attach_expression_potential<1>(VelocityField<1>&, const std::vector<std::string>&, const Box<1>&, double,
                                              const std::string&);
 template void attach_expression_potential<2>(VelocityField<2>&, const std::vector<std::string>&, const Box<2>&, double,

@@ -20,6 +20,9 @@ struct VelocityField {
   std::function<double(const Vec<D>&, double)> div;
   bool steady = true;
   bool uniform = false;  // the same vector everywhere (possibly time dependent if !steady)
+  // div comes from numerical differentiation (an expression field without velocity.div): accurate to ~1e-11
+  // but not smooth below that, so the characteristics' tolerance on the divergence integral stays above it.
+  bool numerical_divergence = false;
   // Closed form of the characteristic through (x, t): its foot X at time 0 and the density factor
   // exp(-integral_0^t div u(X(s), s) ds), so that rho(x, t) = rho0(X) * factor. Empty when none is known;
   // nullopt at times where the closed form does not apply (reversing fields between periods).
@@ -38,9 +41,17 @@ struct VelocityField {
 template <int D>
 VelocityField<D> make_velocity(const std::string& name, Params& params, const std::string& where);
 
-// One muparser expression per component, in x, y, z, t; the divergence by numerical differentiation.
+// One muparser expression per component, in x, y, z, t; the divergence by numerical differentiation with steps
+// scaled to the box (Expression::derivative), zero for a uniform field.
 template <int D>
-VelocityField<D> make_expression_velocity(const std::vector<std::string>& components, const std::string& where);
+VelocityField<D> make_expression_velocity(const std::vector<std::string>& components, const Box<D>& box,
+                                          const std::string& where);
+
+// A user divergence for an expression field (`velocity.div`), exact where numerical differentiation is not: it
+// must agree with the numerical divergence at sample points of the box up to t_end, else InputError naming `where`.
+template <int D>
+void attach_expression_divergence(VelocityField<D>& v, const std::string& text, const Box<D>& box, double t_end,
+                                  const std::string& where);
 
 // A user potential for an expression field: 2D stream function psi(x, y, t) (one expression), 3D vector potential
 // A(x, y, z, t) (three). It must reproduce u (checked at sample points of the box up to t_end, else InputError
