@@ -3,6 +3,7 @@ add_library(masslab_compare
   metrics.cpp
   convergence.cpp
   measure.cpp
+  run_checkpoint.cpp
   solver_registry.cpp
   output.cpp
   gnuplot.cpp

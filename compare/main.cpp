@@ -15,7 +15,9 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <iterator>
 
 #include "compare/bench.hpp"
 #include "compare/gnuplot.hpp"
@@ -23,6 +25,7 @@
 #include "compare/kernels_report.hpp"
 #include "compare/measure.hpp"
 #include "compare/output.hpp"
+#include "compare/run_checkpoint.hpp"
 #include "compare/solver_registry.hpp"
 #include "compare/sph_bench.hpp"
 #include "compare/work_precision.hpp"
@@ -248,7 +251,22 @@ void print_report(const ml::compare::SolverReport& r) {
   fmt::print("  {} steps in {:.3f} s: {:.3e} {}/s\n", r.steps, r.wall_s, r.throughput, r.work_unit);
 }
 
-int cmd_run(const Common& o, const std::string& out) {
+// run --checkpoint-every K, --restart FILE.
+struct RestartOptions {
+  std::optional<long> checkpoint_every;
+  std::string restart;
+};
+
+// The case file's bytes, which a checkpoint names by their hash.
+std::string case_file_bytes(const Common& o) {
+  std::ifstream f(o.case_file, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+}
+
+int cmd_run(const Common& o, const std::string& out, const RestartOptions& ro) {
+  if (ro.checkpoint_every && *ro.checkpoint_every < 1)
+    throw ml::core::InputError("command line", "--checkpoint-every", std::to_string(*ro.checkpoint_every),
+                               "must be >= 1 (steps between checkpoints)");
   const auto any = load(o);
   ProgressLine progress(o.progress || ::isatty(2));
   return std::visit(
@@ -262,7 +280,23 @@ int cmd_run(const Common& o, const std::string& out) {
         mo.stop_requested = stop_requested;
         const auto dir = output_dir(out, c.output.dir);
         check_output_dir(dir, out, c);
+        mo.checkpoint.every = ro.checkpoint_every.value_or(0);
+        mo.checkpoint.file = dir / fmt::format("checkpoint.{}.bin", o.solver);
+        mo.checkpoint.restart = ro.restart;
+        if (ro.checkpoint_every || !ro.restart.empty()) {
+          mo.checkpoint.case_text = case_file_bytes(o);
+          mo.checkpoint.overrides = fmt::format("{}", fmt::join(o.sets, " "));
+        }
+        if (!ro.restart.empty())
+          ml::compare::check_checkpoint_case(ro.restart, o.solver, D, c.name, mo.checkpoint.case_text,
+                                             mo.checkpoint.overrides);
         const auto report = ml::compare::measure(ml::compare::solver_entry(o.solver), c, mo);
+        if (report.mass_series.empty()) {  // stopped during set-up: nothing was measured
+          ml::compare::write_file_atomic(dir / "summary.json", ml::compare::summary_json(c.name, {report}));
+          fmt::print(stderr, "masslab: interrupted during set-up: nothing measured, {} says so\n",
+                     (dir / "summary.json").string());
+          return stopped_status();
+        }
         const auto files = ml::compare::write_run_outputs(c, {report}, dir);
         fmt::print("{}: t = {:g}{}, {} threads\n", c.name, report.t_reached,
                    report.interrupted ? fmt::format(" of {:g} (interrupted)", c.t_end) : std::string(),
@@ -528,6 +562,11 @@ int main(int argc, char** argv) {
   auto* run = app.add_subcommand("run", "run a case, write summary.json, mass.csv, fields and report.md");
   add_common(run);
   run->add_option("--out", out, "output directory (default: the case's output.dir)");
+  RestartOptions restart_options;
+  run->add_option("--checkpoint-every", restart_options.checkpoint_every,
+                  "write restartable state every K steps (and on Ctrl-C) to OUT/checkpoint.SOLVER.bin");
+  run->add_option("--restart", restart_options.restart,
+                  "continue from a checkpoint of the same case, solver and settings");
 
   std::vector<int> levels;
   std::optional<double> dt_power;
@@ -614,7 +653,7 @@ int main(int argc, char** argv) {
                                    "the output folder " + *why);
       return ml::compare::run_kernels_command(kernel_dim, kernels_out, figure_kernel, figure_h);
     }
-    if (*run) return cmd_run(common, out);
+    if (*run) return cmd_run(common, out, restart_options);
     if (*compare) return cmd_compare(common, out);
     if (*converge) {
       check_levels(levels, 1);

@@ -6,10 +6,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <numeric>
 #include <set>
 #include <stdexcept>
 
+#include "compare/run_checkpoint.hpp"
+#include "core/errors.hpp"
 #include "core/quadrature.hpp"
 #include "core/summation.hpp"
 
@@ -93,6 +96,10 @@ ReferenceGrid<D> make_reference_grid(const core::Case<D>& c, const std::vector<i
 
 template <int D>
 SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const MeasureOptions<D>& o) {
+  using Clock = std::chrono::steady_clock;
+  auto seconds_since = [](Clock::time_point start) {
+    return std::chrono::duration<double>(Clock::now() - start).count();
+  };
   core::SolverOptions so = o.solver;
   if (o.progress) so.progress = [&](double t, long steps) { o.progress(entry.name(), t, c.t_end, steps); };
   // The mass history: at the first step past each of `history` equal times, so that sampling it changes no step
@@ -100,27 +107,51 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
   const core::Solver<D>* self = nullptr;
   double mass0 = 0, scale = 1, next_history = o.history > 0 ? c.t_end / o.history : 0;
   SolverReport r;
+  r.solver = entry.name();
+  auto stopped_in_setup = [&] {
+    r.interrupted = true;  // nothing measured: no mass history, t_reached 0
+    return r;
+  };
+  if (o.stop_requested && o.stop_requested()) return stopped_in_setup();
   // history rows use the solver's cheapest exact-to-round-off sum; snapshot rows and t_end its mass().
   auto record = [&](double t, bool history = false) {
     const double m = history ? self->history_mass() : self->mass(), out = self->outflow();
     r.mass_series.push_back({t, m, mass_drift(m, mass0, scale), out, (m + out - mass0) / scale});
   };
-  double history_s = 0;  // time spent recording inside the steps: not the solver's
+  // Time spent recording or checkpointing inside the steps (not the solver's), the solver's wall time of the
+  // finished advance_to calls, and when the current one began.
+  double history_s = 0, wall = 0;
+  auto step_start = Clock::now();
+  const CheckpointOptions& cp = o.checkpoint;
+  const bool checkpointing = cp.every > 0;
+  long next_checkpoint = cp.every;
+  core::CheckpointHeader header;
+  auto write_state = [&] {
+    const auto start = Clock::now();
+    DriverState d{mass0, next_history, wall + seconds_since(step_start) - history_s, r.mass_series, r.snapshots};
+    write_checkpoint(cp.file, header, *self, d);
+    next_checkpoint = (self->steps() / cp.every + 1) * cp.every;
+    history_s += seconds_since(start);
+  };
   struct Stopped {};      // thrown from the step hook, caught around advance_to: the state is a whole step
-  if (o.history > 0 || o.stop_requested)
+  if (o.history > 0 || o.stop_requested || checkpointing)
     so.on_step = [&](double t) {
-      if (o.stop_requested && o.stop_requested()) throw Stopped{};
-      if (o.history <= 0 || !self || t < next_history * (1 - 1e-12)) return;
-      const auto start = std::chrono::steady_clock::now();
-      record(t, true);
-      while (next_history <= t * (1 + 1e-12)) next_history += c.t_end / o.history;
-      history_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const bool stop = o.stop_requested && o.stop_requested();
+      if (stop && !checkpointing) throw Stopped{};
+      if (o.history > 0 && self && t >= next_history * (1 - 1e-12)) {
+        const auto start = Clock::now();
+        record(t, true);
+        while (next_history <= t * (1 + 1e-12)) next_history += c.t_end / o.history;
+        history_s += seconds_since(start);
+      }
+      // A stopped run leaves its last state behind, so that --restart gives the uninterrupted answer.
+      if (checkpointing && self && (stop || self->steps() >= next_checkpoint)) write_state();
+      if (stop) throw Stopped{};
     };
   const std::unique_ptr<core::Solver<D>> solver = entry.make(c, so);
-  self = solver.get();
+  if (o.stop_requested && o.stop_requested()) return stopped_in_setup();
   const auto& grid = solver->grid();
 
-  r.solver = entry.name();
   r.settings = solver->settings();
   r.native_kind = solver->sample_kind() == core::SampleKind::kCellAverages ? "cell averages" : "point values";
   r.cells = static_cast<long>(grid.interior_size());
@@ -130,23 +161,37 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
   const std::vector<double> avg0 = solver->cell_averages(grid);
   r.mass0 = mass0 = solver->mass();
   scale = mass_scale(avg0, grid.volume());
+  if (o.stop_requested && o.stop_requested()) return stopped_in_setup();
+  if (checkpointing || !cp.restart.empty()) header = checkpoint_header(entry.name(), *solver, c.name, cp.case_text, cp.overrides);
+  if (!cp.restart.empty()) {
+    DriverState d = read_checkpoint(cp.restart, header, *solver);
+    if (std::memcmp(&d.mass0, &mass0, sizeof mass0) != 0)
+      throw core::InputError("command line", "--restart", cp.restart.string(),
+                             fmt::format("the checkpoint starts from mass {:.17g}, this run from {:.17g}", d.mass0,
+                                         mass0));
+    next_history = d.next_history;
+    wall = d.wall_s;
+    r.mass_series = std::move(d.mass_series);
+    r.snapshots = std::move(d.snapshots);
+    if (checkpointing) next_checkpoint = (solver->steps() / cp.every + 1) * cp.every;
+  }
+  self = solver.get();
 
-  // The snapshot times and t_end (the history rows come from on_step).
+  // The snapshot times and t_end (the history rows come from on_step); a restart goes on with the first one not
+  // finished when the checkpoint was written.
   std::set<double> times;
   for (double t : c.output.snapshots)
-    if (t <= c.t_end) times.insert(t);
+    if (t <= c.t_end && t >= solver->time()) times.insert(t);
   times.insert(c.t_end);
   const std::set<double> wanted(c.output.snapshots.begin(), c.output.snapshots.end());
-  double wall = 0;
-  std::vector<double> grid_end;
   for (double target : times) {
-    const auto step_start = std::chrono::steady_clock::now();
+    step_start = Clock::now();
     try {
       solver->advance_to(target);
     } catch (const Stopped&) {
       r.interrupted = true;
     }
-    wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - step_start).count();
+    wall += seconds_since(step_start);
     const double t = solver->time();
     if (r.mass_series.empty() || r.mass_series.back().t != t) record(t);
     if (r.interrupted) break;

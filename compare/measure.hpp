@@ -6,6 +6,7 @@
 // or dt = dt_coarsest (dx / dx_coarsest)^P.
 #pragma once
 
+#include <filesystem>
 #include <functional>
 #include <map>
 #include <optional>
@@ -74,6 +75,17 @@ struct ReferenceGrid {
 template <int D>
 ReferenceGrid<D> make_reference_grid(const core::Case<D>& c, const std::vector<int>& cells);
 
+// Restartable runs (masslab run --checkpoint-every, --restart): every `every` steps (0: never), and when the run is
+// stopped, the solver's and the driver's state go to `file`, the latest replacing the one before; a non-empty
+// `restart` continues from that file. `case_text` (the case file's bytes) and `overrides` (the --set list) name
+// the case: a checkpoint of another case, overrides, solver, grid or settings is refused.
+struct CheckpointOptions {
+  long every = 0;
+  std::filesystem::path file;
+  std::filesystem::path restart;
+  std::string case_text, overrides;
+};
+
 template <int D>
 struct MeasureOptions {
   bool keep_snapshots = false;
@@ -83,7 +95,10 @@ struct MeasureOptions {
   ProgressFn progress;
   // Polled after every step: true stops the run at that step boundary, and the report measures the state
   // reached (interrupted = true, t_reached < t_end). Adaptive integrators are polled at snapshot times only.
+  // Polled, too, before and after the solver is built (set-up, exact cell averages): a stop there returns a report
+  // with interrupted = true and nothing measured (empty mass_series).
   std::function<bool()> stop_requested;
+  CheckpointOptions checkpoint;
 };
 
 template <int D>

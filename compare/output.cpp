@@ -93,6 +93,7 @@ std::string summary_json(const std::string& case_name, const std::vector<SolverR
       w.end_object();
     }
     w.field("interrupted", r.interrupted).field("t_reached", r.t_reached);
+    if (r.mass_series.empty()) w.field("measured", false);  // stopped during set-up
     w.end_object();
   }
   w.end_object().end_object();

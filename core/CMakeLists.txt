@@ -15,6 +15,7 @@ add_library(masslab_core
   make_time_integrator.cpp
   settings_reader.cpp
   case_loader.cpp
+  checkpoint.cpp
 )
 add_library(masslab::core ALIAS masslab_core)
 target_include_directories(masslab_core PUBLIC

@@ -5,7 +5,9 @@
 #pragma once
 
 #include <functional>
+#include <istream>
 #include <optional>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -80,6 +82,15 @@ class Solver {
   virtual std::string cfl_regime() const { return {}; }
   // The step the CFL number gives now; empty for solvers whose steps are not set that way.
   virtual std::optional<double> cfl_time_step() const { return std::nullopt; }
+
+  // Restartable state (masslab run --checkpoint-every / --restart): all that advance_to needs to go on
+  // exactly as if it had never stopped - fields, time, steps, counters, the step plan in progress - with doubles
+  // as raw bytes, so that the restarted run is bit for bit the uninterrupted one. save_state is called between
+  // steps (from on_step, too); load_state on a solver just built from the same case and settings, and it throws
+  // core::CheckpointError (core/checkpoint.hpp) for a stream that is short or holds other sizes. The header that
+  // says which case and settings a checkpoint belongs to is the caller's (compare/run_checkpoint.hpp).
+  virtual void save_state(std::ostream& out) const = 0;
+  virtual void load_state(std::istream& in) = 0;
 };
 
 }  // namespace masslab::core

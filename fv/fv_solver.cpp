@@ -109,7 +109,7 @@ FvSolver<D>::~FvSolver() = default;
 
 template <int D>
 long FvSolver<D>::stage_evaluations() const {
-  return fused_ ? fused_->rhs_evaluations() : integrator_->rhs_evaluations();
+  return evaluations_offset_ + (fused_ ? fused_->rhs_evaluations() : integrator_->rhs_evaluations());
 }
 
 template <int D>
@@ -138,7 +138,8 @@ void FvSolver<D>::advance_to(double t_end) {
   };
   // Steady fields and fixed steps: equal steps that land on t_end; otherwise clip the last step.
   const bool equal_steps = options_.fixed_dt || steady_;
-  core::StepPlan plan(t_, t_end, equal_steps ? (options_.fixed_dt ? *options_.fixed_dt : cfl_dt(t_)) : 0.0);
+  core::StepPlan plan = segment_.begin(
+      t_, t_end, [&] { return equal_steps ? (options_.fixed_dt ? *options_.fixed_dt : cfl_dt(t_)) : 0.0; });
   while (!plan.done()) {
     const double t = plan.time();
     const double dt = plan.next(plan.planned() ? 0.0 : cfl_dt(t));
@@ -146,6 +147,7 @@ void FvSolver<D>::advance_to(double t_end) {
     fused_->step(t, dt);
     y_stale_ = true;
     ++steps_;
+    segment_.step_taken();
     t_ = plan.time();
     if (check_finite_) check_finite();
     if (options_.on_step) options_.on_step(t_);
@@ -210,6 +212,37 @@ std::string FvSolver<D>::cfl_regime() const {
   if (used > stability_limit_) return "unstable";
   if (tvd_bound_ > 0 && used > tvd_bound_) return "above TVD bound";
   return "stable";
+}
+
+template <int D>
+void FvSolver<D>::save_state(std::ostream& out) const {
+  core::put_tag(out, "fv");
+  const auto rho = density();  // brings y_ up to date with the fused integrator's arrays
+  core::put_f64s(out, y_);
+  core::put_f64(out, t_);
+  core::put_i64(out, steps_);
+  core::put_i64(out, stage_evaluations());
+  core::put_f64(out, cfl_used_);
+  segment_.save(out);
+  (void)rho;
+}
+
+template <int D>
+void FvSolver<D>::load_state(std::istream& in) {
+  core::expect_tag(in, "fv");
+  std::vector<double> y = core::get_f64s(in, y_.size(), "cell averages and outflow");
+  const double t = core::get_f64(in);
+  const long steps = core::get_i64(in), evaluations = core::get_i64(in);
+  const double cfl_used = core::get_f64(in);
+  segment_.load(in);
+  y_ = std::move(y);
+  y_stale_ = false;
+  if (fused_) fused_->load(std::span<const double>(y_).first(y_.size() - 1), y_.back());
+  t_ = t;
+  steps_ = steps;
+  evaluations_offset_ = 0;
+  evaluations_offset_ = evaluations - stage_evaluations();
+  cfl_used_ = cfl_used;
 }
 
 template <int D>

@@ -13,6 +13,7 @@
 #include "core/case.hpp"
 #include "core/grid.hpp"
 #include "core/samples.hpp"
+#include "core/segment_plan.hpp"
 #include "core/solver.hpp"
 #include "core/summation.hpp"
 #include "core/time_integrator.hpp"
@@ -69,6 +70,10 @@ class FvSolver final : public core::Solver<D> {
   std::string work_unit() const override { return "cell-stage updates"; }
   std::vector<core::SolverExtra> extras() const override;
   std::string cfl_regime() const override;
+  // Cell averages with the outflow, time, steps, right-hand-side evaluations, largest CFL number and the step
+  // plan in progress.
+  void save_state(std::ostream& out) const override;
+  void load_state(std::istream& in) override;
 
  private:
   void check_finite() const;
@@ -84,6 +89,8 @@ class FvSolver final : public core::Solver<D> {
   mutable bool y_stale_ = false;
   double t_ = 0.0, cfl_ = 0.4, cfl_used_ = 0.0, stability_limit_ = 0.0, linear_limit_ = 0.0, tvd_bound_ = 0.0;
   long steps_ = 0;
+  long evaluations_offset_ = 0;  // right-hand-side evaluations before a restart
+  core::SegmentPlan segment_;
   bool steady_ = true, check_finite_ = true;
 };
 

@@ -442,7 +442,33 @@ StrongSolver<D>::~StrongSolver() = default;
 
 template <int D>
 long StrongSolver<D>::stage_evaluations() const {
-  return integrator_->rhs_evaluations();
+  return evaluations_offset_ + integrator_->rhs_evaluations();
+}
+
+template <int D>
+void StrongSolver<D>::save_state(std::ostream& out) const {
+  core::put_tag(out, "strong");
+  core::put_f64s(out, y_);
+  core::put_f64(out, t_);
+  core::put_i64(out, steps_);
+  core::put_i64(out, stage_evaluations());
+  core::put_f64(out, cfl_used_);
+  segment_.save(out);
+}
+
+template <int D>
+void StrongSolver<D>::load_state(std::istream& in) {
+  core::expect_tag(in, "strong");
+  std::vector<double> y = core::get_f64s(in, y_.size(), "point values and outflow");
+  const double t = core::get_f64(in);
+  const long steps = core::get_i64(in), evaluations = core::get_i64(in);
+  const double cfl_used = core::get_f64(in);
+  segment_.load(in);
+  y_ = std::move(y);
+  t_ = t;
+  steps_ = steps;
+  evaluations_offset_ = evaluations - integrator_->rhs_evaluations();
+  cfl_used_ = cfl_used;
 }
 
 template <int D>
@@ -461,13 +487,15 @@ void StrongSolver<D>::advance_to(double t_end) {
     return core::cfl_step([&](double time) { return op_->signal_rate(time); }, t, t_end, cfl, steady_);
   };
   const bool equal_steps = options_.fixed_dt || steady_;
-  core::StepPlan plan(t_, t_end, equal_steps ? (options_.fixed_dt ? *options_.fixed_dt : cfl_dt(t_)) : 0.0);
+  core::StepPlan plan = segment_.begin(
+      t_, t_end, [&] { return equal_steps ? (options_.fixed_dt ? *options_.fixed_dt : cfl_dt(t_)) : 0.0; });
   while (!plan.done()) {
     const double t = plan.time();
     const double dt = plan.next(plan.planned() ? 0.0 : cfl_dt(t));
     cfl_used_ = std::max(cfl_used_, dt * op_->signal_rate(t));
     integrator_->step(y_, t, dt);
     ++steps_;
+    segment_.step_taken();
     t_ = plan.time();
     if (settings_.check_finite) check_finite();
     if (options_.on_step) options_.on_step(t_);

@@ -12,6 +12,7 @@
 #include "core/case.hpp"
 #include "core/grid.hpp"
 #include "core/samples.hpp"
+#include "core/segment_plan.hpp"
 #include "core/settings_reader.hpp"
 #include "core/solver.hpp"
 #include "core/time_integrator.hpp"
@@ -63,6 +64,10 @@ class StrongSolver final : public core::Solver<D> {
   // cfl_used (largest CFL number of any step), cfl_stability_limit (native integrators only).
   std::vector<core::SolverExtra> extras() const override;
   std::string cfl_regime() const override;
+  // Point values with the outflow, time, steps, right-hand-side evaluations, largest CFL number and the step
+  // plan in progress.
+  void save_state(std::ostream& out) const override;
+  void load_state(std::istream& in) override;
 
   std::span<const double> density() const { return std::span<const double>(y_).first(y_.size() - 1); }
   const StrongSettings& strong_settings() const { return settings_; }
@@ -80,6 +85,8 @@ class StrongSolver final : public core::Solver<D> {
   std::vector<double> y_;  // point values, then the accumulated outflow
   double t_ = 0.0, stability_limit_ = 0.0, cfl_used_ = 0.0;
   long steps_ = 0;
+  long evaluations_offset_ = 0;  // right-hand-side evaluations before a restart
+  core::SegmentPlan segment_;
   bool steady_ = true;
   std::array<bool, D> periodic_{};  // per axis, for the interpolant of cell_averages
 };

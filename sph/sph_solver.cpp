@@ -177,6 +177,43 @@ std::vector<core::SolverExtra> SphSolver<D>::extras() const {
 }
 
 template <int D>
+void SphSolver<D>::save_state(std::ostream& out) const {
+  core::put_tag(out, "sph");
+  core::put_f64s(out, y_);
+  core::put_f64s(out, h_);
+  core::put_f64s(out, rho_);
+  core::put_f64s(out, rho_out_);
+  core::put_f64(out, t_);
+  core::put_i64(out, steps_);
+  core::put_i64(out, stage_evaluations());
+  core::put_f64(out, pairs_);
+  core::put_f64(out, pair_seconds_);
+  segment_.save(out);
+}
+
+template <int D>
+void SphSolver<D>::load_state(std::istream& in) {
+  core::expect_tag(in, "sph");
+  std::vector<double> y = core::get_f64s(in, y_.size(), "particle positions, ln J and densities");
+  std::vector<double> h = core::get_f64s(in, n_, "smoothing lengths");
+  std::vector<double> rho = core::get_f64s(in, n_, "densities");
+  std::vector<double> rho_out = core::get_f64s(in, n_, "output densities");
+  const double t = core::get_f64(in);
+  const long steps = core::get_i64(in), evaluations = core::get_i64(in);
+  const double pairs = core::get_f64(in), pair_seconds = core::get_f64(in);
+  segment_.load(in);
+  y_ = std::move(y);
+  h_ = std::move(h);
+  rho_ = std::move(rho);
+  rho_out_ = std::move(rho_out);
+  t_ = t;
+  steps_ = steps;
+  evaluations_offset_ = evaluations - integrator_->rhs_evaluations();
+  pairs_ = pairs;
+  pair_seconds_ = pair_seconds;
+}
+
+template <int D>
 std::unique_ptr<core::Solver<D>> SphMethod::make(const core::Case<D>& c, const core::SolverOptions& o) {
   SphRunOptions options;
   options.resolution = o.resolution;
@@ -309,12 +346,13 @@ void SphSolver<D>::advance_to(double t_end) {
     return core::cfl_step([&](double time) { return max_speed(time) / min_spacing_; }, t, t_end, cfl_,
                           velocity_.steady);
   };
-  core::StepPlan plan(t_, t_end, velocity_.steady ? cfl_dt(t_) : 0.0);
+  core::StepPlan plan = segment_.begin(t_, t_end, [&] { return velocity_.steady ? cfl_dt(t_) : 0.0; });
   while (!plan.done()) {
     const double t = plan.time();
     const double dt = plan.next(velocity_.steady ? 0.0 : cfl_dt(t));
     integrator_->step(y_, t, dt);
     ++steps_;
+    segment_.step_taken();
     t_ = plan.time();
     wrap_positions();
     if (continuity) {

@@ -14,6 +14,7 @@
 #include "core/case.hpp"
 #include "core/grid.hpp"
 #include "core/samples.hpp"
+#include "core/segment_plan.hpp"
 #include "core/solver.hpp"
 #include "core/time_integrator.hpp"
 #include "sph/kernel.hpp"
@@ -51,7 +52,7 @@ class SphSolver final : public core::Solver<D> {
   void advance_to(double t) override;
   double time() const override { return t_; }
   long steps() const override { return steps_; }
-  long stage_evaluations() const override { return integrator_->rhs_evaluations(); }
+  long stage_evaluations() const override { return evaluations_offset_ + integrator_->rhs_evaluations(); }
 
   // The mass of the SPH interpolant on grid() (DESIGN.md section 7: sum m_j is exact by construction, so the
   // drift is measured on a grid projection); on a periodic box that projection hands out exactly sum m_j, which
@@ -80,6 +81,10 @@ class SphSolver final : public core::Solver<D> {
   // particles, volume_consistency, particle_mass_drift (sum m_j inside the box, relative; with open sides all
   // particles, reservoir included: 0 to the last bit), pair_interactions_per_s.
   std::vector<core::SolverExtra> extras() const override;
+  // Positions, ln J and continuity densities, smoothing lengths, output densities, time, steps, right-hand-side
+  // evaluations, pair counts and the step plan in progress.
+  void save_state(std::ostream& out) const override;
+  void load_state(std::istream& in) override;
 
   // All particles (reservoir included), in particle order.
   std::size_t particle_count() const { return m_.size(); }
@@ -135,6 +140,8 @@ class SphSolver final : public core::Solver<D> {
   std::unique_ptr<core::TimeIntegrator> integrator_;
   double t_ = 0, pairs_ = 0, pair_seconds_ = 0, particle_mass0_ = 0, total_mass0_ = 0;
   long steps_ = 0;
+  long evaluations_offset_ = 0;  // right-hand-side evaluations before a restart
+  core::SegmentPlan segment_;
 };
 
 extern template class SphSolver<1>;
