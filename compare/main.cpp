@@ -278,6 +278,7 @@ int cmd_run(const Common& o, const std::string& out, const RestartOptions& ro) {
         mo.solver.allow_unstable = o.allow_unstable;
         mo.progress = progress.callback();
         mo.stop_requested = stop_requested;
+        mo.stop_during_setup = true;
         const auto dir = output_dir(out, c.output.dir);
         check_output_dir(dir, out, c);
         mo.checkpoint.every = ro.checkpoint_every.value_or(0);

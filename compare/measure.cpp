@@ -108,11 +108,12 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
   double mass0 = 0, scale = 1, next_history = o.history > 0 ? c.t_end / o.history : 0;
   SolverReport r;
   r.solver = entry.name();
-  auto stopped_in_setup = [&] {
+  auto nothing_measured = [&] {
     r.interrupted = true;  // nothing measured: no mass history, t_reached 0
     return r;
   };
-  if (o.stop_requested && o.stop_requested()) return stopped_in_setup();
+  auto stop_asked_in_setup = [&] { return o.stop_during_setup && o.stop_requested && o.stop_requested(); };
+  if (stop_asked_in_setup()) return nothing_measured();
   // history rows use the solver's cheapest exact-to-round-off sum; snapshot rows and t_end its mass().
   auto record = [&](double t, bool history = false) {
     const double m = history ? self->history_mass() : self->mass(), out = self->outflow();
@@ -149,7 +150,7 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
       if (stop) throw Stopped{};
     };
   const std::unique_ptr<core::Solver<D>> solver = entry.make(c, so);
-  if (o.stop_requested && o.stop_requested()) return stopped_in_setup();
+  if (stop_asked_in_setup()) return nothing_measured();
   const auto& grid = solver->grid();
 
   r.settings = solver->settings();
@@ -161,7 +162,7 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
   const std::vector<double> avg0 = solver->cell_averages(grid);
   r.mass0 = mass0 = solver->mass();
   scale = mass_scale(avg0, grid.volume());
-  if (o.stop_requested && o.stop_requested()) return stopped_in_setup();
+  if (stop_asked_in_setup()) return nothing_measured();
   if (checkpointing || !cp.restart.empty()) header = checkpoint_header(entry.name(), *solver, c.name, cp.case_text, cp.overrides);
   if (!cp.restart.empty()) {
     DriverState d = read_checkpoint(cp.restart, header, *solver);

@@ -95,9 +95,10 @@ struct MeasureOptions {
   ProgressFn progress;
   // Polled after every step: true stops the run at that step boundary, and the report measures the state
   // reached (interrupted = true, t_reached < t_end). Adaptive integrators are polled at snapshot times only.
-  // Polled, too, before and after the solver is built (set-up, exact cell averages): a stop there returns a report
-  // with interrupted = true and nothing measured (empty mass_series).
   std::function<bool()> stop_requested;
+  // With stop_requested, polled too before and after the solver is built (set-up: exact cell averages): a stop
+  // there returns a report with interrupted = true and nothing measured (empty mass_series, no norms).
+  bool stop_during_setup = false;
   CheckpointOptions checkpoint;
 };
 

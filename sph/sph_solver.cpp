@@ -188,6 +188,7 @@ void SphSolver<D>::save_state(std::ostream& out) const {
   core::put_i64(out, stage_evaluations());
   core::put_f64(out, pairs_);
   core::put_f64(out, pair_seconds_);
+  core::put_u64(out, density_current_ ? 1 : 0);
   segment_.save(out);
 }
 
@@ -201,6 +202,7 @@ void SphSolver<D>::load_state(std::istream& in) {
   const double t = core::get_f64(in);
   const long steps = core::get_i64(in), evaluations = core::get_i64(in);
   const double pairs = core::get_f64(in), pair_seconds = core::get_f64(in);
+  const bool density_current = core::get_u64(in) != 0;
   segment_.load(in);
   y_ = std::move(y);
   h_ = std::move(h);
@@ -211,6 +213,7 @@ void SphSolver<D>::load_state(std::istream& in) {
   evaluations_offset_ = evaluations - integrator_->rhs_evaluations();
   pairs_ = pairs;
   pair_seconds_ = pair_seconds;
+  density_current_ = density_current;
 }
 
 template <int D>
@@ -330,7 +333,10 @@ void SphSolver<D>::wrap_positions() {
 template <int D>
 void SphSolver<D>::advance_to(double t_end) {
   if (t_end < t_) throw std::invalid_argument("SphSolver::advance_to: time runs forward only");
-  if (t_end == t_) return;
+  if (t_end == t_) {
+    if (!density_current_) compute_output_density();
+    return;
+  }
   const bool continuity = method_ != DensityMethod::kSummation;
   if (integrator_->adaptive()) {
     steps_ += integrator_->evolve(y_, t_, t_end);
@@ -353,6 +359,7 @@ void SphSolver<D>::advance_to(double t_end) {
     integrator_->step(y_, t, dt);
     ++steps_;
     segment_.step_taken();
+    density_current_ = false;
     t_ = plan.time();
     wrap_positions();
     if (continuity) {
@@ -418,6 +425,7 @@ void SphSolver<D>::compute_output_density() {
     });
   }
   pair_seconds_ += seconds_since(start);
+  density_current_ = true;
   check_finite();
 }
 

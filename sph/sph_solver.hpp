@@ -142,6 +142,9 @@ class SphSolver final : public core::Solver<D> {
   long steps_ = 0;
   long evaluations_offset_ = 0;  // right-hand-side evaluations before a restart
   core::SegmentPlan segment_;
+  // rho_out_ belongs to the current positions (false between the steps of an advance_to; a checkpoint taken at
+  // its last step is restarted with the output densities still to compute).
+  bool density_current_ = true;
 };
 
 extern template class SphSolver<1>;
