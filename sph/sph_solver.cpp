@@ -177,6 +177,46 @@ std::vector<core::SolverExtra> SphSolver<D>::extras() const {
 }
 
 template <int D>
+void SphSolver<D>::save_state(std::ostream& out) const {
+  core::put_tag(out, "sph");
+  core::put_f64s(out, y_);
+  core::put_f64s(out, h_);
+  core::put_f64s(out, rho_);
+  core::put_f64s(out, rho_out_);
+  core::put_f64(out, t_);
+  core::put_i64(out, steps_);
+  core::put_i64(out, stage_evaluations());
+  core::put_f64(out, pairs_);
+  core::put_f64(out, pair_seconds_);
+  core::put_u64(out, density_current_ ? 1 : 0);
+  segment_.save(out);
+}
+
+template <int D>
+void SphSolver<D>::load_state(std::istream& in) {
+  core::expect_tag(in, "sph");
+  std::vector<double> y = core::get_f64s(in, y_.size(), "particle positions, ln J and densities");
+  std::vector<double> h = core::get_f64s(in, n_, "smoothing lengths");
+  std::vector<double> rho = core::get_f64s(in, n_, "densities");
+  std::vector<double> rho_out = core::get_f64s(in, n_, "output densities");
+  const double t = core::get_f64(in);
+  const long steps = core::get_i64(in), evaluations = core::get_i64(in);
+  const double pairs = core::get_f64(in), pair_seconds = core::get_f64(in);
+  const bool density_current = core::get_u64(in) != 0;
+  segment_.load(in);
+  y_ = std::move(y);
+  h_ = std::move(h);
+  rho_ = std::move(rho);
+  rho_out_ = std::move(rho_out);
+  t_ = t;
+  steps_ = steps;
+  evaluations_offset_ = evaluations - integrator_->rhs_evaluations();
+  pairs_ = pairs;
+  pair_seconds_ = pair_seconds;
+  density_current_ = density_current;
+}
+
+template <int D>
 std::unique_ptr<core::Solver<D>> SphMethod::make(const core::Case<D>& c, const core::SolverOptions& o) {
   SphRunOptions options;
   options.resolution = o.resolution;
@@ -293,7 +333,10 @@ void SphSolver<D>::wrap_positions() {
 template <int D>
 void SphSolver<D>::advance_to(double t_end) {
   if (t_end < t_) throw std::invalid_argument("SphSolver::advance_to: time runs forward only");
-  if (t_end == t_) return;
+  if (t_end == t_) {
+    if (!density_current_) compute_output_density();
+    return;
+  }
   const bool continuity = method_ != DensityMethod::kSummation;
   if (integrator_->adaptive()) {
     steps_ += integrator_->evolve(y_, t_, t_end);
@@ -309,12 +352,14 @@ void SphSolver<D>::advance_to(double t_end) {
     return core::cfl_step([&](double time) { return max_speed(time) / min_spacing_; }, t, t_end, cfl_,
                           velocity_.steady);
   };
-  core::StepPlan plan(t_, t_end, velocity_.steady ? cfl_dt(t_) : 0.0);
+  core::StepPlan plan = segment_.begin(t_, t_end, [&] { return velocity_.steady ? cfl_dt(t_) : 0.0; });
   while (!plan.done()) {
     const double t = plan.time();
     const double dt = plan.next(velocity_.steady ? 0.0 : cfl_dt(t));
     integrator_->step(y_, t, dt);
     ++steps_;
+    segment_.step_taken();
+    density_current_ = false;
     t_ = plan.time();
     wrap_positions();
     if (continuity) {
@@ -380,6 +425,7 @@ void SphSolver<D>::compute_output_density() {
     });
   }
   pair_seconds_ += seconds_since(start);
+  density_current_ = true;
   check_finite();
 }
 
