@@ -11,6 +11,7 @@ add_library(masslab_compare
   vtk_writer.cpp
   kernels_report.cpp
   sph_bench.cpp
+  stability.cpp
 )
 add_library(masslab::compare ALIAS masslab_compare)
 target_link_libraries(masslab_compare PUBLIC masslab_fv masslab_sph masslab_core fmt::fmt GSL::gsl PRIVATE masslab_warnings masslab_tuning)

@@ -25,6 +25,7 @@
 #include "compare/output.hpp"
 #include "compare/solver_registry.hpp"
 #include "compare/sph_bench.hpp"
+#include "compare/stability.hpp"
 #include "compare/work_precision.hpp"
 #include "core/case.hpp"
 #include "core/errors.hpp"
@@ -475,6 +476,36 @@ int cmd_bench(const Common& o, const BenchOptions& b) {
       any);
 }
 
+// `masslab stability`: theory and measurement of the CFL limits, the table on stdout, stability.md, .json and
+// .png in --out (default: the case's output.dir/stability).
+int cmd_stability(const Common& o, const ml::compare::StabilityOptions& so, const std::string& out) {
+  const auto any = load(o);
+  return std::visit(
+      [&](const auto& c) {
+        const auto dir = output_dir(out, c.output.dir, "stability");
+        check_output_dir(dir, out, c);
+        const auto study = ml::compare::stability_study(c.name, so);
+        const std::string md = ml::compare::stability_markdown(study);
+        fmt::print("{}", md);
+        std::filesystem::create_directories(dir);
+        ml::compare::write_file_atomic(dir / "stability.md", md);
+        ml::compare::write_file_atomic(dir / "stability.json", ml::compare::stability_json(study));
+        const auto png = ml::compare::plot_png(dir, "stability", ml::compare::stability_gnuplot(study, dir));
+        fmt::print("\nwrote stability.md, .json{} to {}\n", png.empty() ? "" : ", .png", dir.string());
+        return 0;
+      },
+      any);
+}
+
+// --cfl a:b:step as three numbers.
+void parse_cfl_range(const std::string& text, ml::compare::StabilityOptions& so) {
+  double a = 0, b = 0, step = 0;
+  char tail = 0;
+  if (std::sscanf(text.c_str(), "%lf:%lf:%lf%c", &a, &b, &step, &tail) != 3)
+    throw ml::core::InputError("command line", "--cfl", one_line(text), "must be a:b:step, e.g. 0.05:2:0.05");
+  so.cfl_lo = a, so.cfl_hi = b, so.cfl_step = step;
+}
+
 // The numbers of the command line that CLI11 parses but does not range-check, each named with its value.
 void check_command_line(const Common& o, const BenchOptions& b, const std::optional<int>& threads,
                         double figure_h) {
@@ -580,6 +611,21 @@ int main(int argc, char** argv) {
                     "stop a method's sweep once a level takes longer (s)");
   bench->add_option("--out", bench_options.out, "output directory (default: the case's output.dir/bench)");
 
+  ml::compare::StabilityOptions stability_options;
+  std::string stability_cfl;
+  auto* stability = app.add_subcommand(
+      "stability", "CFL limits: von Neumann theory, TVD bounds, and both measured on a periodic grid");
+  add_common(stability);
+  stability->add_option("--cfl", stability_cfl, "scanned CFL numbers a:b:step (default 0.05:3:0.05)");
+  stability->add_option("--steps", stability_options.steps, "time steps per CFL number (default 200)");
+  stability->add_option("--cells", stability_options.cells, "cells of the periodic grid (default 64)");
+  stability->add_option("--schemes", stability_options.schemes, "FV schemes (default: all)")->delimiter(',');
+  stability
+      ->add_option("--integrators", stability_options.integrators,
+                   "integrators (default: euler, ssprk2, ssprk3, rk4)")
+      ->delimiter(',');
+  stability->add_option("--out", out, "output directory (default: the case's output.dir/stability)");
+
   int kernel_dim = 0;
   std::string kernels_out = "results/kernels";
   auto* kernels =
@@ -615,6 +661,10 @@ int main(int argc, char** argv) {
       return ml::compare::run_kernels_command(kernel_dim, kernels_out, figure_kernel, figure_h);
     }
     if (*run) return cmd_run(common, out);
+    if (*stability) {
+      if (!stability_cfl.empty()) parse_cfl_range(stability_cfl, stability_options);
+      return cmd_stability(common, stability_options, out);
+    }
     if (*compare) return cmd_compare(common, out);
     if (*converge) {
       check_levels(levels, 1);

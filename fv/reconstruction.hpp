@@ -4,7 +4,8 @@
 //   Donor cell (Godunov 1959); PLM slopes with minmod, MC (van Leer 1977), van Leer (1974), superbee (Roe 1985)
 //   and Fromm's unlimited slope; PPM with the Colella & Sekora 2008 (JCP 227:7069) extremum-preserving limiter,
 //   eqs. 17-20 as restated by McCorquodale & Colella 2011; WENO5-JS (Jiang & Shu 1996, JCP 126:202, eqs. 2.10-2.17)
-//   and WENO5-Z (Borges, Carmona, Costa & Don 2008, JCP 227:3191, eqs. 9-11, q = 1).
+//   and WENO5-Z (Borges, Carmona, Costa & Don 2008, JCP 227:3191, eqs. 9-11, q = 1); the linear fifth-order upwind
+//   value, WENO5's optimal-weight blend (Jiang & Shu 1996, eq. 2.8).
 #pragma once
 
 #include <algorithm>
@@ -85,6 +86,15 @@ struct Ppm {
       ar = q0 - 2 * (al - q0);  // the parabola would overshoot inside the cell (Colella & Woodward 1984)
     }
     return ar;
+  }
+};
+
+// The fifth-order upwind face value (2 q_{i-2} - 13 q_{i-1} + 47 q_i + 27 q_{i+1} - 3 q_{i+2}) / 60: WENO5 with its
+// optimal weights 1/10, 6/10, 3/10, unlimited (linear, so its von Neumann limit is exactly the WENO5 schemes').
+struct Upwind5 {
+  static constexpr int kRadius = 2;
+  static double face(double qm2, double qm1, double q0, double qp1, double qp2) {
+    return (2 * qm2 - 13 * qm1 + 47 * q0 + 27 * qp1 - 3 * qp2) / 60;
   }
 };
 

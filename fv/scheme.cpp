@@ -24,6 +24,7 @@ const std::vector<SchemeInfo>& schemes() {
       entry<Ppm>("ppm"),
       entry<Weno5JS>("weno5js"),
       entry<Weno5Z>("weno5z"),
+      entry<Upwind5>("upwind5"),
   };
   return list;
 }

@@ -29,7 +29,8 @@ constexpr double kSeriesCancellation = 1e-9;
 const std::vector<std::string>& scheme_names() {
   static const std::vector<std::string> names = {"donor",       "plm-minmod",   "plm-mc",
                                                  "plm-vanleer", "plm-superbee", "plm-fromm",
-                                                 "ppm",         "weno5js",      "weno5z"};  // immutable
+                                                 "ppm",         "weno5js",      "weno5z",
+                                                 "upwind5"};  // immutable
   return names;
 }
 
@@ -236,7 +237,7 @@ LinearFaceStencil linear_counterpart(const std::string& scheme) {
       scheme == "plm-fromm")
     return {-1, {-0.25, 1.0, 0.25}};
   if (scheme == "ppm") return {-1, {-1.0 / 12, 7.0 / 12, 7.0 / 12, -1.0 / 12}};
-  if (scheme == "weno5js" || scheme == "weno5z")
+  if (scheme == "weno5js" || scheme == "weno5z" || scheme == "upwind5")
     return {-2, {2.0 / 60, -13.0 / 60, 47.0 / 60, 27.0 / 60, -3.0 / 60}};
   unknown_scheme(scheme);
 }
@@ -292,7 +293,8 @@ double tvd_cfl_limit(const std::string& scheme, const core::ButcherTableau& tabl
     phi_max = 1;
   else if (scheme == "plm-mc" || scheme == "plm-vanleer" || scheme == "plm-superbee")
     phi_max = 2;
-  else if (scheme == "plm-fromm" || scheme == "ppm" || scheme == "weno5js" || scheme == "weno5z")
+  else if (scheme == "plm-fromm" || scheme == "ppm" || scheme == "weno5js" || scheme == "weno5z" ||
+           scheme == "upwind5")
     return 0.0;  // not TVD: unlimited, or limited towards accuracy rather than total variation
   else
     unknown_scheme(scheme);

@@ -31,7 +31,7 @@ struct LinearFaceStencil {
 //                                               7/12 (q_i + q_{i+1}) - 1/12 (q_{i-1} + q_{i+2})  (Colella &
 //                                               Woodward 1984, JCP 54:174): symmetric, so the scheme is
 //                                               non-dissipative
-//   weno5js, weno5z                             the optimal linear weights: the 5th-order upwind value
+//   weno5js, weno5z, upwind5                    the optimal linear weights: the 5th-order upwind value
 //                                               (2 q_{i-2} - 13 q_{i-1} + 47 q_i + 27 q_{i+1} - 3 q_{i+2}) /
 //                                               60 (Jiang & Shu 1996, JCP 126:202)
 // Throws std::invalid_argument naming the known schemes for any other name.
@@ -65,7 +65,7 @@ double linear_cfl_limit(const LinearFaceStencil& stencil, const core::ButcherTab
 //   donor: c_SSP;  plm-<limiter>: c_SSP / (1 + phi_max / 2),  phi_max = 1 (minmod) or 2 (MC, van Leer,
 //   superbee),
 // i.e. 2/3 c_SSP and 1/2 c_SSP (derivation in stability_limit.cpp); 0 for the unlimited schemes (plm-fromm,
-// ppm, weno5js, weno5z: not TVD) and for integrators that are not SSP (rk4, ...). Unknown scheme:
+// ppm, weno5js, weno5z, upwind5: not TVD) and for integrators that are not SSP (rk4, ...). Unknown scheme:
 // std::invalid_argument.
 double tvd_cfl_limit(const std::string& scheme, const core::ButcherTableau& tableau);
 

@@ -56,6 +56,7 @@ TEST_CASE("Face values converge at the schemes' design orders on smooth monotone
   CHECK(face_order<Ppm>(0.3) == Approx(4.0).margin(0.15));  // the fourth-order interface value, unlimited here
   CHECK(face_order<Weno5JS>(0.3) == Approx(5.0).margin(0.2));
   CHECK(face_order<Weno5Z>(0.3) == Approx(5.0).margin(0.2));
+  CHECK(face_order<Upwind5>(0.3) == Approx(5.0).margin(0.2));  // WENO5's optimal blend, unlimited
 }
 
 TEST_CASE("Limited reconstructions stay within their neighbours and are mirror symmetric", "[unit][reconstruction]") {

@@ -110,6 +110,7 @@ TEST_CASE("semi-discrete symbols match their closed forms", "[stability]") {
     CHECK(std::abs(semi_discrete_symbol(linear_counterpart("plm-mc"), th) - fromm_symbol(th)) < 1e-14);
     CHECK(std::abs(semi_discrete_symbol(linear_counterpart("ppm"), th) - ppm_symbol(th)) < 1e-14);
     CHECK(std::abs(semi_discrete_symbol(linear_counterpart("weno5z"), th) - upwind5_symbol(th)) < 1e-14);
+    CHECK(std::abs(semi_discrete_symbol(linear_counterpart("upwind5"), th) - upwind5_symbol(th)) < 1e-14);
   }
   // Order of accuracy: lambda = -i theta + O(theta^{p+1}); upwind-5's leading error is the dissipative
   // -theta^6 / 60 (Taylor expansion of the stencil), PPM's interface value gives a real part of exactly 0.

@@ -7,5 +7,6 @@ masslab_test_executable(masslab_verification_tests verification
   test_sph_verification.cpp
   test_strong_orders.cpp
   test_compare.cpp
+  test_stability.cpp
 )
 add_dependencies(masslab_verification_tests masslab)

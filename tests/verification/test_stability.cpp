@@ -1,0 +1,72 @@
+// masslab stability, measured against theory: the largest CFL number at which the FV solver's own step keeps
+// the L2 norm of random data from growing lies within 5% of the von Neumann limit of the linear scheme; the
+// limited schemes make no new extrema up to their TVD bound c_SSP / (1 + phi_max / 2) (Harten 1983; Gottlieb,
+// Shu & Tadmor 2001) and do make some above it, within the scanned range.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <string>
+
+#include "compare/stability.hpp"
+#include "core/butcher_tableau.hpp"
+#include "fv/stability_limit.hpp"
+
+using namespace masslab;
+
+namespace {
+
+compare::FvStabilityRow study_row(const std::string& scheme, const std::string& integrator) {
+  compare::StabilityOptions o;
+  o.schemes = {scheme};
+  o.integrators = {integrator};
+  const auto s = compare::stability_study("test", o);
+  REQUIRE(s.fv.size() == 1);
+  return s.fv.front();
+}
+
+}  // namespace
+
+TEST_CASE("Measured L2 stability limits of the linear schemes lie within 5% of the von Neumann limits",
+          "[verification][stability]") {
+  struct Pair {
+    const char* scheme;
+    const char* integrator;
+  };
+  for (const Pair p : {Pair{"donor", "euler"}, Pair{"plm-fromm", "ssprk2"}, Pair{"upwind5", "ssprk3"},
+                       Pair{"upwind5", "rk4"}}) {
+    INFO(p.scheme << " + " << p.integrator);
+    const auto r = study_row(p.scheme, p.integrator);
+    REQUIRE(r.linear_limit > 0.5);
+    REQUIRE(r.l2_random.limit);
+    REQUIRE_FALSE(r.l2_random.above_range);
+    INFO("theory " << r.linear_limit << ", measured " << *r.l2_random.limit);
+    CHECK(std::abs(*r.l2_random.limit / r.linear_limit - 1) < 0.05);
+  }
+}
+
+TEST_CASE("Random data grows just above the linear limit and not just below it",
+          "[verification][stability]") {
+  const double nu = fv::linear_cfl_limit(fv::linear_counterpart("upwind5"), core::butcher_tableau("rk4"));
+  CHECK(compare::l2_growth_per_step("upwind5", "rk4", 0.97 * nu, 200, 64, compare::InitialData::kRandom) <=
+        compare::kGrowthTolerance);
+  CHECK(compare::l2_growth_per_step("upwind5", "rk4", 1.05 * nu, 200, 64, compare::InitialData::kRandom) >
+        compare::kGrowthTolerance);
+}
+
+TEST_CASE("Limited schemes make no new extrema below their TVD bound and some above it",
+          "[verification][stability]") {
+  for (const char* scheme : {"plm-minmod", "plm-mc", "plm-vanleer", "plm-superbee"})
+    for (const char* integrator : {"euler", "ssprk2", "ssprk3"}) {
+      INFO(scheme << " + " << integrator);
+      const auto r = study_row(scheme, integrator);
+      REQUIRE(r.tvd_bound > 0);
+      REQUIRE(r.no_new_extrema);
+      REQUIRE(r.no_new_extrema->limit);
+      INFO("TVD bound " << r.tvd_bound << ", measured " << *r.no_new_extrema->limit);
+      // The bisection brackets the limit to 1%: nothing new at the bound itself, the bracket ends above it.
+      CHECK(*r.no_new_extrema->limit >= r.tvd_bound * (1 - compare::kBisectionTolerance));
+      for (const auto data : {compare::InitialData::kSquare, compare::InitialData::kRandomPositive})
+        CHECK_FALSE(compare::makes_new_extrema(scheme, integrator, r.tvd_bound, 200, 64, data));
+      REQUIRE(r.no_new_extrema->first_failure.has_value());
+      CHECK(*r.no_new_extrema->first_failure > r.tvd_bound);
+    }
+}
