@@ -1,6 +1,8 @@
 # masslab_fv: weak-form finite volumes (and the strong-form differences) on Grid<D>.
 add_library(masslab_fv
   scheme.cpp
+  face_velocities.cpp
+  ghost_fill.cpp
   flux_divergence.cpp
   fused_runge_kutta.cpp
   fv_settings.cpp

@@ -1,16 +1,13 @@
-// The weak-form right-hand side d(rho_bar_i)/dt = -(1/V_i) sum_faces F_f A_f on a uniform grid (DESIGN.md section 1),
-// in one pass per evaluation: each block of x-rows walks its rows and computes the x faces of a row, the y faces
-// above it (a row of x-contiguous faces) and the z faces above it, keeping the faces below from the previous row
-// or plane. Each face flux is computed once (once more at block edges), the field is read once from memory, and
-// the caller receives L row by row while it is in cache (RowSink): FusedRungeKutta forms the next stage there.
-// OpenMP over blocks, one parallel region per evaluation, no allocation per call.
-// Face velocities: normal components at face centres, or, for divergence-free fields, face averages from the
-// stream function (2D: psi differences at the face's corners) or the vector potential (3D: circulation of A around
-// the face, Stokes), so a uniform density stays uniform to round-off. Steady fields: face velocities once;
-// separable fields u = g(t) u(x, 0): once, scaled by g(t). Axes with zero velocity are skipped; a uniform velocity
-// is a number. Sparse mode skips rows whose cells and stencil neighbours are all exactly zero (bit-identical to the
-// dense sweep). Outflow ghosts extrapolate the interior cell averages with a polynomial of the reconstruction's
-// degree (constant for donor, linear for PLM, quartic for PPM and WENO5), so an outflow boundary does not cost order.
+// The weak-form right-hand side d(rho_bar_i)/dt = -(1/V_i) sum_faces F_f A_f on a uniform grid (DESIGN.md
+// section 1), in one pass per evaluation: each block of x-rows walks its rows and computes the x faces of a
+// row, the y faces above it (a row of x-contiguous faces) and the z faces above it, keeping the faces below
+// from the previous row or plane. Each face flux is computed once (once more at block edges), the field is
+// read once from memory, and the caller receives L row by row while it is in cache (RowSink): FusedRungeKutta
+// forms the next stage there. OpenMP over blocks, one parallel region per evaluation, no allocation per call.
+// Its parts, each in its own file: the face velocities (fv/face_velocities.hpp; axes with zero velocity are
+// skipped, a uniform velocity is a number), the ghost cells (fv/ghost_fill.hpp; outflow extrapolation of the
+// scheme's degree), the row layout and the sparse row mask (fv/row_layout.hpp): sparse mode skips rows whose
+// cells and stencil neighbours are all exactly zero (bit-identical to the dense sweep).
 #pragma once
 
 #include <array>
@@ -22,6 +19,9 @@
 #include "core/function_ref.hpp"
 #include "core/grid.hpp"
 #include "core/velocity.hpp"
+#include "fv/face_velocities.hpp"
+#include "fv/ghost_fill.hpp"
+#include "fv/row_layout.hpp"
 #include "fv/scheme.hpp"
 
 namespace masslab::fv {
@@ -35,37 +35,39 @@ template <int D>
 class FluxDivergence {
  public:
   // Cell average of the inflow density over the cell [lo, hi] at time t.
-  using InflowData = std::function<double(const core::Vec<D>& lo, const core::Vec<D>& hi, double t)>;
+  using InflowData = CellInflow<D>;
 
   FluxDivergence(const core::Grid<D>& grid, const core::Box<D>& box, const core::VelocityField<D>& velocity,
                  const SchemeInfo& scheme, InflowData inflow, bool sparse = false);
-  FluxDivergence(const FluxDivergence&) = delete;  // holds a pointer into its own scratch block
+  FluxDivergence(const FluxDivergence&) = delete;  // holds a pointer into its own scratch block, and its
+                                                   // parts references to each other
   FluxDivergence& operator=(const FluxDivergence&) = delete;
 
-  // Receives the values of L = -div_h F on interior x-row r (rows numbered over y, then z), or nullptr where every
-  // face flux touching the row is exactly zero (sparse mode); called once per row, from the thread that made it.
+  // Receives the values of L = -div_h F on interior x-row r (rows numbered over y, then z), or nullptr where
+  // every face flux touching the row is exactly zero (sparse mode); called once per row, from the thread that
+  // made it.
   using RowSink = core::FunctionRef<void(long r, const double* L)>;
 
   // dydt = -div_h(F(y)) at time t; y and dydt hold the interior cells, x fastest. If dydt has one entry more,
-  // it receives the net outflow rate through the domain boundary, sum over boundary faces of F A (outward), so
-  // that the time integral B of that entry keeps mass + B constant to round-off on open domains as well.
+  // it receives the net outflow rate through the domain boundary, sum over boundary faces of F A (outward),
+  // so that the time integral B of that entry keeps mass + B constant to round-off on open domains as well.
   void operator()(double t, std::span<const double> y, std::span<double> dydt);
 
   // The same operator on a field q stored with the ghost layer of grid() (interior written by the caller; the
-  // ghosts are filled here). row_nonzero (sparse mode, else nullptr): one flag per padded x-row of q, flag_count()
-  // of them, 0 meaning every value of the row is exactly zero; the caller keeps the flags of the interior rows
-  // (row_flag(r)), the ghost rows are kept here. Returns the net outflow rate.
+  // ghosts are filled here). row_nonzero (sparse mode, else nullptr): one flag per padded x-row of q,
+  // flag_count() of them, 0 meaning every value of the row is exactly zero; the caller keeps the flags of the
+  // interior rows (row_flag(r)), the ghost rows are kept here. Returns the net outflow rate.
   double sweep(double t, double* q, unsigned char* row_nonzero, RowSink emit);
 
   // sum over axes of max |u . n| / dx at time t: the CFL number is dt times this.
-  double signal_rate(double t);
-  bool axis_active(int axis) const { return active_[axis]; }
+  double signal_rate(double t) { return faces_.signal_rate(t); }
+  bool axis_active(int axis) const { return faces_.active(axis); }
   bool sparse() const { return sparse_; }
   const core::Grid<D>& grid() const { return grid_; }  // with the ghost layer: the storage layout of sweep()
-  long rows() const { return rows_; }
-  std::ptrdiff_t row_offset(long r) const { return row_offsets_[r]; }  // first interior cell of row r
-  std::size_t row_flag(long r) const { return row_flags_[r]; }
-  std::size_t flag_count() const { return padded_rows_; }
+  long rows() const { return layout_.rows(); }
+  std::ptrdiff_t row_offset(long r) const { return layout_.offset(r); }  // first interior cell of row r
+  std::size_t row_flag(long r) const { return layout_.flag(r); }
+  std::size_t flag_count() const { return layout_.flag_count(); }
   const SweepCounters& counters() const { return counters_; }
 
  private:
@@ -73,45 +75,22 @@ class FluxDivergence {
     std::array<double, 3> outflow{};
     std::array<long, 3> computed{}, skipped{};
   };
-  void update_face_velocities(double t);
-  void compute_faces(int axis, double t, std::vector<double>& out) const;
-  // The box's boundary kind on `side` of `axis`, with inflow_outflow resolved by the boundary face of `cell`.
-  core::Boundary side_kind(int axis, int side, core::Index<D> cell) const;
-  // Ghost k (1 = next to the boundary) of the line of n cells p[0], p[s], .., p[(n - 1) s].
-  double ghost_value(core::Boundary kind, int side, int k, const double* p, std::ptrdiff_t s, int n,
-                     const core::Index<D>& ghost_cell, double t) const;
-  void fill_ghosts(int axis, double t, double* q, unsigned char* row_nonzero);
-  void fill_x_ghosts(long r, double t, double* q, unsigned char* row_nonzero);
-  void fill_ghost_row(int axis, int side, int k, int other, double t, double* q, unsigned char* row_nonzero);
   void sweep_unit(long unit, double* q, unsigned char* row_nonzero, RowSink emit, UnitTally& tally);
-  // Row flags: index of the x-row through padded cell i (i[0] ignored).
-  std::size_t row_index(const core::Index<D>& i) const;
-  // First cell of interior x-row number r (rows numbered over y, then z).
-  core::Index<D> row_start(long r) const;
-  std::size_t face_offset(int axis, const core::Index<D>& i) const;
 
   core::Grid<D> grid_;  // with the scheme's ghost layer
   core::Box<D> box_;
-  core::VelocityField<D> velocity_;
   SchemeInfo scheme_;
-  InflowData inflow_;
   bool sparse_;
-  std::array<std::array<std::size_t, D>, D> face_stride_{};  // [axis][b]
-  std::array<bool, D> active_{}, uniform_axis_{};
-  std::array<double, D> uniform_u_{};
-  std::array<std::vector<double>, D> face_u_, face_shape_;  // shape: separable fields at g = 1
-  std::vector<std::vector<double>> outflow_weights_;        // [ghost layer - 1][interior cell from the boundary]
-  double face_time_;
-  bool faces_fixed_ = false;
+  RowLayout<D> layout_;
+  FaceVelocities<D> faces_;
+  GhostFill<D> ghosts_;    // reads grid_, box_, faces_ and layout_
   bool x_inflow_ = false;  // an x side may take inflow data (filled before the sweep, serially)
-  long rows_ = 1, units_ = 1;
-  std::vector<std::ptrdiff_t> row_offsets_;  // per interior row: storage offset of its first cell
-  std::vector<std::size_t> row_flags_;       // per interior row: index of its flag
-  std::vector<int> y_bounds_, z_bounds_;  // block starts along y and z (units: y blocks fastest)
-  std::size_t padded_rows_ = 1;
-  std::vector<double> q_;                        // ghosted copy of y for operator()
-  std::vector<unsigned char> row_nonzero_;       // its row flags, sparse mode only
-  std::vector<double> scratch_;  // per thread: face rows and one row of L, scratch_stride_ apart from scratch_base_
+  long units_ = 1;
+  std::vector<int> y_bounds_, z_bounds_;    // block starts along y and z (units: y blocks fastest)
+  std::vector<double> q_;                   // ghosted copy of y for operator()
+  std::vector<unsigned char> row_nonzero_;  // its row flags, sparse mode only
+  std::vector<double>
+      scratch_;  // per thread: face rows and one row of L, scratch_stride_ apart from scratch_base_
   double* scratch_base_ = nullptr;
   std::size_t scratch_stride_ = 0;
   int scratch_threads_ = 0;

@@ -1,30 +1,52 @@
 // Face values of cell averages: each reconstruction is a stateless functor whose face() takes the five cell
 // averages q_{i-2..i+2} and returns the value at face i+1/2 seen from cell i (the upwind state for u > 0).
-// The state from the other side is the same function on the mirrored stencil, so every scheme is written once.
-//   Donor cell (Godunov 1959); PLM slopes with minmod, MC (van Leer 1977), van Leer (1974), superbee (Roe 1985)
-//   and Fromm's unlimited slope; PPM with the Colella & Sekora 2008 (JCP 227:7069) extremum-preserving limiter,
-//   eqs. 17-20 as restated by McCorquodale & Colella 2011; WENO5-JS (Jiang & Shu 1996, JCP 126:202, eqs. 2.10-2.17)
-//   and WENO5-Z (Borges, Carmona, Costa & Don 2008, JCP 227:3191, eqs. 9-11, q = 1); the linear fifth-order upwind
-//   value, WENO5's optimal-weight blend (Jiang & Shu 1996, eq. 2.8).
+// The state from the other side is the same function on the mirrored stencil, so every scheme is written
+// once.
+//   Donor cell (Godunov 1959); PLM slopes with minmod, MC (van Leer 1977), van Leer (1974), superbee (Roe
+//   1985) and Fromm's unlimited slope; PPM with the Colella & Sekora 2008 (JCP 227:7069) extremum-preserving
+//   limiter, eqs. 17-20 as restated by McCorquodale & Colella 2011; WENO5-JS (Jiang & Shu 1996, JCP 126:202,
+//   eqs. 2.10-2.17) and WENO5-Z (Borges, Carmona, Costa & Don 2008, JCP 227:3191, eqs. 9-11, q = 1); the
+//   linear fifth-order upwind value, WENO5's optimal-weight blend (Jiang & Shu 1996, eq. 2.8).
+//
+// Each reconstruction also carries the facts the rest of the code derives from it (the registry,
+// fv/scheme.cpp, copies them into SchemeInfo, so a scheme without them does not compile):
+//   kRadius               cells on each side of i that face() reads (the fewest cells a grid needs);
+//   kExtrapolationDegree  degree of the polynomial that extrapolates interior averages into outflow ghosts
+//                         (constant for donor, linear for PLM, quartic for PPM and the fifth-order schemes),
+//                         so an outflow boundary does not cost order;
+//   linear_face()         the linear counterpart's face stencil, whose symbol gives the von Neumann CFL limit
+//                         (fv/stability_limit.hpp): the scheme itself where it is linear, else its
+//                         linearisation on smooth monotone data;
+//   kTvdPhiMax            Sweby's phi_max where the scheme is TVD (phi(r) <= phi_max, phi(r)/r <= phi_max;
+//                         donor 0), none otherwise: the TVD CFL bound c_SSP / (1 + phi_max / 2).
 #pragma once
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
+
+#include "fv/linear_face_stencil.hpp"
 
 namespace masslab::fv {
 
 struct Donor {
-  static constexpr int kRadius = 0;  // cells on each side of i that face() reads
+  static constexpr int kRadius = 0;
+  static constexpr int kExtrapolationDegree = 0;
+  static constexpr std::optional<double> kTvdPhiMax = 0.0;
+  static LinearFaceStencil linear_face() { return {0, {1.0}}; }
   static double face(double, double, double q0, double, double) { return q0; }
 };
 
-// Limited slopes; dm = q_i - q_{i-1}, dp = q_{i+1} - q_i.
+// Limited slopes; dm = q_i - q_{i-1}, dp = q_{i+1} - q_i. kPhiMax: Sweby's bound on phi(r) and phi(r)/r
+// (Sweby 1984, SIAM J. Numer. Anal. 21:995), none for the unlimited slope.
 struct Minmod {
+  static constexpr std::optional<double> kPhiMax = 1.0;
   static double slope(double dm, double dp) {
     return dm * dp <= 0 ? 0.0 : (dm > 0 ? std::min(dm, dp) : std::max(dm, dp));
   }
 };
 struct MonotonizedCentral {
+  static constexpr std::optional<double> kPhiMax = 2.0;
   static double slope(double dm, double dp) {
     if (dm * dp <= 0) return 0.0;
     const double m = std::min({2 * std::abs(dm), 2 * std::abs(dp), 0.5 * std::abs(dm + dp)});
@@ -32,9 +54,11 @@ struct MonotonizedCentral {
   }
 };
 struct VanLeer {
+  static constexpr std::optional<double> kPhiMax = 2.0;
   static double slope(double dm, double dp) { return dm * dp <= 0 ? 0.0 : 2 * dm * dp / (dm + dp); }
 };
 struct Superbee {
+  static constexpr std::optional<double> kPhiMax = 2.0;
   static double slope(double dm, double dp) {
     if (dm * dp <= 0) return 0.0;
     const double a = std::abs(dm), b = std::abs(dp);
@@ -43,12 +67,18 @@ struct Superbee {
   }
 };
 struct Unlimited {
+  static constexpr std::optional<double> kPhiMax = std::nullopt;
   static double slope(double dm, double dp) { return 0.5 * (dm + dp); }
 };
 
 template <class Limiter>
 struct Plm {
   static constexpr int kRadius = 1;
+  static constexpr int kExtrapolationDegree = 1;
+  static constexpr std::optional<double> kTvdPhiMax = Limiter::kPhiMax;
+  // Fromm's centred slope q_i + (q_{i+1} - q_{i-1}) / 4 for every limiter: MC and van Leer return it to first
+  // order about r = 1; minmod and superbee have a kink there, of which this is the mean.
+  static LinearFaceStencil linear_face() { return {-1, {-0.25, 1.0, 0.25}}; }
   static double face(double, double qm1, double q0, double qp1, double) {
     return q0 + 0.5 * Limiter::slope(q0 - qm1, qp1 - q0);
   }
@@ -56,6 +86,11 @@ struct Plm {
 
 struct Ppm {
   static constexpr int kRadius = 2;
+  static constexpr int kExtrapolationDegree = 4;
+  static constexpr std::optional<double> kTvdPhiMax = std::nullopt;
+  // The unlimited 4th-order interface value 7/12 (q_i + q_{i+1}) - 1/12 (q_{i-1} + q_{i+2}) (Colella &
+  // Woodward 1984, JCP 54:174): symmetric, so the linear scheme is non-dissipative.
+  static LinearFaceStencil linear_face() { return {-1, {-1.0 / 12, 7.0 / 12, 7.0 / 12, -1.0 / 12}}; }
   static constexpr double kC = 1.25;  // Colella & Sekora's C
 
   // sign(a) min(C|b|, C|c|, |a|) when a, b, c share a sign, else 0.
@@ -69,7 +104,8 @@ struct Ppm {
     double a = 7.0 / 12.0 * (q0 + qp1) - 1.0 / 12.0 * (qm1 + qp2);
     if ((a - q0) * (qp1 - a) < 0) {
       const double d2 = 3 * (q0 - 2 * a + qp1), d2l = qm1 - 2 * q0 + qp1, d2r = q0 - 2 * qp1 + qp2;
-      // d2 = 3 (q0 - 2 a + qp1), so a = (q0 + qp1) / 2 - d2 / 6 exactly: the limited curvature replaces d2 there.
+      // d2 = 3 (q0 - 2 a + qp1), so a = (q0 + qp1) / 2 - d2 / 6 exactly: the limited curvature replaces d2
+      // there.
       a = 0.5 * (q0 + qp1) - limited_curvature(d2, d2l, d2r, d2r) / 6.0;
     }
     return a;
@@ -89,10 +125,16 @@ struct Ppm {
   }
 };
 
-// The fifth-order upwind face value (2 q_{i-2} - 13 q_{i-1} + 47 q_i + 27 q_{i+1} - 3 q_{i+2}) / 60: WENO5 with its
-// optimal weights 1/10, 6/10, 3/10, unlimited (linear, so its von Neumann limit is exactly the WENO5 schemes').
+// The fifth-order upwind face value (2 q_{i-2} - 13 q_{i-1} + 47 q_i + 27 q_{i+1} - 3 q_{i+2}) / 60: WENO5
+// with its optimal weights 1/10, 6/10, 3/10, unlimited (linear, so its von Neumann limit is exactly the WENO5
+// schemes').
 struct Upwind5 {
   static constexpr int kRadius = 2;
+  static constexpr int kExtrapolationDegree = 4;
+  static constexpr std::optional<double> kTvdPhiMax = std::nullopt;
+  static LinearFaceStencil linear_face() {
+    return {-2, {2.0 / 60, -13.0 / 60, 47.0 / 60, 27.0 / 60, -3.0 / 60}};
+  }
   static double face(double qm2, double qm1, double q0, double qp1, double qp2) {
     return (2 * qm2 - 13 * qm1 + 47 * q0 + 27 * qp1 - 3 * qp2) / 60;
   }
@@ -111,11 +153,16 @@ struct Weno5Stencils {
     b1 = 13.0 / 12 * c1 * c1 + 0.25 * s1 * s1;
     b2 = 13.0 / 12 * c2 * c2 + 0.25 * s2 * s2;
   }
-  double blend(double a0, double a1, double a2) const { return (a0 * p0 + a1 * p1 + a2 * p2) / (a0 + a1 + a2); }
+  double blend(double a0, double a1, double a2) const {
+    return (a0 * p0 + a1 * p1 + a2 * p2) / (a0 + a1 + a2);
+  }
 };
 
 struct Weno5JS {
   static constexpr int kRadius = 2;
+  static constexpr int kExtrapolationDegree = 4;
+  static constexpr std::optional<double> kTvdPhiMax = std::nullopt;
+  static LinearFaceStencil linear_face() { return Upwind5::linear_face(); }  // the optimal weights
   static constexpr double kEps = 1e-6;
   static double face(double qm2, double qm1, double q0, double qp1, double qp2) {
     const Weno5Stencils s(qm2, qm1, q0, qp1, qp2);
@@ -128,6 +175,9 @@ struct Weno5JS {
 
 struct Weno5Z {
   static constexpr int kRadius = 2;
+  static constexpr int kExtrapolationDegree = 4;
+  static constexpr std::optional<double> kTvdPhiMax = std::nullopt;
+  static LinearFaceStencil linear_face() { return Upwind5::linear_face(); }  // the optimal weights
   static constexpr double kEps = 1e-40;
   static double face(double qm2, double qm1, double q0, double qp1, double qp2) {
     const Weno5Stencils s(qm2, qm1, q0, qp1, qp2);

@@ -1,4 +1,5 @@
-// Scheme registry: names to instantiated pencil flux functions.
+// Scheme registry: names to instantiated pencil flux functions and the reconstruction's traits (radius,
+// extrapolation degree, linear face stencil, TVD phi_max): adding a scheme is one line here and its functor.
 #include "fv/scheme.hpp"
 
 #include <stdexcept>
@@ -10,11 +11,13 @@ namespace {
 
 template <class R>
 SchemeInfo entry(const char* name) {
-  return SchemeInfo{name, R::kRadius, &face_row_fluxes<R>};
+  return SchemeInfo{name,          R::kRadius,         R::kExtrapolationDegree, R::linear_face(),
+                    R::kTvdPhiMax, &face_row_fluxes<R>};
 }
 
 const std::vector<SchemeInfo>& schemes() {
-  static const std::vector<SchemeInfo> list = {  // immutable table
+  static const std::vector<SchemeInfo> list = {
+      // immutable table
       entry<Donor>("donor"),
       entry<Plm<Unlimited>>("plm-fromm"),
       entry<Plm<Minmod>>("plm-minmod"),

@@ -14,6 +14,8 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "fv/scheme.hpp"
+
 namespace masslab::fv {
 namespace {
 
@@ -25,21 +27,6 @@ constexpr int kSeriesOrder = 24;        // Taylor terms in theta for the theta -
 // A Taylor coefficient smaller than this fraction of the sum of the magnitudes of its contributions is a
 // cancellation (zero in exact arithmetic: consistency, symmetry), not a sign.
 constexpr double kSeriesCancellation = 1e-9;
-
-const std::vector<std::string>& scheme_names() {
-  static const std::vector<std::string> names = {"donor",       "plm-minmod",   "plm-mc",
-                                                 "plm-vanleer", "plm-superbee", "plm-fromm",
-                                                 "ppm",         "weno5js",      "weno5z",
-                                                 "upwind5"};  // immutable
-  return names;
-}
-
-[[noreturn]] void unknown_scheme(const std::string& scheme) {
-  std::string known;
-  for (const auto& n : scheme_names()) known += (known.empty() ? "" : ", ") + n;
-  throw std::invalid_argument("no linear stability analysis for scheme '" + scheme + "' (known: " + known +
-                              ")");
-}
 
 bool is_explicit(const core::ButcherTableau& t) {
   for (int i = 0; i < t.a.rows(); ++i)
@@ -232,14 +219,7 @@ std::vector<std::string> stability_scheme_names() {
 }
 
 LinearFaceStencil linear_counterpart(const std::string& scheme) {
-  if (scheme == "donor") return {0, {1.0}};
-  if (scheme == "plm-minmod" || scheme == "plm-mc" || scheme == "plm-vanleer" || scheme == "plm-superbee" ||
-      scheme == "plm-fromm")
-    return {-1, {-0.25, 1.0, 0.25}};
-  if (scheme == "ppm") return {-1, {-1.0 / 12, 7.0 / 12, 7.0 / 12, -1.0 / 12}};
-  if (scheme == "weno5js" || scheme == "weno5z" || scheme == "upwind5")
-    return {-2, {2.0 / 60, -13.0 / 60, 47.0 / 60, 27.0 / 60, -3.0 / 60}};
-  unknown_scheme(scheme);
+  return scheme_info(scheme).linear_face;
 }
 
 Complex semi_discrete_symbol(const LinearFaceStencil& stencil, double theta) {
@@ -286,20 +266,10 @@ double linear_cfl_limit(const LinearFaceStencil& stencil, const core::ButcherTab
 // convex combination of Euler steps and keeps the property up to c_SSP times that step (Gottlieb, Shu &
 // Tadmor 2001). Donor (phi = 0) gives nu <= 1.
 double tvd_cfl_limit(const std::string& scheme, const core::ButcherTableau& tableau) {
-  double phi_max;
-  if (scheme == "donor")
-    phi_max = 0;
-  else if (scheme == "plm-minmod")
-    phi_max = 1;
-  else if (scheme == "plm-mc" || scheme == "plm-vanleer" || scheme == "plm-superbee")
-    phi_max = 2;
-  else if (scheme == "plm-fromm" || scheme == "ppm" || scheme == "weno5js" || scheme == "weno5z" ||
-           scheme == "upwind5")
-    return 0.0;  // not TVD: unlimited, or limited towards accuracy rather than total variation
-  else
-    unknown_scheme(scheme);
+  const auto phi_max = scheme_info(scheme).tvd_phi_max;
+  if (!phi_max) return 0.0;  // not TVD: unlimited, or limited towards accuracy rather than total variation
   if (tableau.ssp_coefficient <= 0) return 0.0;
-  return tableau.ssp_coefficient / (1 + phi_max / 2);
+  return tableau.ssp_coefficient / (1 + *phi_max / 2);
 }
 
 double max_stable_cfl(const std::string& scheme, const core::ButcherTableau& tableau) {

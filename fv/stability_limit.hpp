@@ -11,31 +11,16 @@
 #include <vector>
 
 #include "core/butcher_tableau.hpp"
+#include "fv/linear_face_stencil.hpp"
 
 namespace masslab::fv {
 
-// The face value q_{i+1/2} on the upwind side (velocity > 0) of a scheme's linear counterpart:
-// q_{i+1/2} = sum_k weights[k] q_{i + first + k}. Consistent stencils have weights summing to 1.
-struct LinearFaceStencil {
-  int first = 0;
-  std::vector<double> weights;
-};
-
-// The linear counterpart of a scheme:
-//   donor                                       q_i
-//   plm-minmod, plm-mc, plm-vanleer, plm-superbee, plm-fromm
-//                                               Fromm's unlimited centred slope q_i + (q_{i+1} - q_{i-1})/4
-//                                               (every limiter returns the centred slope on smooth monotone
-//                                               data)
-//   ppm                                         the unlimited 4th-order interface value
-//                                               7/12 (q_i + q_{i+1}) - 1/12 (q_{i-1} + q_{i+2})  (Colella &
-//                                               Woodward 1984, JCP 54:174): symmetric, so the scheme is
-//                                               non-dissipative
-//   weno5js, weno5z, upwind5                    the optimal linear weights: the 5th-order upwind value
-//                                               (2 q_{i-2} - 13 q_{i-1} + 47 q_i + 27 q_{i+1} - 3 q_{i+2}) /
-//                                               60 (Jiang & Shu 1996, JCP 126:202)
-// Throws std::invalid_argument naming the known schemes for any other name.
+// The linear counterpart of a registered scheme: its reconstruction's linear_face() trait through the
+// registry (fv/scheme.hpp; the stencils and their references are in fv/reconstruction.hpp): donor q_i; every
+// PLM scheme Fromm's centred slope; PPM the 4th-order interface value; WENO5 and upwind5 the 5th-order upwind
+// value. Throws std::invalid_argument naming the known schemes for any other name.
 LinearFaceStencil linear_counterpart(const std::string& scheme);
+// The registry's names: every scheme has a stability entry.
 std::vector<std::string> stability_scheme_names();
 
 // lambda(theta) = -(1 - e^{-i theta}) sum_k w_k e^{i (first + k) theta}: the eigenvalue of the flux-form
@@ -61,12 +46,11 @@ inline constexpr double kMinScannedCfl = 1e-2;
 // CFL number of 1e6 / max|lambda|.
 double linear_cfl_limit(const LinearFaceStencil& stencil, const core::ButcherTableau& tableau);
 
-// The TVD bound of the limited schemes with a strong-stability-preserving integrator (ssp_coefficient > 0):
-//   donor: c_SSP;  plm-<limiter>: c_SSP / (1 + phi_max / 2),  phi_max = 1 (minmod) or 2 (MC, van Leer,
-//   superbee),
-// i.e. 2/3 c_SSP and 1/2 c_SSP (derivation in stability_limit.cpp); 0 for the unlimited schemes (plm-fromm,
-// ppm, weno5js, weno5z, upwind5: not TVD) and for integrators that are not SSP (rk4, ...). Unknown scheme:
-// std::invalid_argument.
+// The TVD bound of a scheme with a strong-stability-preserving integrator (ssp_coefficient > 0), from its
+// reconstruction's kTvdPhiMax trait: c_SSP / (1 + phi_max / 2), i.e. c_SSP for donor (phi_max = 0), 2/3 c_SSP
+// for minmod (1), 1/2 c_SSP for MC, van Leer, superbee (2) (derivation in stability_limit.cpp); 0 for the
+// schemes without the trait (plm-fromm, ppm, weno5js, weno5z, upwind5: not TVD) and for integrators that are
+// not SSP (rk4, ...). Unknown scheme: std::invalid_argument.
 double tvd_cfl_limit(const std::string& scheme, const core::ButcherTableau& tableau);
 
 // max(linear_cfl_limit(linear_counterpart(scheme), tableau), tvd_cfl_limit(scheme, tableau)). The max,

@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "fv/scheme.hpp"
 #include "fv/stability_limit.hpp"
 
 namespace {
@@ -225,4 +226,31 @@ TEST_CASE("unknown scheme names are rejected with the list of known ones", "[sta
   CHECK_THROWS_WITH(linear_counterpart("weno7"), Catch::Contains("weno5z") && Catch::Contains("donor"));
   CHECK_THROWS_AS(tvd_cfl_limit("weno7", butcher_tableau("ssprk3")), std::invalid_argument);
   CHECK_THROWS_AS(max_stable_cfl("", butcher_tableau("rk4")), std::invalid_argument);
+}
+
+TEST_CASE("Each scheme's linear face stencil is the derivative of its reconstruction at linear data",
+          "[stability]") {
+  // Face between cells -1 and 0 of q_j = 0.3 + j, seen from cell i = -1; central differences in each q_{i+k}
+  // (at the kinks of minmod and superbee at r = 1 they give the mean of the one-sided derivatives).
+  const double eps = 1e-6;
+  for (const auto& name : masslab::fv::scheme_names()) {
+    INFO(name);
+    const auto& s = masslab::fv::scheme_info(name);
+    const auto& st = s.linear_face;
+    for (int k = -2; k <= 2; ++k) {
+      auto face = [&](double dq) {
+        double q[7];
+        for (int j = 0; j < 7; ++j) q[j] = 0.3 + (j - 3);
+        q[3 - 1 + k] += dq;  // q[3] is cell 0, so cell i + k = k - 1
+        double flux = 0;
+        s.fluxes(q + 3, 1, 1, nullptr, 1.0, &flux);
+        return flux;
+      };
+      const double derivative = (face(eps) - face(-eps)) / (2 * eps);
+      const int w = k - st.first;
+      const double weight = w >= 0 && w < static_cast<int>(st.weights.size()) ? st.weights[w] : 0.0;
+      INFO("cell i" << (k < 0 ? "" : "+") << k);
+      CHECK(derivative == Approx(weight).margin(1e-8));
+    }
+  }
 }

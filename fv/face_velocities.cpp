@@ -1,0 +1,169 @@
+// FaceVelocities: normal face velocities from point values, the stream function (2D) or the vector potential
+// (3D, Stokes: circulation of A around the face), recomputed, rescaled by g(t) or kept, per the field's
+// flags.
+#include "fv/face_velocities.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "core/quadrature.hpp"
+
+namespace masslab::fv {
+
+using core::Boundary;
+using core::Index;
+using core::Vec;
+
+namespace {
+
+// Calls f(Index) for every index with lo[b] <= i[b] < hi[b], x fastest.
+template <int D, class F>
+void for_each_index(const Index<D>& lo, const Index<D>& hi, F&& f) {
+  for (int b = 0; b < D; ++b)
+    if (hi[b] <= lo[b]) return;
+  Index<D> i = lo;
+  for (;;) {
+    f(static_cast<const Index<D>&>(i));
+    int b = 0;
+    while (b < D && ++i[b] == hi[b]) {
+      i[b] = lo[b];
+      ++b;
+    }
+    if (b == D) return;
+  }
+}
+
+}  // namespace
+
+template <int D>
+FaceVelocities<D>::FaceVelocities(const core::Grid<D>& ghosted, const core::Box<D>& box,
+                                  const core::VelocityField<D>& velocity)
+    : grid_(ghosted), box_(box), velocity_(velocity), time_(std::numeric_limits<double>::quiet_NaN()) {
+  for (int a = 0; a < D; ++a) {
+    std::size_t fs = 1;
+    for (int b = 0; b < D; ++b) {
+      stride_[a][b] = fs;
+      fs *= static_cast<std::size_t>(grid_.cells(b) + (b == a));
+    }
+    const bool wall = box_.boundary[a][0] == Boundary::kWall || box_.boundary[a][1] == Boundary::kWall;
+    uniform_axis_[a] = velocity_.uniform && !wall;
+    if (!uniform_axis_[a]) face_u_[a].assign(fs, 0.0);
+  }
+  if (velocity_.time_factor) {
+    // Separable field: the shape once, at t = 0 where g = 1.
+    for (int a = 0; a < D; ++a)
+      if (!uniform_axis_[a]) compute(a, 0.0, face_shape_[a]);
+  }
+  update(0.0);
+  fixed_ = velocity_.steady;
+}
+
+template <int D>
+void FaceVelocities<D>::compute(int a, double t, std::vector<double>& out) const {
+  Index<D> lo{}, hi;
+  for (int b = 0; b < D; ++b) hi[b] = grid_.cells(b) + (b == a);
+  out.assign(offset(a, hi) + 1, 0.0);  // over-allocates a little; indices stay below
+  const Vec<D>& dx = grid_.dx();
+  auto node = [&](int b, int k) {
+    return grid_.lo()[b] + k * dx[b];
+  };  // one formula: shared edges agree bitwise
+  const core::GaussLegendre rule(4);
+  for_each_index<D>(lo, hi, [&](const Index<D>& f) {
+    double u;
+    if constexpr (D == 2) {
+      if (velocity_.stream_function) {
+        // 2D: the face average of u . n is the difference of psi between the face's corners over its length.
+        const int b = 1 - a;
+        Vec<D> p0, p1;
+        p0[a] = p1[a] = node(a, f[a]);
+        p0[b] = node(b, f[b]);
+        p1[b] = node(b, f[b] + 1);
+        const double dpsi = velocity_.stream_function(p1, t) - velocity_.stream_function(p0, t);
+        u = (a == 0 ? dpsi : -dpsi) / dx[b];
+        out[offset(a, f)] = u;
+        return;
+      }
+    }
+    if constexpr (D == 3) {
+      if (velocity_.vector_potential) {
+        // 3D: Stokes - the flux through the face is the circulation of A around it, edge integrals by 4-point
+        // Gauss-Legendre with edge end points computed from node indices, so neighbouring faces share them
+        // exactly.
+        const int b = (a + 1) % 3, c = (a + 2) % 3;
+        auto edge = [&](int e, Index<D> start) {
+          Vec<D> x0;
+          for (int d = 0; d < 3; ++d) x0[d] = node(d, start[d]);
+          double sum = 0;
+          for (std::size_t k = 0; k < rule.nodes.size(); ++k) {
+            Vec<D> x = x0;
+            x[e] += 0.5 * dx[e] * (1 + rule.nodes[k]);
+            sum += rule.weights[k] * velocity_.vector_potential(x, t)[e];
+          }
+          return 0.5 * dx[e] * sum;
+        };
+        Index<D> pb = f, pc = f;
+        ++pb[b];
+        ++pc[c];
+        const double circulation = edge(b, f) + edge(c, pb) - edge(b, pc) - edge(c, f);
+        out[offset(a, f)] = circulation / (dx[b] * dx[c]);
+        return;
+      }
+    }
+    Vec<D> x;
+    for (int b = 0; b < D; ++b) x[b] = b == a ? node(b, f[b]) : grid_.lo()[b] + (f[b] + 0.5) * dx[b];
+    out[offset(a, f)] = velocity_.u(x, t)[a];
+  });
+  // Walls: no flux through the boundary face.
+  for (int side = 0; side < 2; ++side) {
+    if (box_.boundary[a][side] != Boundary::kWall) continue;
+    Index<D> wl = lo, wh = hi;
+    wl[a] = side ? grid_.cells(a) : 0;
+    wh[a] = wl[a] + 1;
+    for_each_index<D>(wl, wh, [&](const Index<D>& f) { out[offset(a, f)] = 0.0; });
+  }
+}
+
+template <int D>
+void FaceVelocities<D>::update(double t) {
+  if (fixed_ || t == time_) return;
+  time_ = t;
+  const Vec<D> probe = 0.5 * (box_.lo + box_.hi);
+  const double g = velocity_.time_factor ? velocity_.time_factor(t) : 1.0;
+  for (int a = 0; a < D; ++a) {
+    if (uniform_axis_[a]) {
+      uniform_u_[a] = velocity_.u(probe, t)[a];
+      active_[a] = uniform_u_[a] != 0.0;
+      continue;
+    }
+    if (velocity_.time_factor) {
+      const auto& shape = face_shape_[a];
+      auto& f = face_u_[a];
+      for (std::size_t k = 0; k < f.size(); ++k) f[k] = g * shape[k];
+    } else {
+      compute(a, t, face_u_[a]);
+    }
+    active_[a] = std::any_of(face_u_[a].begin(), face_u_[a].end(), [](double u) { return u != 0.0; });
+  }
+}
+
+template <int D>
+double FaceVelocities<D>::signal_rate(double t) {
+  update(t);
+  double rate = 0.0;
+  for (int a = 0; a < D; ++a) {
+    double m = 0.0;
+    if (uniform_axis_[a])
+      m = std::abs(uniform_u_[a]);
+    else
+      for (double u : face_u_[a]) m = std::max(m, std::abs(u));
+    rate += m / grid_.dx()[a];
+  }
+  return rate;
+}
+
+template class FaceVelocities<1>;
+template class FaceVelocities<2>;
+template class FaceVelocities<3>;
+
+}  // namespace masslab::fv

@@ -1,0 +1,179 @@
+// GhostFill: periodic, wall, inflow and outflow ghosts (Lagrange extrapolation of the scheme's degree), with
+// the sparse row mask of the ghost rows kept alongside.
+#include "fv/ghost_fill.hpp"
+
+#include <array>
+#include <cstring>
+
+#include "core/parallel_for.hpp"
+
+namespace masslab::fv {
+
+using core::Boundary;
+using core::Index;
+using core::Vec;
+
+template <int D>
+GhostFill<D>::GhostFill(const core::Grid<D>& ghosted, const core::Box<D>& box, const FaceVelocities<D>& faces,
+                        const RowLayout<D>& rows, int extrapolation_degree, CellInflow<D> inflow)
+    : grid_(ghosted), box_(box), faces_(faces), rows_(rows), inflow_(std::move(inflow)) {
+  const int degree = extrapolation_degree;
+  for (int k = 1; k <= kGhostLayers; ++k) {
+    // Lagrange weights in the cell index: interior cell j (0 = next to the boundary) sits at s = j, ghost k
+    // at -k.
+    std::vector<double> w(degree + 1);
+    for (int j = 0; j <= degree; ++j) {
+      double l = 1.0;
+      for (int m = 0; m <= degree; ++m)
+        if (m != j) l *= static_cast<double>(-k - m) / (j - m);
+      w[j] = l;
+    }
+    outflow_weights_.push_back(std::move(w));
+  }
+}
+
+template <int D>
+bool GhostFill<D>::needs_inflow(int a) const {
+  bool inflow = false;
+  for (int side = 0; side < 2; ++side)
+    inflow |=
+        box_.boundary[a][side] == Boundary::kInflow || box_.boundary[a][side] == Boundary::kInflowOutflow;
+  return inflow;
+}
+
+template <int D>
+Boundary GhostFill<D>::side_kind(int a, int side, Index<D> cell) const {
+  const Boundary kind = box_.boundary[a][side];
+  if (kind != Boundary::kInflowOutflow) return kind;
+  cell[a] = side ? grid_.cells(a) : 0;
+  const double u = faces_.at(a, cell);
+  return (side == 0 ? u > 0 : u < 0) ? Boundary::kInflow : Boundary::kOutflow;
+}
+
+template <int D>
+double GhostFill<D>::ghost_value(Boundary kind, int side, int k, const double* p, std::ptrdiff_t s, int n,
+                                 const Index<D>& ghost_cell, double t) const {
+  switch (kind) {
+    case Boundary::kPeriodic:
+      return p[(side == 0 ? n - k : k - 1) * s];
+    case Boundary::kWall:
+      return p[(side == 0 ? k - 1 : n - k) * s];  // mirror
+    case Boundary::kOutflow: {
+      const auto& w = outflow_weights_[k - 1];
+      double sum = 0.0;
+      for (std::size_t j = 0; j < w.size(); ++j)
+        sum += w[j] * p[(side == 0 ? static_cast<int>(j) : n - 1 - static_cast<int>(j)) * s];
+      return sum;
+    }
+    case Boundary::kInflow: {
+      const Vec<D> clo = grid_.cell_lo(ghost_cell);
+      return inflow_(clo, clo + grid_.dx(), t);
+    }
+    case Boundary::kInflowOutflow:
+      break;  // resolved by side_kind
+  }
+  return 0.0;
+}
+
+template <int D>
+void GhostFill<D>::fill_x_row(long r, double t, double* q, unsigned char* row_nonzero) {
+  const Index<D> first = rows_.row_start(r);
+  const int n = grid_.cells(0);
+  double* p = q + grid_.offset(first);
+  if (box_.periodic(0)) {  // the common case, inline; zero rows keep stale ghosts that nothing reads (below)
+    if (row_nonzero && !row_nonzero[rows_.row_index(first)]) return;
+    for (int k = 1; k <= kGhostLayers; ++k) {
+      p[-k] = p[n - k];
+      p[n - 1 + k] = p[k - 1];
+    }
+    return;
+  }
+  const std::array<Boundary, 2> kind{side_kind(0, 0, first), side_kind(0, 1, first)};
+  const bool inflow = kind[0] == Boundary::kInflow || kind[1] == Boundary::kInflow;
+  // A row of zeros has zero periodic, mirrored and extrapolated ghosts, and the ghosts of a row whose x faces
+  // are skipped are never read: only inflow data can make such a row nonzero.
+  const std::size_t flag = row_nonzero ? rows_.row_index(first) : 0;
+  if (row_nonzero && !row_nonzero[flag] && !inflow) return;
+  bool ghosts_nonzero = false;
+  for (int side = 0; side < 2; ++side)
+    for (int k = 1; k <= kGhostLayers; ++k) {
+      Index<D> cell = first;
+      cell[0] = side == 0 ? -k : n - 1 + k;
+      const double v = ghost_value(kind[side], side, k, p, 1, n, cell, t);
+      p[cell[0]] = v;
+      ghosts_nonzero |= v != 0.0;
+    }
+  if (row_nonzero && ghosts_nonzero) row_nonzero[flag] = 1;
+}
+
+template <int D>
+void GhostFill<D>::fill_row(int a, int side, int k, int other, double t, double* q,
+                            unsigned char* row_nonzero) {
+  const int nx = grid_.cells(0), n = grid_.cells(a);
+  const std::ptrdiff_t s = grid_.stride(a);
+  Index<D> i{};
+  if constexpr (D == 3) i[3 - a] = other;
+  const double* p0 = q + grid_.offset(i);  // interior row 0 along a
+  i[a] = side == 0 ? -k : n - 1 + k;
+  double* dst = q + grid_.offset(i);
+  const std::size_t dst_flag = row_nonzero ? rows_.row_index(i) : 0;
+  const Boundary kind = box_.boundary[a][side];
+  if (kind == Boundary::kPeriodic || kind == Boundary::kWall) {
+    const int src = ((kind == Boundary::kPeriodic) == (side == 0)) ? n - k : k - 1;
+    if (row_nonzero) {
+      Index<D> j = i;
+      j[a] = src;
+      const unsigned char f = row_nonzero[rows_.row_index(j)];
+      if (!f && !row_nonzero[dst_flag]) return;  // zeros onto zeros
+      row_nonzero[dst_flag] = f;
+    }
+    std::memcpy(dst, p0 + src * s, sizeof(double) * nx);
+    return;
+  }
+  if (kind == Boundary::kOutflow && row_nonzero) {
+    bool any = row_nonzero[dst_flag];
+    Index<D> j = i;
+    for (int m = 0; m < static_cast<int>(outflow_weights_[k - 1].size()) && !any; ++m) {
+      j[a] = side ? n - 1 - m : m;
+      any = row_nonzero[rows_.row_index(j)];
+    }
+    if (!any) return;
+  }
+  bool nonzero = false;
+  Index<D> cell = i;
+  for (int m = 0; m < nx; ++m) {
+    cell[0] = m;
+    const double v = ghost_value(side_kind(a, side, cell), side, k, p0 + m, s, n, cell, t);
+    dst[m] = v;
+    nonzero |= v != 0.0;
+  }
+  if (row_nonzero) row_nonzero[dst_flag] = nonzero;
+}
+
+template <int D>
+void GhostFill<D>::fill_axis(int a, double t, double* q, unsigned char* row_nonzero) {
+  // Inflow data come from the exact solution, whose evaluation is not known to be thread-safe: serial there.
+  bool serial = false;
+  for (int side = 0; side < 2; ++side) {
+    const Boundary kind = box_.boundary[a][side];
+    serial |= kind == Boundary::kInflow || kind == Boundary::kInflowOutflow;
+  }
+  const long work = serial ? 0 : static_cast<long>(grid_.interior_size());
+  if (a == 0) {
+    core::parallel_for(rows_.rows(), work, [&](long r) { fill_x_row(r, t, q, row_nonzero); });
+    return;
+  }
+  const int other = D == 3 ? grid_.cells(3 - a) : 1;
+  const long count = 2L * kGhostLayers * other;
+  core::parallel_for(count, work, [&](long u) {
+    const int side = static_cast<int>(u / (kGhostLayers * other));
+    const int k = 1 + static_cast<int>(u / other) % kGhostLayers;
+    fill_row(a, side, k, static_cast<int>(u % other), t, q, row_nonzero);
+  });
+}
+
+template class GhostFill<1>;
+template class GhostFill<2>;
+template class GhostFill<3>;
+
+}  // namespace masslab::fv
