@@ -174,10 +174,17 @@ std::string number_text(double v) {
   return std::isinf(v) ? std::string("inf") : fmt::format("{:.4f}", v);
 }
 
-// A distinct linear counterpart and the schemes that share it ("plm-fromm, plm-minmod, ...").
+// A distinct linear counterpart and the schemes that share it, named for the picture's key: the names joined,
+// or "plm-* (Fromm)" for several PLM limiters (all share Fromm's stencil).
 struct LinearFamily {
   fv::LinearFaceStencil stencil;
-  std::string label;
+  std::vector<std::string> schemes;
+  std::string label() const {
+    const bool plm = std::all_of(schemes.begin(), schemes.end(),
+                                 [](const std::string& n) { return n.rfind("plm-", 0) == 0; });
+    return plm && schemes.size() > 1 ? std::string("plm-* (Fromm)")
+                                     : fmt::format("{}", fmt::join(schemes, ", "));
+  }
 };
 
 std::vector<LinearFamily> linear_families(const std::vector<std::string>& schemes) {
@@ -188,12 +195,10 @@ std::vector<LinearFamily> linear_families(const std::vector<std::string>& scheme
       return f.stencil.first == st.first && f.stencil.weights == st.weights;
     };
     auto it = std::find_if(out.begin(), out.end(), same);
-    if (it == out.end()) {
-      out.push_back({st, s});
-    } else {
-      it->label.append(", ");
-      it->label.append(s);
-    }
+    if (it == out.end())
+      out.push_back({st, {s}});
+    else
+      it->schemes.push_back(s);
   }
   return out;
 }
@@ -403,7 +408,7 @@ std::string stability_gnuplot(const StabilityStudy& s, const std::filesystem::pa
       }
       data += "\n";
       plot += fmt::format(", '' index {} with lines lw 1.5 title {}", index++,
-                          gnuplot_quote(fmt::format("{} (nu* {:.3f})", f.label, nu)));
+                          gnuplot_quote(fmt::format("{} (nu* {:.3f})", f.label(), nu)));
     }
     write_file_atomic(dir / fmt::format("stability_{}.dat", name), data);
     script += fmt::format("set title {}\n{}\n", gnuplot_quote(name), plot);

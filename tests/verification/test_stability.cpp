@@ -1,14 +1,26 @@
 // masslab stability, measured against theory: the largest CFL number at which the FV solver's own step keeps
 // the L2 norm of random data from growing lies within 5% of the von Neumann limit of the linear scheme; the
 // limited schemes make no new extrema up to their TVD bound c_SSP / (1 + phi_max / 2) (Harten 1983; Gottlieb,
-// Shu & Tadmor 2001) and do make some above it, within the scanned range.
+// Shu & Tadmor 2001) and do make some above it, within the scanned range; the command writes its files and
+// refuses bad options with one line and exit 2.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 
+#include "compare/gnuplot.hpp"
 #include "compare/stability.hpp"
 #include "core/butcher_tableau.hpp"
 #include "fv/stability_limit.hpp"
+#include "tests/case_path.hpp"
 
 using namespace masslab;
 
@@ -21,6 +33,27 @@ compare::FvStabilityRow study_row(const std::string& scheme, const std::string& 
   const auto s = compare::stability_study("test", o);
   REQUIRE(s.fv.size() == 1);
   return s.fv.front();
+}
+
+struct Result {
+  int code;
+  std::string out, err;
+};
+
+// Runs the masslab executable; stdout and stderr kept apart.
+Result masslab_run(const std::string& args, const std::filesystem::path& dir) {
+  const auto err_file = dir / "stderr.txt";
+  const std::string cmd = std::string(MASSLAB_EXECUTABLE) + " " + args + " 2>" + err_file.string();
+  FILE* p = ::popen(cmd.c_str(), "r");
+  REQUIRE(p);
+  std::string out;
+  std::array<char, 512> buf;
+  while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
+  const int status = ::pclose(p);
+  std::ifstream in(err_file);
+  std::stringstream err;
+  err << in.rdbuf();
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out, err.str()};
 }
 
 }  // namespace
@@ -69,4 +102,37 @@ TEST_CASE("Limited schemes make no new extrema below their TVD bound and some ab
       REQUIRE(r.no_new_extrema->first_failure.has_value());
       CHECK(*r.no_new_extrema->first_failure > r.tvd_bound);
     }
+}
+
+TEST_CASE("masslab stability prints the table, writes stability.md, .json and .png, refuses bad options",
+          "[verification][stability]") {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("masslab_stability_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const auto out = dir / "out";
+  const auto r = masslab_run("stability " + tests::case_path("square_1d") +
+                                 " --schemes donor,plm-mc --integrators euler" + " --out " + out.string(),
+                             dir);
+  INFO(r.out << r.err);
+  REQUIRE(r.code == 0);
+  // Donor with Euler: linear limit 1, measured 1 (bracket [1, 1.0063]); MC with Euler: TVD bound 1/2, extrema
+  // kept up to it.
+  CHECK(r.out.find("| donor | euler | 1.0000 | 1.0000 |") != std::string::npos);
+  CHECK(r.out.find("| plm-mc | euler | 0.0000 |") != std::string::npos);
+  CHECK(r.out.find("| 0.5000 | 0.5000 |") != std::string::npos);
+  CHECK(std::filesystem::exists(out / "stability.md"));
+  CHECK(std::filesystem::exists(out / "stability.json"));
+  if (masslab::compare::gnuplot_available()) CHECK(std::filesystem::exists(out / "stability.png"));
+  for (const char* bad :
+       {"--cfl 2:1:0.1", "--cfl 0.1:1", "--steps 2", "--schemes nope", "--integrators nope"}) {
+    INFO(bad);
+    const auto b = masslab_run(
+        "stability " + tests::case_path("square_1d") + " " + bad + " --out " + (dir / "bad").string(), dir);
+    CHECK(b.code == 2);
+    CHECK(std::count(b.err.begin(), b.err.end(), '\n') == 1);
+    CHECK(b.err.find(std::string(bad).substr(0, std::string(bad).find(' '))) != std::string::npos);
+    CHECK_FALSE(std::filesystem::exists(dir / "bad"));
+  }
+  std::filesystem::remove_all(dir);
 }
