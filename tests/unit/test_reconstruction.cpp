@@ -1,7 +1,8 @@
 // Reconstructions: exactness on the polynomials of their degree, the orders of their face values on smooth data,
-// mirror symmetry, and boundedness of the limited ones.
+// mirror symmetry, boundedness of the limited ones, and the limiters' TVD traits against their functions.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -76,4 +77,33 @@ TEST_CASE("Limited reconstructions stay within their neighbours and are mirror s
     CHECK(face<Weno5Z>(m) == Approx(-face<Weno5Z>(q)).margin(1e-14));
     CHECK(face<Ppm>(m) == Approx(-face<Ppm>(q)).margin(1e-14));
   }
+}
+
+TEST_CASE("Each limiter's kPhiMax is the sharp bound of phi(r) and phi(r)/r (Sweby's TVD region)",
+          "[unit][reconstruction]") {
+  // phi(r) = slope(1, r): the face value q_i + phi(r)(q_i - q_{i-1})/2 with r = (q_{i+1} - q_i)/(q_i -
+  // q_{i-1}).
+  auto check = [](auto limiter, double phi_max) {
+    using L = decltype(limiter);
+    REQUIRE(L::kPhiMax.has_value());
+    CHECK(*L::kPhiMax == phi_max);
+    double sup = 0;
+    for (int k = -600; k <= 600; ++k) {
+      const double r = std::pow(10.0, k / 100.0);  // 1e-6 .. 1e6
+      const double phi = L::slope(1.0, r);
+      CHECK(phi >= 0);
+      CHECK(phi <= phi_max * (1 + 1e-15));
+      CHECK(phi / r <= phi_max * (1 + 1e-15));
+      sup = std::max({sup, phi, phi / r});
+    }
+    CHECK(sup >= 0.999 * phi_max);      // sharp: the bound is reached (or approached) somewhere
+    CHECK(L::slope(1.0, -0.5) == 0.0);  // r <= 0: no slope at an extremum
+  };
+  check(Minmod{}, 1.0);
+  check(MonotonizedCentral{}, 2.0);
+  check(VanLeer{}, 2.0);
+  check(Superbee{}, 2.0);
+  CHECK_FALSE(Unlimited::kPhiMax.has_value());
+  CHECK_FALSE(Ppm::kTvdPhiMax.has_value());
+  CHECK(*Donor::kTvdPhiMax == 0.0);
 }
