@@ -279,8 +279,7 @@ StabilityStudy stability_study(const std::string& case_name, const StabilityOpti
   for (const auto& s : o.schemes)
     for (const auto& i : o.integrators) {
       const auto& t = core::butcher_tableau(i);
-      FvStabilityRow r{s,  i, fv::linear_cfl_limit(fv::linear_counterpart(s), t), fv::tvd_cfl_limit(s, t), {},
-                       {}, {}};
+      FvStabilityRow r{s, i, fv::scheme_linear_cfl_limit(s, t), fv::tvd_cfl_limit(s, t), {}, {}, {}};
       if (o.experiments) {
         r.l2_random = scan_limit(
             o, [&](double nu) { return stable_l2(s, i, nu, o.steps, o.cells, InitialData::kRandom); });

@@ -3,7 +3,8 @@
 // TVD bound c_SSP / (1 + phi_max / 2) of the limited schemes, and both measured with the actual FV solver on
 // a periodic grid.
 //
-// Theory (fv/stability_limit.hpp): the linear limit is that of the scheme's linear counterpart (Hairer &
+// Theory (fv/stability_limit.hpp): the linear limit is the smallest of those of the scheme's linear
+// counterpart and of the stencils its limiter falls back to (donor at extrema for PLM and PPM; Hairer &
 // Wanner 1996, ch. IV.2). The TVD bound is a different number: with q_{i+1/2} = q_i + phi(r_i)(q_i -
 // q_{i-1})/2 and forward Euler, Harten's incremental form q_i^{n+1} = q_i - C_{i-1/2}(q_i - q_{i-1}) has
 // C_{i-1/2} = nu (1 + phi(r_i)/2 - phi(r_{i-1})/(2 r_{i-1})), which lies in [0, 1] for every data when
@@ -61,7 +62,7 @@ enum class InitialData { kRandom, kSmooth, kSquare, kRandomPositive };
 
 struct FvStabilityRow {
   std::string scheme, integrator;
-  double linear_limit = 0;  // von Neumann limit of the linear counterpart (0: unstable at every nu > 0)
+  double linear_limit = 0;  // fv::scheme_linear_cfl_limit: linear counterpart and fallbacks (0: unstable)
   double tvd_bound = 0;     // 0: the scheme or the integrator promises no TVD property
   MeasuredLimit l2_random, l2_smooth;
   std::optional<MeasuredLimit> no_new_extrema;  // TVD schemes only (tvd_bound > 0 with an SSP integrator)

@@ -17,6 +17,10 @@
 //   linear_face()         the linear counterpart's face stencil, whose symbol gives the von Neumann CFL limit
 //                         (fv/stability_limit.hpp): the scheme itself where it is linear, else its
 //                         linearisation on smooth monotone data;
+//   fallback_faces()      the other linear stencils the limiter reduces the face value to on some data (PLM
+//                         and PPM: donor at a local extremum); the scheme's linear CFL limit is the smallest
+//                         over linear_face() and these, since data with extrema everywhere (random data, a
+//                         grid-scale oscillation) run the fallback;
 //   kTvdPhiMax            Sweby's phi_max where the scheme is TVD (phi(r) <= phi_max, phi(r)/r <= phi_max;
 //                         donor 0), none otherwise: the TVD CFL bound c_SSP / (1 + phi_max / 2).
 #pragma once
@@ -24,6 +28,7 @@
 #include <algorithm>
 #include <cmath>
 #include <optional>
+#include <vector>
 
 #include "fv/linear_face_stencil.hpp"
 
@@ -34,6 +39,7 @@ struct Donor {
   static constexpr int kExtrapolationDegree = 0;
   static constexpr std::optional<double> kTvdPhiMax = 0.0;
   static LinearFaceStencil linear_face() { return {0, {1.0}}; }
+  static std::vector<LinearFaceStencil> fallback_faces() { return {}; }
   static double face(double, double, double q0, double, double) { return q0; }
 };
 
@@ -79,6 +85,11 @@ struct Plm {
   // Fromm's centred slope q_i + (q_{i+1} - q_{i-1}) / 4 for every limiter: MC and van Leer return it to first
   // order about r = 1; minmod and superbee have a kink there, of which this is the mean.
   static LinearFaceStencil linear_face() { return {-1, {-0.25, 1.0, 0.25}}; }
+  // A limited slope is 0 at a local extremum: donor there.
+  static std::vector<LinearFaceStencil> fallback_faces() {
+    if (Limiter::kPhiMax) return {Donor::linear_face()};
+    return {};
+  }
   static double face(double, double qm1, double q0, double qp1, double) {
     return q0 + 0.5 * Limiter::slope(q0 - qm1, qp1 - q0);
   }
@@ -91,6 +102,10 @@ struct Ppm {
   // The unlimited 4th-order interface value 7/12 (q_i + q_{i+1}) - 1/12 (q_{i-1} + q_{i+2}) (Colella &
   // Woodward 1984, JCP 54:174): symmetric, so the linear scheme is non-dissipative.
   static LinearFaceStencil linear_face() { return {-1, {-1.0 / 12, 7.0 / 12, 7.0 / 12, -1.0 / 12}}; }
+  // At a local extremum whose curvatures disagree the limited curvature is 0 and the face value is q_i: donor
+  // (CS08 eqs. 19-20). Its limit binds with RK4 (1.39 against the 4th-order stencil's 2.06; a square wave on
+  // 100 cells blew up at CFL 1.6) and, narrowly, with SSPRK3.
+  static std::vector<LinearFaceStencil> fallback_faces() { return {Donor::linear_face()}; }
   static constexpr double kC = 1.25;  // Colella & Sekora's C
 
   // sign(a) min(C|b|, C|c|, |a|) when a, b, c share a sign, else 0.
@@ -135,6 +150,7 @@ struct Upwind5 {
   static LinearFaceStencil linear_face() {
     return {-2, {2.0 / 60, -13.0 / 60, 47.0 / 60, 27.0 / 60, -3.0 / 60}};
   }
+  static std::vector<LinearFaceStencil> fallback_faces() { return {}; }
   static double face(double qm2, double qm1, double q0, double qp1, double qp2) {
     return (2 * qm2 - 13 * qm1 + 47 * q0 + 27 * qp1 - 3 * qp2) / 60;
   }
@@ -163,6 +179,9 @@ struct Weno5JS {
   static constexpr int kExtrapolationDegree = 4;
   static constexpr std::optional<double> kTvdPhiMax = std::nullopt;
   static LinearFaceStencil linear_face() { return Upwind5::linear_face(); }  // the optimal weights
+  // The candidate stencils it weights towards near extrema: none binds (measured limits lie above the linear
+  // one: masslab stability).
+  static std::vector<LinearFaceStencil> fallback_faces() { return {}; }
   static constexpr double kEps = 1e-6;
   static double face(double qm2, double qm1, double q0, double qp1, double qp2) {
     const Weno5Stencils s(qm2, qm1, q0, qp1, qp2);
@@ -178,6 +197,9 @@ struct Weno5Z {
   static constexpr int kExtrapolationDegree = 4;
   static constexpr std::optional<double> kTvdPhiMax = std::nullopt;
   static LinearFaceStencil linear_face() { return Upwind5::linear_face(); }  // the optimal weights
+  // The candidate stencils it weights towards near extrema: none binds (measured limits lie above the linear
+  // one: masslab stability).
+  static std::vector<LinearFaceStencil> fallback_faces() { return {}; }
   static constexpr double kEps = 1e-40;
   static double face(double qm2, double qm1, double q0, double qp1, double qp2) {
     const Weno5Stencils s(qm2, qm1, q0, qp1, qp2);

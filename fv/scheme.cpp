@@ -11,8 +11,9 @@ namespace {
 
 template <class R>
 SchemeInfo entry(const char* name) {
-  return SchemeInfo{name,          R::kRadius,         R::kExtrapolationDegree, R::linear_face(),
-                    R::kTvdPhiMax, &face_row_fluxes<R>};
+  return SchemeInfo{
+      name,          R::kRadius,         R::kExtrapolationDegree, R::linear_face(), R::fallback_faces(),
+      R::kTvdPhiMax, &face_row_fluxes<R>};
 }
 
 const std::vector<SchemeInfo>& schemes() {

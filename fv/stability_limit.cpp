@@ -272,8 +272,15 @@ double tvd_cfl_limit(const std::string& scheme, const core::ButcherTableau& tabl
   return tableau.ssp_coefficient / (1 + *phi_max / 2);
 }
 
+double scheme_linear_cfl_limit(const std::string& scheme, const core::ButcherTableau& tableau) {
+  const SchemeInfo& info = scheme_info(scheme);
+  double limit = linear_cfl_limit(info.linear_face, tableau);
+  for (const auto& f : info.fallback_faces) limit = std::min(limit, linear_cfl_limit(f, tableau));
+  return limit;
+}
+
 double max_stable_cfl(const std::string& scheme, const core::ButcherTableau& tableau) {
-  return std::max(linear_cfl_limit(linear_counterpart(scheme), tableau), tvd_cfl_limit(scheme, tableau));
+  return std::max(scheme_linear_cfl_limit(scheme, tableau), tvd_cfl_limit(scheme, tableau));
 }
 
 }  // namespace masslab::fv

@@ -53,7 +53,12 @@ double linear_cfl_limit(const LinearFaceStencil& stencil, const core::ButcherTab
 // not SSP (rk4, ...). Unknown scheme: std::invalid_argument.
 double tvd_cfl_limit(const std::string& scheme, const core::ButcherTableau& tableau);
 
-// max(linear_cfl_limit(linear_counterpart(scheme), tableau), tvd_cfl_limit(scheme, tableau)). The max,
+// The linear limit of a scheme: the smallest linear_cfl_limit over its linear counterpart and the stencils
+// its limiter falls back to (SchemeInfo::fallback_faces: donor at extrema for PLM and PPM), e.g. PPM with RK4
+// min(2.061, 1.393) = 1.393 (donor), measured 1.39 on random data by masslab stability.
+double scheme_linear_cfl_limit(const std::string& scheme, const core::ButcherTableau& tableau);
+
+// max(scheme_linear_cfl_limit(scheme, tableau), tvd_cfl_limit(scheme, tableau)). The max,
 // because the two limits guard against different things and each is sufficient where it applies: the limiter
 // is what makes PLM with forward Euler stable (its linear counterpart, Fromm's scheme, is unstable with Euler
 // for every nu > 0, yet the limited scheme is TVD, hence bounded, up to the TVD bound), while the linear

@@ -254,3 +254,31 @@ TEST_CASE("Each scheme's linear face stencil is the derivative of its reconstruc
     }
   }
 }
+
+TEST_CASE("Fallback stencils are what the reconstruction returns at an extremum and bind PPM with RK4",
+          "[stability]") {
+  // A local maximum at cell i = -1 whose curvatures disagree: q_{i-2..i+2} = 0.1, 0.5, 1, 0.3, 0.2.
+  double q[7] = {0.0, 0.1, 0.5, 1.0, 0.3, 0.2, 0.0};
+  for (const auto& name : masslab::fv::scheme_names()) {
+    const auto& s = masslab::fv::scheme_info(name);
+    if (s.fallback_faces.empty()) continue;
+    INFO(name);
+    REQUIRE(s.fallback_faces.size() == 1);
+    const auto& f = s.fallback_faces.front();
+    double expected = 0;  // the fallback stencil applied to the same data
+    for (std::size_t k = 0; k < f.weights.size(); ++k)
+      expected += f.weights[k] * q[3 + f.first + static_cast<int>(k)];
+    double flux = 0;
+    s.fluxes(q + 4, 1, 1, nullptr, 1.0, &flux);
+    CHECK(flux == expected);
+  }
+  const auto& rk4 = butcher_tableau("rk4");
+  const double donor = linear_cfl_limit(linear_counterpart("donor"), rk4);
+  CHECK(linear_cfl_limit(linear_counterpart("ppm"), rk4) > 2.0);
+  CHECK(scheme_linear_cfl_limit("ppm", rk4) == donor);
+  CHECK(max_stable_cfl("ppm", rk4) == Approx(1.3926).margin(1e-4));
+  // Where the linear counterpart binds, the fallback changes nothing: PLM-MC with SSPRK3 keeps
+  // Fromm's 1.1758.
+  CHECK(scheme_linear_cfl_limit("plm-mc", butcher_tableau("ssprk3")) ==
+        linear_cfl_limit(linear_counterpart("plm-fromm"), butcher_tableau("ssprk3")));
+}

@@ -64,8 +64,9 @@ TEST_CASE("Measured L2 stability limits of the linear schemes lie within 5% of t
     const char* scheme;
     const char* integrator;
   };
+  // PPM: nonlinear, but its limit is its donor fallback's with RK4 and SSPRK3 (fv::scheme_linear_cfl_limit).
   for (const Pair p : {Pair{"donor", "euler"}, Pair{"plm-fromm", "ssprk2"}, Pair{"upwind5", "ssprk3"},
-                       Pair{"upwind5", "rk4"}}) {
+                       Pair{"upwind5", "rk4"}, Pair{"ppm", "ssprk3"}, Pair{"ppm", "rk4"}}) {
     INFO(p.scheme << " + " << p.integrator);
     const auto r = study_row(p.scheme, p.integrator);
     REQUIRE(r.linear_limit > 0.5);
