@@ -12,6 +12,7 @@ add_library(masslab_compare
   kernels_report.cpp
   sph_bench.cpp
   stability.cpp
+  stability_report.cpp
 )
 add_library(masslab::compare ALIAS masslab_compare)
 target_link_libraries(masslab_compare PUBLIC masslab_fv masslab_sph masslab_core fmt::fmt GSL::gsl PRIVATE masslab_warnings masslab_tuning)

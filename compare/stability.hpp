@@ -92,6 +92,7 @@ double l2_growth_per_step(const std::string& scheme, const std::string& integrat
 bool makes_new_extrema(const std::string& scheme, const std::string& integrator, double nu, long steps,
                        int cells, InitialData data);
 
+// The report (compare/stability_report.cpp).
 std::string stability_markdown(const StabilityStudy& study);
 std::string stability_json(const StabilityStudy& study);
 // Writes the region boundaries |R(z)| = 1 and the scaled spectra nu* lambda(theta) as data files into dir and
