@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "fv/scheme.hpp"
 #include "fv/stability_limit.hpp"
 
 namespace {
@@ -110,6 +111,7 @@ TEST_CASE("semi-discrete symbols match their closed forms", "[stability]") {
     CHECK(std::abs(semi_discrete_symbol(linear_counterpart("plm-mc"), th) - fromm_symbol(th)) < 1e-14);
     CHECK(std::abs(semi_discrete_symbol(linear_counterpart("ppm"), th) - ppm_symbol(th)) < 1e-14);
     CHECK(std::abs(semi_discrete_symbol(linear_counterpart("weno5z"), th) - upwind5_symbol(th)) < 1e-14);
+    CHECK(std::abs(semi_discrete_symbol(linear_counterpart("upwind5"), th) - upwind5_symbol(th)) < 1e-14);
   }
   // Order of accuracy: lambda = -i theta + O(theta^{p+1}); upwind-5's leading error is the dissipative
   // -theta^6 / 60 (Taylor expansion of the stencil), PPM's interface value gives a real part of exactly 0.
@@ -224,4 +226,59 @@ TEST_CASE("unknown scheme names are rejected with the list of known ones", "[sta
   CHECK_THROWS_WITH(linear_counterpart("weno7"), Catch::Contains("weno5z") && Catch::Contains("donor"));
   CHECK_THROWS_AS(tvd_cfl_limit("weno7", butcher_tableau("ssprk3")), std::invalid_argument);
   CHECK_THROWS_AS(max_stable_cfl("", butcher_tableau("rk4")), std::invalid_argument);
+}
+
+TEST_CASE("Each scheme's linear face stencil is the derivative of its reconstruction at linear data",
+          "[stability]") {
+  // Face between cells -1 and 0 of q_j = 0.3 + j, seen from cell i = -1; central differences in each q_{i+k}
+  // (at the kinks of minmod and superbee at r = 1 they give the mean of the one-sided derivatives).
+  const double eps = 1e-6;
+  for (const auto& name : masslab::fv::scheme_names()) {
+    INFO(name);
+    const auto& s = masslab::fv::scheme_info(name);
+    const auto& st = s.linear_face;
+    for (int k = -2; k <= 2; ++k) {
+      auto face = [&](double dq) {
+        double q[7];
+        for (int j = 0; j < 7; ++j) q[j] = 0.3 + (j - 3);
+        q[3 - 1 + k] += dq;  // q[3] is cell 0, so cell i + k = k - 1
+        double flux = 0;
+        s.fluxes(q + 3, 1, 1, nullptr, 1.0, &flux);
+        return flux;
+      };
+      const double derivative = (face(eps) - face(-eps)) / (2 * eps);
+      const int w = k - st.first;
+      const double weight = w >= 0 && w < static_cast<int>(st.weights.size()) ? st.weights[w] : 0.0;
+      INFO("cell i" << (k < 0 ? "" : "+") << k);
+      CHECK(derivative == Approx(weight).margin(1e-8));
+    }
+  }
+}
+
+TEST_CASE("Fallback stencils are what the reconstruction returns at an extremum and bind PPM with RK4",
+          "[stability]") {
+  // A local maximum at cell i = -1 whose curvatures disagree: q_{i-2..i+2} = 0.1, 0.5, 1, 0.3, 0.2.
+  double q[7] = {0.0, 0.1, 0.5, 1.0, 0.3, 0.2, 0.0};
+  for (const auto& name : masslab::fv::scheme_names()) {
+    const auto& s = masslab::fv::scheme_info(name);
+    if (s.fallback_faces.empty()) continue;
+    INFO(name);
+    REQUIRE(s.fallback_faces.size() == 1);
+    const auto& f = s.fallback_faces.front();
+    double expected = 0;  // the fallback stencil applied to the same data
+    for (std::size_t k = 0; k < f.weights.size(); ++k)
+      expected += f.weights[k] * q[3 + f.first + static_cast<int>(k)];
+    double flux = 0;
+    s.fluxes(q + 4, 1, 1, nullptr, 1.0, &flux);
+    CHECK(flux == expected);
+  }
+  const auto& rk4 = butcher_tableau("rk4");
+  const double donor = linear_cfl_limit(linear_counterpart("donor"), rk4);
+  CHECK(linear_cfl_limit(linear_counterpart("ppm"), rk4) > 2.0);
+  CHECK(scheme_linear_cfl_limit("ppm", rk4) == donor);
+  CHECK(max_stable_cfl("ppm", rk4) == Approx(1.3926).margin(1e-4));
+  // Where the linear counterpart binds, the fallback changes nothing: PLM-MC with SSPRK3 keeps
+  // Fromm's 1.1758.
+  CHECK(scheme_linear_cfl_limit("plm-mc", butcher_tableau("ssprk3")) ==
+        linear_cfl_limit(linear_counterpart("plm-fromm"), butcher_tableau("ssprk3")));
 }
