@@ -64,6 +64,24 @@ std::vector<std::string> velocity_names() { return {"uniform", "sine", "linear",
 
 namespace {
 
+// The 5^D lattice (0.1, 0.3, ..., 0.9 of the box on each axis) at the start, middle and end of the run (at t = 0
+// only for a steady field): where a user's potential or divergence is checked against the field it belongs to.
+template <int D>
+std::vector<std::pair<Vec<D>, double>> check_points(const Box<D>& box, bool steady, double t_end) {
+  const std::vector<double> times = steady ? std::vector<double>{0.0} : std::vector<double>{0.0, 0.5 * t_end, t_end};
+  std::vector<std::pair<Vec<D>, double>> points;
+  Index<D> k{};
+  for (;;) {
+    Vec<D> x;
+    for (int a = 0; a < D; ++a) x[a] = box.lo[a] + (0.1 + 0.2 * k[a]) * box.length(a);
+    for (double t : times) points.push_back({x, t});
+    int a = 0;
+    while (a < D && ++k[a] == 5) k[a++] = 0;
+    if (a == D) break;
+  }
+  return points;
+}
+
 // Rotation of v by angle theta about the unit vector k (Rodrigues' formula); in 2D about the normal.
 template <int D>
 Vec<D> rotate(const Vec<D>& v, double theta, const Vec<D>& k) {
@@ -329,22 +347,9 @@ void attach_expression_potential(VelocityField<D>& v, const std::vector<std::str
     };
     // The potential must give the field velocity.expr states: checked on a 5^D lattice of the box at the start,
     // middle and end of the run, to the accuracy of the numerical derivative.
-    std::vector<double> times{0.0};
-    if (!v.steady) times = {0.0, 0.5 * t_end, t_end};
+    const auto points = check_points<D>(box, v.steady, t_end);
     double scale = 0.0;
-    std::vector<std::pair<Vec<D>, double>> points;
-    Index<D> k{};
-    for (;;) {
-      Vec<D> x;
-      for (int a = 0; a < D; ++a) x[a] = box.lo[a] + (0.1 + 0.2 * k[a]) * box.length(a);
-      for (double t : times) {
-        points.push_back({x, t});
-        scale = std::max(scale, v.u(x, t).template lpNorm<Eigen::Infinity>());
-      }
-      int a = 0;
-      while (a < D && ++k[a] == 5) k[a++] = 0;
-      if (a == D) break;
-    }
+    for (const auto& [x, t] : points) scale = std::max(scale, v.u(x, t).template lpNorm<Eigen::Infinity>());
     for (const auto& [x, t] : points) {
       const Vec<D> want = v.u(x, t), got = from_potential(x, t);
       if ((got - want).template lpNorm<Eigen::Infinity>() > 1e-6 * std::max(scale, 1e-300)) {
@@ -389,20 +394,8 @@ void attach_expression_divergence(VelocityField<D>& v, const std::string& text, 
   // the start, middle and end of the run, to 1e-6 of |u| / (box size).
   double scale = 0.0, length = 0.0;
   for (int a = 0; a < D; ++a) length = std::max(length, box.length(a));
-  std::vector<std::pair<Vec<D>, double>> points;
-  const std::vector<double> times = v.steady ? std::vector<double>{0.0} : std::vector<double>{0.0, 0.5 * t_end, t_end};
-  Index<D> k{};
-  for (;;) {
-    Vec<D> x;
-    for (int a = 0; a < D; ++a) x[a] = box.lo[a] + (0.1 + 0.2 * k[a]) * box.length(a);
-    for (double t : times) {
-      points.push_back({x, t});
-      scale = std::max(scale, v.u(x, t).template lpNorm<Eigen::Infinity>() / length);
-    }
-    int a = 0;
-    while (a < D && ++k[a] == 5) k[a++] = 0;
-    if (a == D) break;
-  }
+  const auto points = check_points<D>(box, v.steady, t_end);
+  for (const auto& [x, t] : points) scale = std::max(scale, v.u(x, t).template lpNorm<Eigen::Infinity>() / length);
   for (const auto& [x, t] : points) {
     const double want = v.div(x, t), got = given(x, t);
     if (!(std::abs(got - want) <= 1e-6 * std::max(scale, 1e-300)))
