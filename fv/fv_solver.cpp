@@ -1,6 +1,8 @@
 // FvSolver: setting validation, initial exact cell averages, time stepping with CFL control and NaN detection.
 #include "fv/fv_solver.hpp"
 
+#include "core/grid_solver_state.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -216,33 +218,21 @@ std::string FvSolver<D>::cfl_regime() const {
 
 template <int D>
 void FvSolver<D>::save_state(std::ostream& out) const {
-  core::put_tag(out, "fv");
-  const auto rho = density();  // brings y_ up to date with the fused integrator's arrays
-  core::put_f64s(out, y_);
-  core::put_f64(out, t_);
-  core::put_i64(out, steps_);
-  core::put_i64(out, stage_evaluations());
-  core::put_f64(out, cfl_used_);
-  segment_.save(out);
-  (void)rho;
+  (void)density();  // brings y_ up to date with the fused integrator's arrays
+  core::GridSolverState{y_, t_, steps_, stage_evaluations(), cfl_used_}.save(out, "fv", segment_);
 }
 
 template <int D>
 void FvSolver<D>::load_state(std::istream& in) {
-  core::expect_tag(in, "fv");
-  std::vector<double> y = core::get_f64s(in, y_.size(), "cell averages and outflow");
-  const double t = core::get_f64(in);
-  const long steps = core::get_i64(in), evaluations = core::get_i64(in);
-  const double cfl_used = core::get_f64(in);
-  segment_.load(in);
-  y_ = std::move(y);
+  auto s = core::GridSolverState::load(in, "fv", y_.size(), "cell averages and outflow", segment_);
+  y_ = std::move(s.y);
   y_stale_ = false;
   if (fused_) fused_->load(std::span<const double>(y_).first(y_.size() - 1), y_.back());
-  t_ = t;
-  steps_ = steps;
+  t_ = s.t;
+  steps_ = s.steps;
   evaluations_offset_ = 0;
-  evaluations_offset_ = evaluations - stage_evaluations();
-  cfl_used_ = cfl_used;
+  evaluations_offset_ = s.evaluations - stage_evaluations();
+  cfl_used_ = s.cfl_used;
 }
 
 template <int D>

@@ -3,6 +3,8 @@
 // the native Runge-Kutta or ARKODE integrator, CFL steps and NaN detection (LeVeque 2002, ch. 4 and 8).
 #include "fv/strong_solver.hpp"
 
+#include "core/grid_solver_state.hpp"
+
 #include <fmt/format.h>
 #include <omp.h>
 
@@ -447,28 +449,17 @@ long StrongSolver<D>::stage_evaluations() const {
 
 template <int D>
 void StrongSolver<D>::save_state(std::ostream& out) const {
-  core::put_tag(out, "strong");
-  core::put_f64s(out, y_);
-  core::put_f64(out, t_);
-  core::put_i64(out, steps_);
-  core::put_i64(out, stage_evaluations());
-  core::put_f64(out, cfl_used_);
-  segment_.save(out);
+  core::GridSolverState{y_, t_, steps_, stage_evaluations(), cfl_used_}.save(out, "strong", segment_);
 }
 
 template <int D>
 void StrongSolver<D>::load_state(std::istream& in) {
-  core::expect_tag(in, "strong");
-  std::vector<double> y = core::get_f64s(in, y_.size(), "point values and outflow");
-  const double t = core::get_f64(in);
-  const long steps = core::get_i64(in), evaluations = core::get_i64(in);
-  const double cfl_used = core::get_f64(in);
-  segment_.load(in);
-  y_ = std::move(y);
-  t_ = t;
-  steps_ = steps;
-  evaluations_offset_ = evaluations - integrator_->rhs_evaluations();
-  cfl_used_ = cfl_used;
+  auto s = core::GridSolverState::load(in, "strong", y_.size(), "point values and outflow", segment_);
+  y_ = std::move(s.y);
+  t_ = s.t;
+  steps_ = s.steps;
+  evaluations_offset_ = s.evaluations - integrator_->rhs_evaluations();
+  cfl_used_ = s.cfl_used;
 }
 
 template <int D>
