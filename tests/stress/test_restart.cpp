@@ -309,11 +309,12 @@ TEST_CASE("Ctrl-C with --checkpoint-every, then --restart, gives the uninterrupt
 
 TEST_CASE("Ctrl-C during set-up exits 130 right after it with a summary marked interrupted and nothing measured",
           "[stress][restart][interrupt]") {
-  // The exact cell averages of 40^3 cells take about half a second here; the run itself would take minutes.
+  // The initial and exact cell averages of 64^3 cells take over a second here (40^3, under half a second, was
+  // sometimes done before the signal came); the run itself would take minutes.
   const fs::path out = scratch() / "setup_stop";
   fs::remove_all(out);
   const auto start = std::chrono::steady_clock::now();
-  const Exit r = run_masslab({"run", masslab::tests::case_path("gaussian_3d"), "--set", "fv.cells=[40,40,40]",
+  const Exit r = run_masslab({"run", masslab::tests::case_path("gaussian_3d"), "--set", "fv.cells=[64,64,64]",
                               "--set", "t_end=100", "--set", "output.snapshots=[0.0,100.0]", "--out", out.string()},
                              [](pid_t pid) {
                                std::this_thread::sleep_for(std::chrono::milliseconds(100));
