@@ -13,6 +13,14 @@ endif()
 option(MASSLAB_WERROR "Treat warnings as errors" OFF)
 option(MASSLAB_BUILD_TESTS "Build the Catch2 tests" ON)
 option(MASSLAB_NATIVE "Tune for the build machine (-march=native)" ON)
+option(MASSLAB_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(MASSLAB_SANITIZE)
+  # Every target, compile and link; undefined behaviour aborts instead of printing and going on. GCC leaves
+  # float-cast-overflow (a double out of an int's range converted to int) out of "undefined": named here.
+  add_compile_options(-fsanitize=address,undefined,float-cast-overflow -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined,float-cast-overflow)
+  add_link_options(-fsanitize=address,undefined,float-cast-overflow)
+endif()
 
 add_library(masslab_warnings INTERFACE)
 # -Wno-maybe-uninitialized: GCC 12 false positives inside its own AVX-512 intrinsics headers when Eigen inlines them.
