@@ -13,9 +13,14 @@ Grid<D>::Grid(const Vec<D>& lo, const Vec<D>& hi, const Index<D>& cells, int gho
   for (int a = 0; a < D; ++a) {
     if (n_[a] < 1) throw std::invalid_argument("Grid: fewer than one cell on an axis");
     if (!(hi_[a] > lo_[a])) throw std::invalid_argument("Grid: empty extent on an axis");
+    // padded(a) is an int and the stride product a ptrdiff_t: both are checked, not left to overflow.
+    int padded = 0;
+    if (__builtin_mul_overflow(ghost_, 2, &padded) || __builtin_add_overflow(n_[a], padded, &padded))
+      throw std::invalid_argument("Grid: cells plus ghost layers on an axis overflow an int");
     dx_[a] = (hi_[a] - lo_[a]) / n_[a];
     stride_[a] = s;
-    s *= n_[a] + 2 * ghost_;
+    if (__builtin_mul_overflow(s, static_cast<std::ptrdiff_t>(padded), &s))
+      throw std::invalid_argument("Grid: the number of cells overflows the storage index");
   }
 }
 

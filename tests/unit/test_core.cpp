@@ -46,6 +46,18 @@ TEMPLATE_TEST_CASE_SIG("Grid geometry and ghost-aware offsets in every dimension
   CHECK(f.interior() == values);
 }
 
+TEST_CASE("A grid whose padded counts or cell total overflow is refused, not wrapped", "[unit][grid]") {
+  // 3e6^3 = 2.7e19 cells exceeds a ptrdiff_t (9.2e18); 2^31 - 1 cells plus two ghosts exceeds an int.
+  CHECK_THROWS_AS(Grid<3>(Vec<3>::Zero(), Vec<3>::Ones(), Index<3>{3000000, 3000000, 3000000}),
+                  std::invalid_argument);
+  CHECK_THROWS_AS(Grid<1>(Vec<1>::Zero(), Vec<1>::Ones(), Index<1>{2147483647}, 1), std::invalid_argument);
+  CHECK_THROWS_AS(Grid<2>(Vec<2>::Zero(), Vec<2>::Ones(), Index<2>{4, 4}, 1100000000), std::invalid_argument);
+  // The largest that fits is accepted: the check is no blanket limit.
+  const Grid<3> big(Vec<3>::Zero(), Vec<3>::Ones(), Index<3>{2000000, 2000000, 2000000});
+  CHECK(big.stride(2) == 4000000000000L);
+  CHECK(big.padded_size() == 8000000000000000000UL);
+}
+
 TEST_CASE("Periodic wrap and minimum image", "[unit][box]") {
   Box<2> b;
   b.lo = Vec<2>(-1, 0);
