@@ -11,6 +11,24 @@
 #include <string>
 
 namespace masslab::sph {
+namespace {
+
+// Cells per axis at most, 2^24 cells in all (64 MB of cell starts), so that a vanishing radius neither
+// overflows an int nor exhausts memory. The cap binds only for a radius below L / 2^(24/D) (a 3D lattice of
+// 1e9 particles with h/dx = 1 reaches it); capped cells are larger than the radius, and the search stays exact.
+template <int D>
+constexpr double kMaxCellsPerAxis = D == 1 ? 16777216.0 : (D == 2 ? 4096.0 : 256.0);
+
+// floor(v) as a cell count or index in [lo, hi]; the clamp happens in double, before the conversion, so that a
+// tiny cell size, a huge extent, an infinity or a NaN (which goes to lo) never converts out of int's range.
+int clamped_floor(double v, int lo, int hi) {
+  const double f = std::floor(v);
+  if (!(f >= lo)) return lo;
+  if (f >= hi) return hi;
+  return static_cast<int>(f);
+}
+
+}  // namespace
 
 template <int D>
 CellList<D>::CellList(const core::Box<D>& box, double radius) : box_(box), radius_(radius) {
@@ -26,7 +44,8 @@ CellList<D>::CellList(const core::Box<D>& box, double radius) : box_(box), radiu
                                   std::to_string(l) + " of axis " + std::to_string(a) +
                                   ": a particle would meet several images of one neighbour (use more particles per "
                                   "axis or a smaller h)");
-    n_[a] = std::max(1, static_cast<int>(std::floor(l / radius)));
+    // Cells of size l / n_ >= radius: fewer cells than l / radius (the cap) only makes them larger.
+    n_[a] = clamped_floor(l / radius, 1, static_cast<int>(kMaxCellsPerAxis<D>));
     // Fewer than 3 cells would visit one cell twice through the images: collapse to one cell, minimum image.
     if (n_[a] < 3) {
       n_[a] = 1;
@@ -71,7 +90,7 @@ void CellList<D>::build(std::span<const Vec<D>> x) {
     for (int a = 0; a < D; ++a) {
       if (periodic_[a]) continue;
       const double extent = n ? hi[a] - lo[a] : 0.0;
-      n_[a] = std::max(1, static_cast<int>(std::floor(extent / size)));
+      n_[a] = clamped_floor(extent / size, 1, static_cast<int>(kMaxCellsPerAxis<D>));
       origin_[a] = n ? lo[a] : 0.0;
       cell_size_[a] = extent > 0 ? std::max(extent / n_[a], radius_) : radius_;
     }
@@ -89,9 +108,7 @@ void CellList<D>::build(std::span<const Vec<D>> x) {
     wrapped[i] = p;
     int id = 0;
     for (int a = 0; a < D; ++a) {
-      int c = static_cast<int>(std::floor((p[a] - origin_[a]) / cell_size_[a]));
-      c = std::clamp(c, 0, n_[a] - 1);
-      id += c * stride_[a];
+      id += clamped_floor((p[a] - origin_[a]) / cell_size_[a], 0, n_[a] - 1) * stride_[a];
     }
     cell_of[i] = id;
   }

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 #include "core/quadrature.hpp"
 #include "sph/parallel.hpp"
@@ -32,9 +33,21 @@ std::vector<double> project_impl(const core::Box<D>& box, const core::Grid<D>& g
   auto points_for = [&](double hj) {
     if (points > 0) return points;
     if (D == 1) return 6;
-    return std::clamp(static_cast<int>(std::ceil(6.0 * dx_max / hj)), 3, 8);
+    // Clamped in double before the conversion: a tiny h would overflow an int.
+    return static_cast<int>(std::clamp(std::ceil(6.0 * dx_max / hj), 3.0, 8.0));
   };
   const int n = static_cast<int>(x.size());
+  // A NaN position or h would pass the overlap test below and reach an int conversion; checked here, outside
+  // the parallel region (an exception must not leave one).
+  for (int j = 0; j < n; ++j) {
+    const double hj = h.size() == 1 ? h[0] : h[j];
+    if (!x[j].allFinite() || !(hj > 0) || !std::isfinite(hj)) {
+      std::string why = "project_to_grid: particle ";
+      why += std::to_string(j);
+      why += " has a non-finite position or a smoothing length not positive and finite";
+      throw std::invalid_argument(why);
+    }
+  }
   const std::size_t cells = grid.interior_size();
   constexpr int kChunks = 8;  // at most this many threads share the work; memory: kChunks grids
   const int chunks = worth_threads(n) ? kChunks : 1;

@@ -26,6 +26,8 @@ namespace {
 // of the projection grid, at least its cell averages and their scratch. More than the machine holds is
 // refused before anything is allocated.
 constexpr double kBytesPerParticle = 256, kBytesPerGridCell = 32;
+// The smallest h/dx (and variable-h eta) accepted.
+constexpr double kMinHOverDx = 0.5;
 
 void check_memory(core::SettingsReader& r, core::CaseSource& source, const std::string& key,
                   const std::vector<int>& counts, double bytes, const std::string& item) {
@@ -53,7 +55,10 @@ SphSettings read_sph_settings(const core::Case<D>& c, core::CaseSource& source) 
   else
     r.fail("kernel", "unknown kernel (known: " + kernel_names() + ")");
   s.h_over_dx = r.number("h_over_dx", s.h_over_dx);
-  if (!(s.h_over_dx > 0 && s.h_over_dx <= 10)) r.fail("h_over_dx", "must be in (0, 10]");
+  // Below h/dx = 0.5 the support (1 to 3 h) reaches at most the nearest lattice neighbours, and a vanishing h
+  // would ask the cell list for more cells than memory holds.
+  if (!(s.h_over_dx >= kMinHOverDx && s.h_over_dx <= 10))
+    r.fail("h_over_dx", "must be in [0.5, 10] (smoothing length over lattice spacing)");
   s.density = r.text("density", s.density);
   bool known = false;
   for (DensityMethod m :
@@ -73,7 +78,8 @@ SphSettings read_sph_settings(const core::Case<D>& c, core::CaseSource& source) 
   s.dehnen_aly = r.boolean("dehnen_aly").value_or(false);
   s.variable_h = r.boolean("variable_h").value_or(false);
   s.eta = r.number("eta", s.eta);
-  if (s.eta < 0) r.fail("eta", "must be >= 0 (0: eta = h_over_dx)");
+  if (!(s.eta == 0 || (s.eta >= kMinHOverDx && s.eta <= 10)))
+    r.fail("eta", "must be 0 (eta = h_over_dx) or in [0.5, 10]");
   s.h_tolerance = r.number("h_tolerance", s.h_tolerance);
   if (!(s.h_tolerance > 0 && s.h_tolerance < 0.1)) r.fail("h_tolerance", "must be in (0, 0.1)");
   s.jitter = r.number("jitter", s.jitter);

@@ -143,3 +143,23 @@ TEMPLATE_TEST_CASE_SIG("Verlet lists stay complete until a particle has moved ha
   CHECK(list.builds() == 2);
   CHECK(verlet_sets<D>(list, x, reach) == sph::brute_force_neighbours<D>(box, x, reach));
 }
+
+TEMPLATE_TEST_CASE_SIG("A vanishing radius or far-off particles keep the cell counts inside an int",
+                       "[unit][sph][neighbours]", ((int D), D), 1, 2, 3) {
+  // L / radius = 1e300 cells per periodic axis, and particles 1e300 apart on open axes, used to be converted
+  // to int unchecked (undefined behaviour; UBSan's float-cast-overflow). The cells are capped instead, which
+  // only makes them larger than the radius: the sets stay exact.
+  for (bool periodic : {true, false}) {
+    INFO((periodic ? "periodic" : "open"));
+    const auto box = test_box<D>(periodic);
+    auto x = random_points(box, 50, 9);
+    if (!periodic) x[3][0] = 1e300;  // a particle far away on an open axis
+    for (double radius : {1e-300, 0.2}) {
+      INFO("radius " << radius);
+      sph::CellList<D> cells(box, radius);
+      cells.build(x);
+      CHECK(cells.cell_count() >= 1);
+      CHECK(sph::cell_list_neighbours(cells) == sph::brute_force_neighbours<D>(box, x, radius));
+    }
+  }
+}
