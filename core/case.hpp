@@ -8,6 +8,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <variant>
 #include <vector>
 
@@ -66,6 +67,9 @@ using AnyCase = std::variant<Case<1>, Case<2>, Case<3>>;
 // `max_steps` becomes Case::max_steps.
 AnyCase load_case(const std::string& path, const std::vector<std::string>& overrides = {},
                   double max_steps = kDefaultMaxSteps);
+// The same from the text of a case file; `path` names it in messages.
+AnyCase load_case_text(std::string_view text, const std::string& path,
+                       const std::vector<std::string>& overrides = {}, double max_steps = kDefaultMaxSteps);
 
 // Refuses, as bad input naming t_end and the step key of solver table `table` with their values and places, a
 // run whose estimated step count t_end * rate / cfl exceeds c.max_steps: the key is <table>.cfl, or for

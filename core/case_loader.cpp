@@ -377,10 +377,9 @@ toml::table parse_file(const std::string& path) {
   }
 }
 
-}  // namespace
-
-AnyCase load_case(const std::string& path, const std::vector<std::string>& overrides, double max_steps) {
-  auto root_ptr = std::make_shared<toml::table>(parse_file(path));
+// The case from a parsed file: overrides, then the common keys, then Case<dim>.
+AnyCase build_any_case(std::shared_ptr<toml::table> root_ptr, const std::string& path,
+                       const std::vector<std::string>& overrides, double max_steps) {
   toml::table& root = *root_ptr;
   CaseSource source;
   source.set_file(path);
@@ -408,6 +407,24 @@ AnyCase load_case(const std::string& path, const std::vector<std::string>& overr
   }();
   std::visit([&](auto& c) { c.max_steps = max_steps; }, any);
   return any;
+}
+
+}  // namespace
+
+AnyCase load_case(const std::string& path, const std::vector<std::string>& overrides, double max_steps) {
+  return build_any_case(std::make_shared<toml::table>(parse_file(path)), path, overrides, max_steps);
+}
+
+AnyCase load_case_text(std::string_view text, const std::string& path, const std::vector<std::string>& overrides,
+                       double max_steps) {
+  std::shared_ptr<toml::table> root;
+  try {
+    root = std::make_shared<toml::table>(toml::parse(text, path));
+  } catch (const toml::parse_error& e) {
+    throw InputError(path + ":" + std::to_string(e.source().begin.line), "", "",
+                     "malformed TOML: " + std::string(e.description()));
+  }
+  return build_any_case(std::move(root), path, overrides, max_steps);
 }
 
 template <int D>
