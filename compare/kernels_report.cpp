@@ -21,11 +21,8 @@
 namespace masslab::compare {
 namespace {
 
-struct Chunk {
-  double x, m;
-};
-// Two chunks close enough to overlap and one apart: the summed density is smooth where kernels overlap.
-constexpr Chunk kChunks[] = {{0.30, 0.4}, {0.42, 0.3}, {0.70, 0.3}};
+using Chunk = FigureChunk;
+constexpr const auto& kChunks = kFigure2Chunks;
 
 // The kernel curves: r = 0 .. kCurvesMaxR (the largest support at h = 1) in kCurvesSteps steps, so the knots
 // of the splines (r = 1, 2) and both supports (2, 3) are sample points.

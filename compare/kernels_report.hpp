@@ -5,12 +5,19 @@
 // and a gnuplot PNG.
 #pragma once
 
+#include <array>
 #include <string>
 
 namespace masslab::compare {
 
 // Figure 2's smoothing length when the caller names none (the seed's figure: cubic, h = 0.07).
 inline constexpr double kChunksDefaultH = 0.07;
+// Figure 2's chunks, mass m at x: two close enough to overlap and one apart, so the summed density is smooth
+// where kernels overlap.
+struct FigureChunk {
+  double x, m;
+};
+inline constexpr std::array<FigureChunk, 3> kFigure2Chunks{{{0.30, 0.4}, {0.42, 0.3}, {0.70, 0.3}}};
 // The largest h Figure 2 accepts: the chunks lie in [0, 1], so a wider kernel only shows one flat bump.
 inline constexpr double kChunksMaxH = 10.0;
 

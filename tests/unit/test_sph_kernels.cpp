@@ -29,6 +29,31 @@ using sph::KernelKind;
 
 namespace {
 
+// The 1D cubic M4 and quintic M6 B-splines (Monaghan 2005, Rep. Prog. Phys. 68, 1703; Price 2012, J. Comput.
+// Phys. 231, 759):
+// W(r, h) = sigma / h f(r / h), sigma = 2/3 (M4) and 1/120 (M6). Written out here, apart from sph/kernel.hpp,
+// as the reference the Figure 2 columns are checked against.
+double textbook_w_1d(const std::string& kernel, double r, double h) {
+  const double q = std::abs(r) / h;
+  auto p = [](double base, int power) { return base > 0 ? std::pow(base, power) : 0.0; };
+  if (kernel == "cubic") return 2.0 / 3.0 / h * (p(2 - q, 3) / 4 - p(1 - q, 3));
+  if (kernel == "quintic") return 1.0 / 120.0 / h * (p(3 - q, 5) - 6 * p(2 - q, 5) + 15 * p(1 - q, 5));
+  return std::nan("");
+}
+
+// Each chunk column is m_j W(x - x_j, h) and the sum column is rho(x) = sum_j m_j W(x - x_j, h), against the
+// textbook kernel; x is printed to 12 and the columns to 10 significant digits.
+void check_chunk_row(const std::string& kernel, double h, const double* r) {
+  double rho = 0;
+  for (int j = 0; j < 3; ++j) {
+    const auto& c = compare::kFigure2Chunks[j];
+    const double expected = c.m * textbook_w_1d(kernel, r[0] - c.x, h);
+    CHECK(r[j + 1] == Approx(expected).epsilon(1e-9).margin(1e-10));
+    rho += expected;
+  }
+  CHECK(r[4] == Approx(rho).epsilon(1e-9).margin(1e-10));
+}
+
 double reference_kappa2(KernelKind k, int dim) {
   for (const auto& row : tests::kKappa2Table)
     if (sph::kernel_name(k) == row.kernel) return dim == 1 ? row.d1 : dim == 2 ? row.d2 : row.d3;
@@ -130,7 +155,7 @@ TEST_CASE("Kernel names map to kernels and back, the 3D quintic constant is 1/(1
 }
 
 TEST_CASE(
-    "Figure 2: three chunks integrate to their masses and sum to the density, the report writes its files",
+    "Figure 2: three chunks are m_j W of the textbook cubic, integrate to their masses, the report writes its files",
     "[unit][sph][kernel][report][kernels]") {
   std::istringstream csv(compare::chunks_figure_csv());
   std::string line;
@@ -140,7 +165,7 @@ TEST_CASE(
   while (std::getline(csv, line)) {
     std::array<double, 5> r{};
     CHECK(std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf", &r[0], &r[1], &r[2], &r[3], &r[4]) == 5);
-    CHECK(r[4] == Approx(r[1] + r[2] + r[3]).epsilon(1e-9));
+    check_chunk_row("cubic", compare::kChunksDefaultH, r.data());
     rows.push_back(r);
   }
   REQUIRE(rows.size() > 100);
@@ -259,7 +284,7 @@ TEST_CASE("The kernel curves figure: W and dW/dr of every kernel at h = 1 in the
   CHECK_THROWS_AS(compare::kernel_curves_csv(4), std::invalid_argument);
 }
 
-TEST_CASE("Figure 2 with the quintic kernel and h = 0.5: the chunks sum to the density of their masses",
+TEST_CASE("Figure 2 with the quintic kernel and h = 0.5: the chunks are m_j W of the textbook quintic",
           "[unit][sph][kernel][report][kernels]") {
   const Csv csv = parse_csv(compare::chunks_figure_csv("quintic", 0.5));
   REQUIRE(csv.names == std::vector<std::string>{"x", "chunk1", "chunk2", "chunk3", "sum"});
@@ -275,8 +300,7 @@ TEST_CASE("Figure 2 with the quintic kernel and h = 0.5: the chunks sum to the d
   for (std::size_t i = 0; i < csv.rows.size(); ++i) {
     const auto& r = csv.rows[i];
     if (i > 0) REQUIRE(r[0] > csv.rows[i - 1][0]);
-    // Every value is printed to 10 significant digits: the sum and its parts agree to a few parts in 1e10.
-    CHECK(r[4] == Approx(r[1] + r[2] + r[3]).epsilon(1e-9).margin(1e-12));
+    check_chunk_row("quintic", 0.5, r.data());
   }
   // The chunks m = 0.4, 0.3, 0.3, each spread by a kernel of integral 1, hold their masses. Across each
   // support the samples are 6 h / 480 apart or closer (dx <= 6.25e-3) with the knots x_j +- h, +- 2h among
