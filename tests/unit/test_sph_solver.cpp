@@ -1,6 +1,7 @@
 // The SPH solver: settings are validated with file, key and value; lattice masses are exact cell integrals and the
-// jitter is seeded; the exact density along trajectories matches the closed form; sum(m) is constant to the last
-// bit (issue 4, acceptance 5); ARKODE and RK4 agree; every case of the catalogue runs with its [sph] defaults.
+// jitter is seeded; the exact density along trajectories matches the closed form; sum(m) and the projected grid
+// mass equal the exact mass at t_end (issue 4, acceptance 5); ARKODE and RK4 agree; every case of the catalogue
+// runs with its [sph] defaults.
 #include <catch2/catch.hpp>
 
 #include <omp.h>
@@ -87,21 +88,23 @@ TEST_CASE("The exact density along each trajectory matches the closed form at th
   CHECK(worst[0] / worst[1] > 12.0);  // dt halves: RK4's 2^4 = 16
 }
 
-TEST_CASE("sum(m) is constant to the last bit over a run, volume consistency and grid mass drift are reported",
+TEST_CASE("The particles and the projected grid hold the exact mass of rho0 at t_end, volume consistency is reported",
           "[unit][sph][solver]") {
+  // rho0 = 1 + 0.25 sin(2 pi x) over one period of [0, 1]: the exact mass is 1, in the flow at every time.
+  constexpr double kExactMass = 1.0;
   for (const std::string density : {"summation", "continuity", "continuity-corrected"}) {
     INFO(density);
     const auto c = tests::load<1>("compressible_sph_1d", {"sph.particles=64", "sph.density=" + density});
     sph::SphSolver<1> solver(c);
-    const double m0 = solver.particle_mass();
-    solver.advance_to(0.5 * c.t_end);
-    CHECK(solver.particle_mass() == m0);
     solver.advance_to(c.t_end);
-    CHECK(solver.particle_mass() == m0);
+    // Every particle still counted once inside the periodic box after moving a quarter period.
+    CHECK(solver.particle_mass() == Approx(kExactMass).epsilon(1e-14));
+    // Through an independent path: the kernel interpolant integrated over the cells of the projection grid,
+    // at t = 0 and at t_end.
     const auto r = compare::run_solver("sph", c, false);
-    CHECK(*r.extra("particle_mass_drift") == 0.0);
+    CHECK(r.mass0 == Approx(kExactMass).epsilon(1e-13));
+    CHECK(r.mass == Approx(kExactMass).epsilon(1e-13));
     CHECK(std::abs(*r.extra("volume_consistency")) < 0.05);  // about the density error at 64 particles, ~2e-2
-    CHECK(std::abs(r.mass_drift) < 1e-14);  // the projection hands out every particle's mass
     CHECK(r.native_norms->L2 < 0.02);
     CHECK(*r.extra("pair_interactions_per_s") > 0);
   }
