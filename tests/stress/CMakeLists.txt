@@ -4,6 +4,7 @@ masslab_test_executable(masslab_stress_tests stress
   test_bad_cases.cpp
   test_vtk_output.cpp
   test_tables.cpp
+  test_output_layout.cpp
 )
 add_dependencies(masslab_stress_tests masslab)
 # test_vtk_output.cpp runs read_vtk.py from the source tree; test_bad_cases.cpp reads bad_cases/ there.
