@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include <fmt/format.h>
 
@@ -15,9 +16,12 @@ namespace masslab::compare {
 
 template <int D>
 FvThroughput fv_throughput(const core::Case<D>& c, long steps, int repeats) {
+  // steps * repeats in double: a long product could overflow, and a zero count would divide by zero below.
+  if (steps < 1 || repeats < 1) throw std::invalid_argument("fv_throughput: steps and repeats must be >= 1");
   fv::FvSolver<D> solver(c);
   const double dt = *solver.cfl_time_step();
-  const double dt_step = std::isfinite(dt) ? dt : c.t_end / (steps * repeats + 1);
+  const double dt_step =
+      std::isfinite(dt) ? dt : c.t_end / (static_cast<double>(steps) * static_cast<double>(repeats) + 1.0);
   solver.advance_to(dt_step);  // warm-up: first touch of every array, face velocities
   const long evals0 = solver.stage_evaluations();
   const auto counters0 = solver.counters();
@@ -25,7 +29,7 @@ FvThroughput fv_throughput(const core::Case<D>& c, long steps, int repeats) {
   t.wall_s = std::numeric_limits<double>::infinity();
   for (int k = 0; k < repeats; ++k) {
     const auto start = std::chrono::steady_clock::now();
-    solver.advance_to(dt_step * (1 + (k + 1) * steps));
+    solver.advance_to(dt_step * (1.0 + static_cast<double>(k + 1) * static_cast<double>(steps)));
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     t.wall_s = std::min(t.wall_s, wall);
   }

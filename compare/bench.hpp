@@ -24,7 +24,8 @@ struct FvThroughput {
 };
 
 // Runs `steps` time steps of the case's FV settings (after one warm-up step) and times them, `repeats` times;
-// the fastest repeat counts (the least disturbed by other processes).
+// the fastest repeat counts (the least disturbed by other processes). Throws std::invalid_argument for steps or
+// repeats below 1.
 template <int D>
 FvThroughput fv_throughput(const core::Case<D>& c, long steps, int repeats = 3);
 
