@@ -85,7 +85,13 @@ TEST_CASE("The deformation field keeps a uniform density uniform to 1e-13 over i
   CHECK(std::abs(sphere.mass_drift) <=
         tests::kConservationC * sphere.steps * std::numeric_limits<double>::epsilon());
   CHECK(sphere.norms.rel_L1 > 0);  // measured against rho0 (the closed form at t = T), not trivially zero
-  CHECK(sphere.norms.rel_L1 < 1.5);
+  // The case's PLM-MC against first-order donor cell on the same grid and run: at 24^3 (a radius of 3.6 cells)
+  // both smear the sphere beyond its own L1 norm, but the limited slopes must still bring it back closer
+  // (measured rel_L1 1.44 against 1.80); a limiter that fell back to zero slopes would be donor cell.
+  const auto donor = compare::run_solver(
+      "fv", tests::load<3>("deformation_3d", {"fv.cells=24", "output.snapshots=[3.0]", "fv.scheme=donor"}), false);
+  INFO("rel_L1: plm-mc " << sphere.norms.rel_L1 << ", donor " << donor.norms.rel_L1);
+  CHECK(sphere.norms.rel_L1 < 0.9 * donor.norms.rel_L1);
 }
 
 namespace {
