@@ -38,8 +38,10 @@ std::vector<double> project_impl(const core::Box<D>& box, const core::Grid<D>& g
   };
   const int n = static_cast<int>(x.size());
   // A NaN position or h would pass the overlap test below and reach an int conversion; checked here, outside
-  // the parallel region (an exception must not leave one).
+  // the parallel region (an exception must not leave one). Particles without mass project nothing and are
+  // skipped: with continuity density and variable h, those outside a square wave have rho = 0 and h = 0.
   for (int j = 0; j < n; ++j) {
+    if (m[j] == 0) continue;
     const double hj = h.size() == 1 ? h[0] : h[j];
     if (!x[j].allFinite() || !(hj > 0) || !std::isfinite(hj)) {
       std::string why = "project_to_grid: particle ";
@@ -66,6 +68,7 @@ std::vector<double> project_impl(const core::Box<D>& box, const core::Grid<D>& g
       acc.assign(cells, 0.0);
       const int j_end = static_cast<int>(static_cast<long>(n) * (chunk + 1) / chunks);
       for (int j = static_cast<int>(static_cast<long>(n) * chunk / chunks); j < j_end; ++j) {
+        if (m[j] == 0) continue;  // adds exactly zero everywhere
         const double hj = h.size() == 1 ? h[0] : h[j];
         const double s = K::support(hj);
         const Vec<D> xj = box.wrap(x[j]);

@@ -76,12 +76,19 @@ SphSolver<D>::SphSolver(const core::Case<D>& c, SphRunOptions options)
   h0_ = sph_.h_over_dx * dx_;
   eta_ = sph_.eta > 0 ? sph_.eta : sph_.h_over_dx;
   const double support = kernel_support(kernel_) * h0_;
+  // Variable-h summation searches 1.25 supports of the largest h plus the skin (summation()): that reach, at the
+  // lattice h, must fit too, or the first step fails in the cell list instead of here.
+  const double reach = variable_h_ ? (1.25 + kSkinFraction) * support : support;
   for (int a = 0; a < D; ++a)
-    if (box_.periodic(a) && support > 0.5 * box_.length(a))
+    if (box_.periodic(a) && reach > 0.5 * box_.length(a))
       source_.fail("sph.h_over_dx",
-                    fmt::format("the kernel support {:g} exceeds half the periodic length {:g} of axis {}: a particle "
-                                "would meet several images of one neighbour (use more particles or a smaller h/dx)",
-                                support, box_.length(a), a));
+                    fmt::format("the kernel support {:g}{} exceeds half the periodic length {:g} of axis {}: a "
+                                "particle would meet several images of one neighbour (use more particles or a "
+                                "smaller h/dx)",
+                                support,
+                                variable_h_ ? fmt::format(" (neighbour search reach {:g} with variable h)", reach)
+                                            : std::string(),
+                                box_.length(a), a));
   if (dehnen_aly_) {
     if (D != 3 || !is_wendland(kernel_))
       source_.fail("sph.dehnen_aly", "the Dehnen & Aly correction is fitted for Wendland kernels in 3D only (kernel " +
