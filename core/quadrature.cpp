@@ -212,7 +212,7 @@ void block_averages(std::span<const Cell<D>> cells, const PointBatch<D>& f, cons
 
 // Cells per block: one batch (one system of characteristics for an exact solution), and the unit of parallel
 // work. Fixed, so that the averages do not depend on the thread count.
-constexpr long kBlockCells = 32;
+constexpr long kBlockCells = 4;
 
 }  // namespace
 

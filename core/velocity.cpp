@@ -256,6 +256,7 @@ VelocityField<D> make_expression_velocity(const std::vector<std::string>& compon
     for (int a = 0; a < D; ++a) out[a] = e[a](xyz(x, 0), xyz(x, 1), xyz(x, 2), t);
     return out;
   };
+  v.component = [=](int a, const Vec<D>& x, double t) { return e[a](xyz(x, 0), xyz(x, 1), xyz(x, 2), t); };
   // The divergence by numerical differentiation with steps scaled to the box, never to |x| (muparser's own Diff
   // steps 1e-7 |x| and fails near x = 0): the five-point difference with h = 2e-4 of the box (error below 2e-11
   // of |u| / box for wavelengths down to a quarter of the box, round-off 3e-13), unless on a probe lattice it
@@ -353,17 +354,13 @@ void attach_expression_potential(VelocityField<D>& v, const std::vector<std::str
     for (const auto& [x, t] : points) {
       const Vec<D> want = v.u(x, t), got = from_potential(x, t);
       if ((got - want).template lpNorm<Eigen::Infinity>() > 1e-6 * std::max(scale, 1e-300)) {
-        std::string at, a_txt, b_txt;
-        for (int a = 0; a < D; ++a) {
-          at += (a ? ", " : "") + std::to_string(x[a]);
-          a_txt += (a ? ", " : "") + std::to_string(got[a]);
-          b_txt += (a ? ", " : "") + std::to_string(want[a]);
-        }
+        auto list = [](const Vec<D>& p) { return fmt::format("{}", fmt::join(p.data(), p.data() + D, ", ")); };
         std::string text;
-        for (const auto& c : components) text += (text.empty() ? "\"" : ", \"") + c + "\"";
+        for (const auto& c : components) text.append(text.empty() ? "\"" : ", \"").append(c).push_back('"');
         throw InputError(where, key, text,
-                         "does not give the velocity.expr field: at x = (" + at + "), t = " + std::to_string(t) +
-                             " it gives u = (" + a_txt + ") against (" + b_txt + ")");
+                         fmt::format("does not give the velocity.expr field: at x = ({}), t = {:g} it gives u = ({}) "
+                                     "against ({})",
+                                     list(x), t, list(got), list(want)));
       }
     }
     if constexpr (D == 2) {

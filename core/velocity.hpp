@@ -18,6 +18,8 @@ struct VelocityField {
   std::string name;
   std::function<Vec<D>(const Vec<D>&, double)> u;
   std::function<double(const Vec<D>&, double)> div;
+  // One component u_a(x, t), where that is cheaper than the whole vector (expression fields); may be empty.
+  std::function<double(int, const Vec<D>&, double)> component;
   bool steady = true;
   bool uniform = false;  // the same vector everywhere (possibly time dependent if !steady)
   // div comes from numerical differentiation (an expression field without velocity.div): accurate to ~1e-11

@@ -34,6 +34,27 @@ void for_each_index(const Index<D>& lo, const Index<D>& hi, F&& f) {
   }
 }
 
+// The same, over OpenMP threads when there are many indices (f must be safe to call concurrently and write only
+// its own index's entries; the results do not depend on the thread count).
+template <int D, class F>
+void for_each_index_parallel(const Index<D>& lo, const Index<D>& hi, F&& f) {
+  long total = 1;
+  for (int b = 0; b < D; ++b) {
+    if (hi[b] <= lo[b]) return;
+    total *= hi[b] - lo[b];
+  }
+#pragma omp parallel for schedule(static) if (total >= 4096)
+  for (long k = 0; k < total; ++k) {
+    Index<D> i;
+    long r = k;
+    for (int b = 0; b < D; ++b) {
+      i[b] = lo[b] + static_cast<int>(r % (hi[b] - lo[b]));
+      r /= hi[b] - lo[b];
+    }
+    f(static_cast<const Index<D>&>(i));
+  }
+}
+
 }  // namespace
 
 template <int D>
@@ -69,7 +90,8 @@ void FaceVelocities<D>::compute(int a, double t, std::vector<double>& out) const
     return grid_.lo()[b] + k * dx[b];
   };  // one formula: shared edges agree bitwise
   const core::GaussLegendre rule(4);
-  for_each_index<D>(lo, hi, [&](const Index<D>& f) {
+  // Faces in parallel: a time-dependent expression field recomputes them every stage.
+  for_each_index_parallel<D>(lo, hi, [&](const Index<D>& f) {
     double u;
     if constexpr (D == 2) {
       if (velocity_.stream_function) {
@@ -112,7 +134,7 @@ void FaceVelocities<D>::compute(int a, double t, std::vector<double>& out) const
     }
     Vec<D> x;
     for (int b = 0; b < D; ++b) x[b] = b == a ? node(b, f[b]) : grid_.lo()[b] + (f[b] + 0.5) * dx[b];
-    out[offset(a, f)] = velocity_.u(x, t)[a];
+    out[offset(a, f)] = velocity_.component ? velocity_.component(a, x, t) : velocity_.u(x, t)[a];
   });
   // Walls: no flux through the boundary face.
   for (int side = 0; side < 2; ++side) {
