@@ -17,6 +17,7 @@
 
 #include "compare/gnuplot.hpp"
 #include "tests/case_path.hpp"
+#include "tests/masslab_command.hpp"
 
 #ifndef MASSLAB_EXECUTABLE
 #error "MASSLAB_EXECUTABLE must be defined by the build"
@@ -29,15 +30,11 @@ struct Result {
   std::string output;  // stderr only
 };
 
+std::filesystem::path scratch();
+
 Result run(const std::string& args) {
-  const std::string cmd = std::string(MASSLAB_EXECUTABLE) + " " + args + " 2>&1 >/dev/null";
-  FILE* p = ::popen(cmd.c_str(), "r");
-  REQUIRE(p);
-  std::string out;
-  std::array<char, 512> buf;
-  while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
-  const int status = ::pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+  const auto r = masslab::tests::masslab_command(args, scratch());
+  return {r.code, r.err};
 }
 
 int lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }

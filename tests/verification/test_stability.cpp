@@ -21,6 +21,7 @@
 #include "core/butcher_tableau.hpp"
 #include "fv/stability_limit.hpp"
 #include "tests/case_path.hpp"
+#include "tests/masslab_command.hpp"
 
 using namespace masslab;
 
@@ -35,26 +36,6 @@ compare::FvStabilityRow study_row(const std::string& scheme, const std::string& 
   return s.fv.front();
 }
 
-struct Result {
-  int code;
-  std::string out, err;
-};
-
-// Runs the masslab executable; stdout and stderr kept apart.
-Result masslab_run(const std::string& args, const std::filesystem::path& dir) {
-  const auto err_file = dir / "stderr.txt";
-  const std::string cmd = std::string(MASSLAB_EXECUTABLE) + " " + args + " 2>" + err_file.string();
-  FILE* p = ::popen(cmd.c_str(), "r");
-  REQUIRE(p);
-  std::string out;
-  std::array<char, 512> buf;
-  while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
-  const int status = ::pclose(p);
-  std::ifstream in(err_file);
-  std::stringstream err;
-  err << in.rdbuf();
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out, err.str()};
-}
 
 }  // namespace
 
@@ -112,7 +93,7 @@ TEST_CASE("masslab stability prints the table, writes stability.md, .json and .p
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   const auto out = dir / "out";
-  const auto r = masslab_run("stability " + tests::case_path("square_1d") +
+  const auto r = tests::masslab_command("stability " + tests::case_path("square_1d") +
                                  " --schemes donor,plm-mc --integrators euler" + " --out " + out.string(),
                              dir);
   INFO(r.out << r.err);
@@ -128,7 +109,7 @@ TEST_CASE("masslab stability prints the table, writes stability.md, .json and .p
   for (const char* bad :
        {"--cfl 2:1:0.1", "--cfl 0.1:1", "--steps 2", "--schemes nope", "--integrators nope"}) {
     INFO(bad);
-    const auto b = masslab_run(
+    const auto b = tests::masslab_command(
         "stability " + tests::case_path("square_1d") + " " + bad + " --out " + (dir / "bad").string(), dir);
     CHECK(b.code == 2);
     CHECK(std::count(b.err.begin(), b.err.end(), '\n') == 1);
