@@ -53,6 +53,18 @@ std::optional<std::string> memory_shortfall(double items, double bytes_per_item,
       items, item, need * 1e-9, bytes_per_item, item, memory * 1e-9);
 }
 
+void check_memory(SettingsReader& r, CaseSource& source, const std::string& table, const std::string& key,
+                  const std::vector<int>& counts, double bytes_per_item, const std::string& item) {
+  double n = 1;
+  for (int k : counts) n *= k;
+  if (const auto why = memory_shortfall(n, bytes_per_item, item)) {
+    if (r.has(key)) r.fail(key, *why);
+    std::string where = table;
+    where.append(".").append(key);
+    source.fail(where, *why);
+  }
+}
+
 SolverTable::SolverTable(std::string name, std::shared_ptr<const toml::table> table, std::string file,
                          std::map<std::string, std::string> overridden)
     : name_(std::move(name)), file_(std::move(file)), table_(std::move(table)) {

@@ -208,6 +208,11 @@ double physical_memory_bytes();
 // of memory of this machine").
 std::optional<std::string> memory_shortfall(double items, double bytes_per_item, const std::string& item);
 
+// Refuses counts (cells, points, particles per axis) whose product of `bytes_per_item` exceeds the memory of the
+// machine: an error at `table`.`key` in the case when the table sets it, else at the source of the default.
+void check_memory(SettingsReader& r, CaseSource& source, const std::string& table, const std::string& key,
+                  const std::vector<int>& counts, double bytes_per_item, const std::string& item);
+
 // A run of more steps than this is refused as bad input before it starts, unless --max-steps raises it: the
 // step count is estimated from t_end, the CFL number and the largest velocity of the case (a t_end of 1e20 or
 // a CFL number of 1e-300 overflowed the step count).

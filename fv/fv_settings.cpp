@@ -21,12 +21,7 @@ FvSettings read_fv_settings(const core::Case<D>& c, core::CaseSource& source) {
   s.cells = r.counts("cells", D).value_or(c.default_cells);
   s.scheme = r.text("scheme", s.scheme);
   s.integrator = r.text("integrator", s.integrator);
-  double cells = 1;
-  for (int n : s.cells) cells *= n;
-  if (const auto why = core::memory_shortfall(cells, kBytesPerCell, "cell")) {
-    if (r.has("cells")) r.fail("cells", *why);
-    source.fail("fv.cells", *why);
-  }
+  core::check_memory(r, source, "fv", "cells", s.cells, kBytesPerCell, "cell");
   core::read_time_stepping(r, s.cfl, s.rtol, s.atol);
   s.arkode_table = r.text("arkode_table", s.arkode_table);
   s.allow_unstable = r.boolean("allow_unstable").value_or(false);

@@ -60,12 +60,7 @@ StrongSettings parse_strong_settings(const core::Case<D>& c, core::CaseSource& s
     source.record("strong.cells", {fv.where + " (fv.cells; strong.cells not set)", text + "]"});
   }
 
-  double points = 1;
-  for (int n : s.cells) points *= n;
-  if (const auto why = core::memory_shortfall(points, kBytesPerPoint, "point")) {
-    if (r.has("cells")) r.fail("cells", *why);
-    source.fail("strong.cells", *why);
-  }
+  core::check_memory(r, source, "strong", "cells", s.cells, kBytesPerPoint, "point");
 
   s.form = r.text("form", s.form);
   if (!contains(strong_form_names(), s.form))

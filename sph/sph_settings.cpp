@@ -29,15 +29,6 @@ constexpr double kBytesPerParticle = 256, kBytesPerGridCell = 32;
 // The smallest h/dx (and variable-h eta) accepted.
 constexpr double kMinHOverDx = 0.5;
 
-void check_memory(core::SettingsReader& r, core::CaseSource& source, const std::string& key,
-                  const std::vector<int>& counts, double bytes, const std::string& item) {
-  double n = 1;
-  for (int k : counts) n *= k;
-  if (const auto why = core::memory_shortfall(n, bytes, item)) {
-    if (r.has(key)) r.fail(key, *why);
-    source.fail("sph." + key, *why);
-  }
-}
 
 }  // namespace
 
@@ -46,9 +37,9 @@ SphSettings read_sph_settings(const core::Case<D>& c, core::CaseSource& source) 
   SphSettings s;
   core::SettingsReader r = c.solver_table("sph").reader(source);
   s.particles = r.counts("particles", D).value_or(c.default_cells);
-  check_memory(r, source, "particles", s.particles, kBytesPerParticle, "particle");
+  core::check_memory(r, source, "sph", "particles", s.particles, kBytesPerParticle, "particle");
   s.grid = r.counts("grid", D).value_or(s.particles);
-  check_memory(r, source, "grid", s.grid, kBytesPerGridCell, "grid cell");
+  core::check_memory(r, source, "sph", "grid", s.grid, kBytesPerGridCell, "grid cell");
   s.kernel = r.text("kernel", s.kernel);
   if (const auto k = kernel_from_name(s.kernel))
     s.kernel_kind = *k;
