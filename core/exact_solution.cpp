@@ -81,20 +81,26 @@ std::vector<double> ExactSolution<D>::face_preimage_averages(const Grid<D>& grid
   if (error) std::rethrow_exception(error);
   // Mass of rho0 on [a, b] (b - a <= one period): split where the line wraps, each piece shifted by whole periods.
   auto rho0 = [&](double s) { return rho0_.value(Vec<D>::Constant(s)); };
-  std::vector<double> out(n);
+  std::vector<std::pair<double, double>> pieces;
+  std::vector<long> cell_of;
   for (long i = 0; i < n; ++i) {
     double a = feet[i][0];
     const double b = feet[i + 1][0];
-    double mass = 0.0;
     while (a < b) {
       const double periods = std::floor((a - lo) / length);
       const double shift = periods * length, end = std::min(b, lo + shift + length);
       if (!(end > a)) break;
-      mass += (end - a) * interval_average([&](double s) { return rho0(s); }, a - shift, end - shift, spec);
+      pieces.push_back({a - shift, end - shift});
+      cell_of.push_back(i);
       a = end;
     }
-    out[i] = mass / dx;
   }
+  const auto averages = interval_averages(rho0, pieces, spec);
+  std::vector<double> mass(n, 0.0);
+  for (std::size_t k = 0; k < pieces.size(); ++k)
+    mass[cell_of[k]] += (pieces[k].second - pieces[k].first) * averages[k];
+  std::vector<double> out(n);
+  for (long i = 0; i < n; ++i) out[i] = mass[i] / dx;
   return out;
 }
 

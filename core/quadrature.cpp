@@ -216,19 +216,29 @@ constexpr long kBlockCells = 4;
 
 }  // namespace
 
-double interval_average(const std::function<double(double)>& f, double a, double b, const QuadratureSpec& spec) {
-  if (spec.adaptive) return adaptive_average_1d(f, a, b, spec.tolerance);
+std::vector<double> interval_averages(const std::function<double(double)>& f,
+                                      std::span<const std::pair<double, double>> intervals,
+                                      const QuadratureSpec& spec) {
+  std::vector<double> out(intervals.size());
+  if (spec.adaptive) {
+    for (std::size_t k = 0; k < intervals.size(); ++k)
+      out[k] = adaptive_average_1d(f, intervals[k].first, intervals[k].second, spec.tolerance);
+    return out;
+  }
   const CellRules<1> rules(spec, 0);
-  const Cell<1> cell{Vec<1>(a), Vec<1>(b)};
-  double average = 0.0;
-  std::vector<char> needs_adaptive(1, 0);
+  std::vector<Cell<1>> cells(intervals.size());
+  for (std::size_t k = 0; k < intervals.size(); ++k)
+    cells[k] = {Vec<1>(intervals[k].first), Vec<1>(intervals[k].second)};
+  std::vector<char> needs_adaptive(intervals.size(), 0);
   block_averages<1>(
-      std::span<const Cell<1>>(&cell, 1),
-      [&](std::span<const Vec<1>> x, std::span<double> out) {
-        for (std::size_t k = 0; k < x.size(); ++k) out[k] = f(x[k][0]);
+      cells,
+      [&](std::span<const Vec<1>> x, std::span<double> values) {
+        for (std::size_t k = 0; k < x.size(); ++k) values[k] = f(x[k][0]);
       },
-      rules, spec.error_controlled, 0, std::span<double>(&average, 1), &needs_adaptive);
-  return needs_adaptive[0] ? adaptive_average_1d(f, a, b, spec.tolerance) : average;
+      rules, spec.error_controlled, 0, out, &needs_adaptive);
+  for (std::size_t k = 0; k < intervals.size(); ++k)
+    if (needs_adaptive[k]) out[k] = adaptive_average_1d(f, intervals[k].first, intervals[k].second, spec.tolerance);
+  return out;
 }
 
 template <int D>

@@ -6,6 +6,7 @@
 
 #include <functional>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "core/grid.hpp"
@@ -42,8 +43,11 @@ double cell_average(const std::function<double(const Vec<D>&)>& f, const Vec<D>&
 
 double adaptive_average_1d(const std::function<double(double)>& f, double a, double b, double tolerance);
 
-// The average of f over [a, b] by the rule `spec` names (Gauss-Legendre, adaptive or error-controlled).
-double interval_average(const std::function<double(double)>& f, double a, double b, const QuadratureSpec& spec);
+// The averages of f over the intervals [a_k, b_k] by the rule `spec` names (Gauss-Legendre, adaptive or
+// error-controlled), the rules built once for all of them.
+std::vector<double> interval_averages(const std::function<double(double)>& f,
+                                      std::span<const std::pair<double, double>> intervals,
+                                      const QuadratureSpec& spec);
 
 // Averages of f over every interior cell of the grid, x-fastest order. Blocks of cells are evaluated in
 // parallel; the result does not depend on the thread count.
