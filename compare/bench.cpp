@@ -56,6 +56,7 @@ FvThroughput fv_throughput(const core::Case<D>& c, long steps, int repeats) {
   double doubles = 0;
   for (int i = 0; i < s && !tableau.shu_osher_alpha.empty(); ++i)
     doubles += 2 + (tableau.shu_osher_alpha[i] != 0.0);  // input, output, and y where it is weighted
+  doubles += 2;  // the update of the step reads and writes its carried rounding (core::add_compensated)
   for (int i = 0; i < s && tableau.shu_osher_alpha.empty(); ++i) {
     const bool last = i + 1 == s;
     doubles += 2;           // stage input, stage output (y itself in the last stage)

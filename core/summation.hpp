@@ -31,6 +31,18 @@ inline double order_independent_sum(std::vector<double> xs) {
   return s.value();
 }
 
+// A compensated state update (Kahan 1965; TwoSum, Knuth TAOCP 2, 4.2.2): returns fl(y + (inc + e)) and leaves in
+// e what that rounding dropped, exactly, so the next update adds it back. A cell whose increments fall below
+// half an ulp of its value (a plateau at 1) keeps them in e instead of losing them, and the sum of the stored
+// values then drifts by at most one rounding per cell over any number of steps instead of one per step.
+inline double add_compensated(double y, double inc, double& e) {
+  const double b = inc + e;
+  const double s = y + b;
+  const double bb = s - y;
+  e = (y - (s - bb)) + (b - bb);
+  return s;
+}
+
 inline double neumaier_sum(std::span<const double> xs, double weight = 1.0) {
   NeumaierSum s;
   for (double x : xs) s.add(x * weight);

@@ -26,6 +26,10 @@ class TimeIntegrator {
   virtual std::string name() const = 0;
   // Right-hand-side evaluations so far (the cost measure: one per stage).
   virtual long rhs_evaluations() const = 0;
+  // What a compensated update carries from one step to the next (core::add_compensated), one entry per
+  // unknown, or empty: a checkpoint saves it so that a restart continues bit for bit.
+  virtual std::vector<double> carried_rounding() const { return {}; }
+  virtual void set_carried_rounding(std::span<const double>) {}
 };
 
 class ExplicitRungeKutta final : public TimeIntegrator {
@@ -35,13 +39,17 @@ class ExplicitRungeKutta final : public TimeIntegrator {
   std::string name() const override { return tableau_.name; }
   long rhs_evaluations() const override { return evaluations_; }
   const ButcherTableau& tableau() const { return tableau_; }
+  std::vector<double> carried_rounding() const override { return carry_; }
+  void set_carried_rounding(std::span<const double> e) override;
 
  private:
-  void combine(const double* base, const auto& weight_of, int count, double dt, double* out);
+  // out = base + dt sum_j w_j k_j; with `carry`, the update of the step, compensated into carry_.
+  void combine(const double* base, const auto& weight_of, int count, double dt, double* out, bool carry);
   ButcherTableau tableau_;
   RhsFunction rhs_;
   std::vector<std::vector<double>> k_;
   std::vector<double> stage_;
+  std::vector<double> carry_;  // the rounding of the last update of each unknown (core::add_compensated)
   std::vector<const double*> terms_;
   std::vector<double> weights_;
   long evaluations_ = 0;

@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "core/parallel_for.hpp"
+#include "core/summation.hpp"
 
 namespace masslab::fv {
 
@@ -19,9 +20,19 @@ constexpr int kMaxFusedTerms = 7;
 // dst = base + (w_0 k_0 + w_1 k_1 + ...): the increment is summed first and added to base once, in every
 // cell, as ExplicitRungeKutta does. One rounding at the size of the density per stage instead of one per term
 // keeps the mass drift of many-stage methods at round-off (RK4 on square_1d, 50,000 steps: -2.7e-13 added
-// term by term). dst may be base (the update in place); the k_j are other arrays.
+// term by term). dst may be base (the update in place); the k_j are other arrays. With e (the update of the
+// step), the addition is compensated (core::add_compensated), so that increments below half an ulp of the
+// density are carried in e instead of lost.
 template <int N>
-void combine_terms(double* dst, const double* base, const double* const* k, const double* w, int n) {
+void combine_terms(double* dst, const double* base, const double* const* k, const double* w, int n, double* e) {
+  if (e) {
+    for (int m = 0; m < n; ++m) {
+      double inc = 0.0;
+      for (int j = 0; j < N; ++j) inc = j ? inc + w[j] * k[j][m] : w[0] * k[0][m];
+      dst[m] = core::add_compensated(base[m], inc, e[m]);
+    }
+    return;
+  }
   for (int m = 0; m < n; ++m) {
     double inc = w[0] * k[0][m];
     for (int j = 1; j < N; ++j) inc += w[j] * k[j][m];
@@ -36,6 +47,7 @@ FusedRungeKutta<D>::FusedRungeKutta(core::ButcherTableau tableau, FluxDivergence
     : tableau_(std::move(tableau)), rhs_(rhs), sparse_(rhs.sparse()), nx_(rhs.grid().cells(0)) {
   const int s = tableau_.stages();
   allocate(y_);
+  carry_.assign(rhs_.grid().padded_size(), 0.0);
   for (auto& f : stage_) allocate(f);
   keep_.assign(s, false);
   k_.resize(s);
@@ -72,6 +84,28 @@ void FusedRungeKutta<D>::load(std::span<const double> cells, double outflow) {
       y_.nonzero[rhs_.row_flag(r)] = std::any_of(src, src + nx_, [](double v) { return v != 0.0; });
   });
   y_.outflow = outflow;
+  std::fill(carry_.begin(), carry_.end(), 0.0);
+  outflow_carry_ = 0.0;
+}
+
+template <int D>
+std::vector<double> FusedRungeKutta<D>::carried_rounding() const {
+  std::vector<double> e(static_cast<std::size_t>(rhs_.rows()) * nx_ + 1);
+  core::parallel_for(rhs_.rows(), static_cast<long>(e.size()), [&](long r) {
+    std::memcpy(e.data() + r * nx_, carry_.data() + rhs_.row_offset(r), sizeof(double) * nx_);
+  });
+  e.back() = outflow_carry_;
+  return e;
+}
+
+template <int D>
+void FusedRungeKutta<D>::set_carried_rounding(std::span<const double> e) {
+  if (e.size() != static_cast<std::size_t>(rhs_.rows()) * nx_ + 1)
+    throw std::invalid_argument("FusedRungeKutta: carried rounding of another size");
+  core::parallel_for(rhs_.rows(), static_cast<long>(e.size()), [&](long r) {
+    std::memcpy(carry_.data() + rhs_.row_offset(r), e.data() + r * nx_, sizeof(double) * nx_);
+  });
+  outflow_carry_ = e.back();
 }
 
 template <int D>
@@ -83,7 +117,7 @@ void FusedRungeKutta<D>::store(std::span<double> cells) const {
 
 template <int D>
 void FusedRungeKutta<D>::combine_row(long r, const double* L, double w_last, Field& out, Field* keep,
-                                     bool last) const {
+                                     bool last) {
   const int n = nx_;
   const std::ptrdiff_t o = rhs_.row_offset(r);
   const std::size_t f = sparse_ ? rhs_.row_flag(r) : 0;
@@ -117,30 +151,34 @@ void FusedRungeKutta<D>::combine_row(long r, const double* L, double w_last, Fie
     k[count] = L;
     w[count++] = w_last;
   }
+  double* e = last ? carry_.data() + o : nullptr;
   switch (count) {
     case 0:
-      if (dst != base) std::memcpy(dst, base, sizeof(double) * n);
+      if (e)
+        for (int m = 0; m < n; ++m) dst[m] = core::add_compensated(base[m], 0.0, e[m]);
+      else if (dst != base)
+        std::memcpy(dst, base, sizeof(double) * n);
       break;
     case 1:
-      combine_terms<1>(dst, base, k, w, n);
+      combine_terms<1>(dst, base, k, w, n, e);
       break;
     case 2:
-      combine_terms<2>(dst, base, k, w, n);
+      combine_terms<2>(dst, base, k, w, n, e);
       break;
     case 3:
-      combine_terms<3>(dst, base, k, w, n);
+      combine_terms<3>(dst, base, k, w, n, e);
       break;
     case 4:
-      combine_terms<4>(dst, base, k, w, n);
+      combine_terms<4>(dst, base, k, w, n, e);
       break;
     case 5:
-      combine_terms<5>(dst, base, k, w, n);
+      combine_terms<5>(dst, base, k, w, n, e);
       break;
     case 6:
-      combine_terms<6>(dst, base, k, w, n);
+      combine_terms<6>(dst, base, k, w, n, e);
       break;
     default:
-      combine_terms<7>(dst, base, k, w, n);
+      combine_terms<7>(dst, base, k, w, n, e);
       break;
   }
   if (sparse_) out.nonzero[f] = std::any_of(dst, dst + n, [](double v) { return v != 0.0; });
@@ -156,7 +194,7 @@ void FusedRungeKutta<D>::check_row(const double* row) const {
 
 template <int D>
 void FusedRungeKutta<D>::two_register_row(long r, const double* L, double alpha, double beta, double dt,
-                                          const Field& in, Field& out, bool last) const {
+                                          const Field& in, Field& out, bool last) {
   const int n = nx_;
   const std::ptrdiff_t o = rhs_.row_offset(r);
   const std::size_t f = sparse_ ? rhs_.row_flag(r) : 0;
@@ -171,8 +209,16 @@ void FusedRungeKutta<D>::two_register_row(long r, const double* L, double alpha,
   }
   // alpha y + beta v with alpha = 1 - beta is written y + beta (v - y): the two weights then add up to one
   // exactly, whatever the rounding of beta. As alpha y + beta v, 1/3 + 2/3 is 1 - 2^-54 in double and SSPRK3
-  // lost that fraction of the mass at every step (-3e-12 after 50,000 steps).
-  if (with_y && L)
+  // lost that fraction of the mass at every step (-3e-12 after 50,000 steps). The update of the step is
+  // y + beta ((v - y) + dt L), compensated (core::add_compensated); v - y is exact where v and y are within a
+  // factor 2 (Sterbenz), so a plateau's increments below half an ulp are carried, not absorbed in v + dt L.
+  if (last && with_y) {
+    double* e = carry_.data() + o;
+    if (L)
+      for (int m = 0; m < n; ++m) dst[m] = core::add_compensated(y[m], beta * ((q[m] - y[m]) + dt * L[m]), e[m]);
+    else
+      for (int m = 0; m < n; ++m) dst[m] = core::add_compensated(y[m], beta * (q[m] - y[m]), e[m]);
+  } else if (with_y && L)
     for (int m = 0; m < n; ++m) dst[m] = y[m] + beta * ((q[m] + dt * L[m]) - y[m]);
   else if (with_y)
     for (int m = 0; m < n; ++m) dst[m] = y[m] + beta * (q[m] - y[m]);
@@ -205,8 +251,12 @@ void FusedRungeKutta<D>::step_two_register(double t, double dt) {
     const double rate =
         rhs_.sweep(t + tableau_.c[i] * dt, in.q.data(), sparse_ ? in.nonzero.data() : nullptr,
                    [&](long r, const double* L) { two_register_row(r, L, alpha, beta, dt, in, out, last); });
-    const double v = in.outflow + dt * rate;
-    out.outflow = alpha != 0.0 ? y_.outflow + beta * (v - y_.outflow) : beta * v;
+    if (last && alpha != 0.0) {
+      out.outflow = core::add_compensated(y_.outflow, beta * ((in.outflow - y_.outflow) + dt * rate), outflow_carry_);
+    } else {
+      const double v = in.outflow + dt * rate;
+      out.outflow = alpha != 0.0 ? y_.outflow + beta * (v - y_.outflow) : beta * v;
+    }
     ++evaluations_;
   }
 }
@@ -243,7 +293,10 @@ void FusedRungeKutta<D>::step_butcher(double t, double dt) {
     };
     for (std::size_t m = 0; m < terms_.size(); ++m) add(weights_[m] * k_[terms_[m]].outflow);
     if (w_last != 0.0) add(w_last * rate);
-    out.outflow = any ? y_.outflow + inc : y_.outflow;
+    if (last)
+      out.outflow = core::add_compensated(y_.outflow, inc, outflow_carry_);  // inc is 0 when !any
+    else
+      out.outflow = any ? y_.outflow + inc : y_.outflow;
     ++evaluations_;
   }
   if (s == 1) std::swap(y_, stage_[0]);

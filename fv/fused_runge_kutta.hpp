@@ -11,6 +11,9 @@
 // which reads y_n and the stage input only and stores no k_i: the same method with other rounding (to about
 // 1e-16 relative per step), at 10 array passes per SSPRK3 step instead of 17. Sparse mode keeps a zero flag
 // per x-row of every array: a row that is zero and stays zero is neither computed nor written.
+// The update of y_{n+1} is compensated (Kahan; core::add_compensated): each cell keeps the rounding of its last
+// update and adds it to the next increment, so a plateau at 1 whose increments fall below half an ulp keeps
+// them instead of losing them, and the mass drifts by at most a rounding per cell over any number of steps.
 #pragma once
 
 #include <array>
@@ -33,6 +36,10 @@ class FusedRungeKutta {
   void load(std::span<const double> cells, double outflow);
   void store(std::span<double> cells) const;
   double outflow() const { return y_.outflow; }
+  // The rounding carried into the next step by the compensated update (core::add_compensated): interior cells
+  // in load's order, then the outflow's. load() clears it; a checkpoint saves and restores it.
+  std::vector<double> carried_rounding() const;
+  void set_carried_rounding(std::span<const double> e);
 
   void step(double t, double dt);
   bool finite() const { return finite_; }  // false once a step produced a NaN or an infinity
@@ -47,10 +54,10 @@ class FusedRungeKutta {
   };
   void allocate(Field& f) const;
   // out = y + sum_j w_j k_j over the stored k_j of `terms`, then + w_last L; one row of cells.
-  void combine_row(long r, const double* L, double w_last, Field& out, Field* keep, bool last) const;
+  void combine_row(long r, const double* L, double w_last, Field& out, Field* keep, bool last);
   // out = alpha y + beta (in + dt L) on one row.
   void two_register_row(long r, const double* L, double alpha, double beta, double dt, const Field& in,
-                        Field& out, bool last) const;
+                        Field& out, bool last);
   void step_butcher(double t, double dt);
   void step_two_register(double t, double dt);
   void check_row(const double* row) const;
@@ -60,6 +67,8 @@ class FusedRungeKutta {
   bool sparse_;
   int nx_;
   Field y_;
+  std::vector<double> carry_;  // y_'s layout: what the last update of each cell dropped
+  double outflow_carry_ = 0.0;
   std::array<Field, 2> stage_;
   std::vector<Field> k_;  // k_j where keep_[j]
   std::vector<bool> keep_;

@@ -219,7 +219,8 @@ std::string FvSolver<D>::cfl_regime() const {
 template <int D>
 void FvSolver<D>::save_state(std::ostream& out) const {
   (void)density();  // brings y_ up to date with the fused integrator's arrays
-  core::GridSolverState{y_, t_, steps_, stage_evaluations(), cfl_used_}.save(out, "fv", segment_);
+  const auto carry = fused_ ? fused_->carried_rounding() : integrator_->carried_rounding();
+  core::GridSolverState{y_, carry, t_, steps_, stage_evaluations(), cfl_used_}.save(out, "fv", segment_);
 }
 
 template <int D>
@@ -227,7 +228,12 @@ void FvSolver<D>::load_state(std::istream& in) {
   auto s = core::GridSolverState::load(in, "fv", y_.size(), "cell averages and outflow", segment_);
   y_ = std::move(s.y);
   y_stale_ = false;
-  if (fused_) fused_->load(std::span<const double>(y_).first(y_.size() - 1), y_.back());
+  if (fused_) {
+    fused_->load(std::span<const double>(y_).first(y_.size() - 1), y_.back());
+    if (!s.carry.empty()) fused_->set_carried_rounding(s.carry);
+  } else if (!s.carry.empty()) {
+    integrator_->set_carried_rounding(s.carry);
+  }
   t_ = s.t;
   steps_ = s.steps;
   evaluations_offset_ = 0;

@@ -449,13 +449,15 @@ long StrongSolver<D>::stage_evaluations() const {
 
 template <int D>
 void StrongSolver<D>::save_state(std::ostream& out) const {
-  core::GridSolverState{y_, t_, steps_, stage_evaluations(), cfl_used_}.save(out, "strong", segment_);
+  core::GridSolverState{y_, integrator_->carried_rounding(), t_, steps_, stage_evaluations(), cfl_used_}.save(
+      out, "strong", segment_);
 }
 
 template <int D>
 void StrongSolver<D>::load_state(std::istream& in) {
   auto s = core::GridSolverState::load(in, "strong", y_.size(), "point values and outflow", segment_);
   y_ = std::move(s.y);
+  if (!s.carry.empty()) integrator_->set_carried_rounding(s.carry);
   t_ = s.t;
   steps_ = s.steps;
   evaluations_offset_ = s.evaluations - integrator_->rhs_evaluations();

@@ -187,6 +187,7 @@ template <int D>
 void SphSolver<D>::save_state(std::ostream& out) const {
   core::put_tag(out, "sph");
   core::put_f64s(out, y_);
+  core::put_f64s(out, integrator_->carried_rounding());  // the compensated update's carry (empty for ARKODE)
   core::put_f64s(out, h_);
   core::put_f64s(out, rho_);
   core::put_f64s(out, rho_out_);
@@ -203,6 +204,9 @@ template <int D>
 void SphSolver<D>::load_state(std::istream& in) {
   core::expect_tag(in, "sph");
   std::vector<double> y = core::get_f64s(in, y_.size(), "particle positions, ln J and densities");
+  std::vector<double> carry = core::get_f64s(in);
+  if (!carry.empty() && carry.size() != y_.size())
+    throw core::CheckpointError(fmt::format("{} values of carried rounding for {} unknowns", carry.size(), y_.size()));
   std::vector<double> h = core::get_f64s(in, n_, "smoothing lengths");
   std::vector<double> rho = core::get_f64s(in, n_, "densities");
   std::vector<double> rho_out = core::get_f64s(in, n_, "output densities");
@@ -212,6 +216,7 @@ void SphSolver<D>::load_state(std::istream& in) {
   const bool density_current = core::get_u64(in) != 0;
   segment_.load(in);
   y_ = std::move(y);
+  if (!carry.empty()) integrator_->set_carried_rounding(carry);
   h_ = std::move(h);
   rho_ = std::move(rho);
   rho_out_ = std::move(rho_out);

@@ -31,11 +31,12 @@ inline constexpr double kCompressibleMassDrift = 1e-11;     // [issue 2] every s
 
 // [issue 2] conservation: |mass drift| <= C * steps * eps.
 inline constexpr double kConservationC = 100.0;
-// [issue 9, acceptance 6] square_1d, 200 cells, 100 periods (50,000 steps), SSPRK2 / SSPRK3 / RK4, every scheme.
-// Measured: at most 8e-15 except superbee (5.4e-14 SSPRK3, 8.9e-14 RK4, 1.16e-13 SSPRK2: it keeps a plateau at
-// exactly 1, where increments below half an ulp are absorbed). Before the fix SSPRK3's Shu-Osher weights
-// 1/3 + 2/3 = 1 - 2^-54 lost -3.0e-12 with every scheme, and RK4 added term by term lost -2.7e-13 (PLM-MC).
-inline constexpr double kLongRunMassDrift = 1e-13, kLongRunMassDriftSuperbee = 2e-13;
+// [issue 9, acceptance 6] square_1d, 200 cells, 100 periods (50,000 steps), every stable scheme and integrator.
+// Measured with the compensated update: at most 1.5e-14 (superbee + SSPRK2). Without it superbee reached
+// 1.16e-13 (SSPRK2) and minmod + euler 1.6e-13: a plateau at exactly 1 absorbed increments below half an ulp.
+// Before that, SSPRK3's Shu-Osher weights 1/3 + 2/3 = 1 - 2^-54 lost -3.0e-12 with every scheme, and RK4 added
+// term by term lost -2.7e-13 (PLM-MC).
+inline constexpr double kLongRunMassDrift = 1e-13;
 
 // [E] linear stability on the imaginary axis.
 inline constexpr double kRk3ImaginaryLimit = 1.7320508075688772, kRk4ImaginaryLimit = 2.8284271247461903;

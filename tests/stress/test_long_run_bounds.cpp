@@ -91,13 +91,16 @@ TEST_CASE("Schemes without a bound overshoot by a bounded amount over 100 period
           "[stress][bounds]") {
   // PPM, WENO and the linear schemes promise no bound: the overshoot and undershoot measured on 2026-12-16
   // (100 cells, SSPRK3, CFL 0.4, 100 periods), held here below 1.5 times that; all must be finite.
+  // PPM's extremum test on square_1d's plateaus turns on the last bits of the data: its overshoot or
+  // undershoot was 2e-12 or 1e-5 to 2.7e-5 depending on the square's height (0.7, 0.9, 1, 1.3) and on whether
+  // the update is compensated, so its row holds the largest of those eight runs.
   struct Row {
     const char* c;
     const char* scheme;
     double measured_over, measured_under;
   };
   for (const Row row :
-       {Row{"square_1d", "ppm", 2.07e-12, 2.47e-12}, Row{"square_1d", "weno5js", 9.13e-4, 9.13e-4},
+       {Row{"square_1d", "ppm", 2.73e-5, 2.73e-5}, Row{"square_1d", "weno5js", 9.13e-4, 9.13e-4},
         Row{"square_1d", "weno5z", 4.16e-8, 4.16e-8}, Row{"square_1d", "plm-fromm", 0.216, 0.216},
         Row{"square_1d", "upwind5", 0.173, 0.173}, Row{"jiang_shu_1d", "ppm", 0.0121, 4.84e-4},
         Row{"jiang_shu_1d", "weno5js", 0.0432, 0.0421}, Row{"jiang_shu_1d", "weno5z", 0.0792, 0.0836},

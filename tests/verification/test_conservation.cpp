@@ -88,26 +88,23 @@ TEST_CASE(
 }
 
 TEST_CASE(
-    "Over 100 periods of square_1d every scheme with SSPRK2, SSPRK3 and RK4 keeps the mass drift below 1e-13",
+    "Over 100 periods of square_1d every stable scheme and integrator keeps the mass drift below 1e-13",
     "[verification][conservation][long]") {
   // 50,000 steps: a systematic loss of one rounding per step (SSPRK3's weights summed to 1 - 2^-54) shows as
-  // -3e-12, while unbiased rounding stays near 1e-15. Forward Euler is left out: y + dt L is one addition per
-  // cell, and on a plateau at 1 the increments below half an ulp are absorbed while the tiny values next to
-  // it take theirs exactly, a bias of rounding itself (+1.6e-13 with minmod) that only a compensated state
-  // would remove.
+  // -3e-12, while unbiased rounding stays near 1e-15. On superbee's plateau at exactly 1 the increments below
+  // half an ulp were absorbed while the tiny values next to it took theirs exactly, a bias of rounding itself
+  // (+1.6e-13 with minmod and forward Euler, +1.2e-13 with superbee and SSPRK2); the compensated update keeps
+  // them (measured: at most 1.5e-14 over every combination here).
   for (const auto& scheme : fv::scheme_names()) {
-    for (const std::string integrator : {"ssprk2", "ssprk3", "rk4"}) {
+    for (const std::string integrator : {"euler", "ssprk2", "ssprk3", "rk4"}) {
       if (fv::max_stable_cfl(scheme, core::butcher_tableau(integrator)) < 0.4)
-        continue;  // ppm / weno5 + ssprk2
+        continue;  // linearly unstable at CFL 0.4: ppm, weno5 and upwind5 with euler or ssprk2, fromm with euler
       INFO(scheme << " " << integrator);
       auto c = tests::load("square_1d", {"fv.cells=200", "fv.scheme=" + scheme, "fv.integrator=" + integrator,
                                          "fv.cfl=0.4", "t_end=200", "output.snapshots=[0.0]"});
       const auto r = compare::run_solver("fv", c, false);
       CHECK(r.steps == 50000);
-      // Superbee keeps a plateau at exactly 1 and shows the absorption bias described above, in every
-      // integrator.
-      CHECK(std::abs(r.mass_drift) <=
-            (scheme == "plm-superbee" ? tests::kLongRunMassDriftSuperbee : tests::kLongRunMassDrift));
+      CHECK(std::abs(r.mass_drift) <= tests::kLongRunMassDrift);
     }
   }
 }
