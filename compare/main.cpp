@@ -333,10 +333,16 @@ int cmd_compare(const Common& o, const std::string& out) {
           mo.reference = &reference;
           mo.progress = progress.callback();
           mo.stop_requested = stop_requested;
+          mo.stop_during_setup = true;
           reports.push_back(ml::compare::measure(*e, c, mo));
           if (reports.back().interrupted) break;  // the solvers after it are not run
         }
         const auto files = ml::compare::write_run_outputs(c, reports, dir, &reference);
+        if (reports.back().mass_series.empty()) {  // stopped during a set-up: the others are written
+          fmt::print(stderr, "masslab: interrupted during the set-up of {}: {} holds what was measured\n",
+                     reports.back().solver, dir.string());
+          return stopped_status();
+        }
         fmt::print("{}: t = {:g}; every method measured on the reference grid {}\n", c.name, c.t_end,
                    fmt::join(c.default_cells, "x"));
         fmt::print("{:<8} {:>11} {:>11} {:>11} {:>11} {:>11} {:>8} {:>9}  {}\n", "solver", "L1", "Linf", "rel L1",

@@ -130,9 +130,20 @@ std::string slice_csv(const std::vector<int>& n, const core::Box<D>& box, const 
 
 template <int D>
 std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
-                                                     const std::vector<SolverReport>& reports,
+                                                     const std::vector<SolverReport>& all_reports,
                                                      const std::filesystem::path& dir,
                                                      const ReferenceGrid<D>* reference) {
+  // A solver stopped during its set-up measured nothing: summary.json names it ("measured": false), report.md
+  // says so, and the table, mass.csv and the pictures hold the others.
+  std::vector<SolverReport> reports;
+  std::string unmeasured;
+  for (const auto& r : all_reports)
+    if (!r.mass_series.empty())
+      reports.push_back(r);
+    else
+      unmeasured += fmt::format("**Interrupted during set-up**: {} was stopped before its first step; nothing of it "
+                                "was measured.\n\n",
+                                r.solver);
   std::vector<std::filesystem::path> written;
   auto put = [&](const std::string& name, const std::string& content) {
     write_file_atomic(dir / name, content);
@@ -147,7 +158,8 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
   std::vector<int> ref_cells;
   if (reference)
     for (int a = 0; a < D; ++a) ref_cells.push_back(reference->grid.cells(a));
-  put("summary.json", summary_json(c.name, reports, ref_cells));
+  put("summary.json", summary_json(c.name, all_reports, ref_cells));
+  if (reports.empty()) return written;
 
   std::string mass = "t,solver,mass,mass_drift,outflow,mass_balance\n";
   for (const auto& r : reports)
@@ -157,7 +169,7 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
   put("mass.csv", mass);
 
   // report.md: the case, the side-by-side table, the pictures, the settings.
-  std::string report = fmt::format("# {}\n\n{}\n\n", c.name, c.description);
+  std::string report = fmt::format("# {}\n\n{}\n\n", c.name, c.description) + unmeasured;
   for (const auto& r : reports)
     if (r.interrupted)
       report += fmt::format("**Interrupted**: {} was stopped at t = {:g} of t_end = {:g}; its numbers measure the "

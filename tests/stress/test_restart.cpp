@@ -330,3 +330,25 @@ TEST_CASE("Ctrl-C during set-up exits 130 right after it with a summary marked i
   CHECK(s.at("steps") == "0");
   for (const auto& e : fs::directory_iterator(out)) CHECK(e.path().filename() == "summary.json");
 }
+
+TEST_CASE("Ctrl-C during the set-up of compare exits 130 with a summary naming the solver that measured nothing",
+          "[stress][restart][interrupt]") {
+  const fs::path out = scratch() / "compare_setup_stop";
+  fs::remove_all(out);
+  const auto start = std::chrono::steady_clock::now();
+  const Exit r = run_masslab({"compare", masslab::tests::case_path("gaussian_3d"), "--set", "fv.cells=[64,64,64]",
+                              "--set", "t_end=100", "--set", "output.snapshots=[0.0,100.0]", "--out", out.string()},
+                             [](pid_t pid) {
+                               std::this_thread::sleep_for(std::chrono::milliseconds(100));
+                               ::kill(pid, SIGINT);
+                             });
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  INFO(r.err);
+  CHECK(r.code == 130);
+  CHECK(seconds < 20);
+  CHECK_THAT(r.err, Catch::Contains("interrupted during the set-up of fv"));
+  const auto s = summary_numbers(out / "summary.json");
+  CHECK(s.at("interrupted") == "true");
+  CHECK(s.at("measured") == "false");
+  for (const auto& e : fs::directory_iterator(out)) CHECK(e.path().filename() == "summary.json");
+}
