@@ -17,6 +17,7 @@
 #include "core/errors.hpp"
 #include "fv/flux_divergence.hpp"
 #include "fv/fused_runge_kutta.hpp"
+#include "fv/lax_wendroff.hpp"
 #include "fv/scheme.hpp"
 #include "fv/stability_limit.hpp"
 #include "fv/strong_difference.hpp"
@@ -161,13 +162,15 @@ void check_options(const StabilityOptions& o) {
 
 }  // namespace
 
-double l2_growth_per_step(const std::string& scheme, const std::string& integrator, double nu, long steps,
-                          int cells, InitialData data) {
-  std::vector<double> q = initial_data(data, cells);
+namespace {
+
+// The largest growth per step of the L2 norm over the last quarter of the steps that `run` takes from q
+// (run(q, after_step) as run_steps, returning false when a value became non-finite).
+template <class Run>
+double l2_growth(std::vector<double> q, long steps, Run&& run) {
   const long last_quarter = steps - std::max(1L, steps / 4);
   double previous = l2_norm(q), worst = -1;
-  const bool finite =
-      run_steps(scheme, integrator, nu, steps, cells, q, [&](long n, std::vector<double>& v, bool& reload) {
+  const bool finite = run(q, [&](long n, std::vector<double>& v, bool& reload) {
         double norm = l2_norm(v);
         if (n > last_quarter) worst = std::max(worst, norm / previous - 1);
         if (norm > kRescaleAbove) {  // homogeneous of degree 1 (linear, or a limiter): rescaling is harmless
@@ -179,6 +182,29 @@ double l2_growth_per_step(const std::string& scheme, const std::string& integrat
         return true;
       });
   return finite ? worst : std::numeric_limits<double>::infinity();
+}
+
+}  // namespace
+
+double l2_growth_per_step(const std::string& scheme, const std::string& integrator, double nu, long steps,
+                          int cells, InitialData data) {
+  return l2_growth(initial_data(data, cells), steps, [&](std::vector<double>& q, const auto& after_step) {
+    return run_steps(scheme, integrator, nu, steps, cells, q, after_step);
+  });
+}
+
+double lax_wendroff_l2_growth_per_step(double nu, long steps, int cells, InitialData data) {
+  return l2_growth(initial_data(data, cells), steps, [&](std::vector<double>& q, const auto& after_step) {
+    std::vector<double> flux;
+    for (long n = 1; n <= steps; ++n) {
+      fv::lax_wendroff_step(q, nu, flux);
+      for (double v : q)
+        if (!std::isfinite(v)) return false;
+      bool reload = false;  // the state is q itself
+      if (!after_step(n, q, reload)) break;
+    }
+    return true;
+  });
 }
 
 bool makes_new_extrema(const std::string& scheme, const std::string& integrator, double nu, long steps,
@@ -198,7 +224,7 @@ bool makes_new_extrema(const std::string& scheme, const std::string& integrator,
 
 StabilityStudy stability_study(const std::string& case_name, const StabilityOptions& options) {
   check_options(options);
-  StabilityStudy study{case_name, options, {}, {}};
+  StabilityStudy study{case_name, options, {}, {}, {}};
   auto& o = study.options;
   if (o.schemes.empty()) o.schemes = fv::scheme_names();
   if (o.integrators.empty()) o.integrators = default_integrators();
@@ -222,6 +248,15 @@ StabilityStudy stability_study(const std::string& case_name, const StabilityOpti
   for (const auto& d : fv::strong_difference_names())
     for (const auto& i : o.integrators)
       study.strong.push_back({d, i, fv::strong_cfl_limit("advective", d, core::butcher_tableau(i))});
+  OneStepStabilityRow lw{"lax-wendroff", fv::lax_wendroff_cfl_limit(), {}, {}};
+  if (o.experiments) {
+    auto stable = [&](double nu, InitialData data) {
+      return lax_wendroff_l2_growth_per_step(nu, o.steps, o.cells, data) <= kGrowthTolerance;
+    };
+    lw.l2_random = scan_limit(o, [&](double nu) { return stable(nu, InitialData::kRandom); });
+    lw.l2_smooth = scan_limit(o, [&](double nu) { return stable(nu, InitialData::kSmooth); });
+  }
+  study.one_step.push_back(std::move(lw));
   return study;
 }
 

@@ -73,11 +73,19 @@ struct StrongStabilityRow {
   double linear_limit = 0;
 };
 
+// A one-step scheme (time step inside the flux, no integrator): Lax-Wendroff.
+struct OneStepStabilityRow {
+  std::string scheme;
+  double linear_limit = 0;
+  MeasuredLimit l2_random, l2_smooth;
+};
+
 struct StabilityStudy {
   std::string case_name;
   StabilityOptions options;
   std::vector<FvStabilityRow> fv;
   std::vector<StrongStabilityRow> strong;
+  std::vector<OneStepStabilityRow> one_step;
 };
 
 // Checks the options (InputError naming --cfl, --steps, --schemes, --integrators) and runs theory and
@@ -91,6 +99,8 @@ double l2_growth_per_step(const std::string& scheme, const std::string& integrat
                           int cells, InitialData data);
 bool makes_new_extrema(const std::string& scheme, const std::string& integrator, double nu, long steps,
                        int cells, InitialData data);
+// The same L2 growth for Lax-Wendroff (fv/lax_wendroff.hpp).
+double lax_wendroff_l2_growth_per_step(double nu, long steps, int cells, InitialData data);
 
 // The report (compare/stability_report.cpp).
 std::string stability_markdown(const StabilityStudy& study);

@@ -134,6 +134,13 @@ std::string stability_markdown(const StabilityStudy& s) {
       "| difference | integrator | linear limit |\n|---|---|---|\n";
   for (const auto& r : s.strong)
     md += fmt::format("| {} | {} | {} |\n", r.difference, r.integrator, number_text(r.linear_limit));
+  md +=
+      "\nOne-step scheme (the time step inside the flux, no Runge-Kutta integrator; not in the FV menu)\n\n"
+      "| scheme | linear limit | measured, random data | measured, smooth data |\n|---|---|---|---|\n";
+  for (const auto& r : s.one_step)
+    md += fmt::format("| {} | {} | {} | {} |\n", r.scheme, number_text(r.linear_limit),
+                      s.options.experiments ? limit_text(r.l2_random) : "-",
+                      s.options.experiments ? limit_text(r.l2_smooth) : "-");
   return md;
 }
 
@@ -165,6 +172,15 @@ std::string stability_json(const StabilityStudy& s) {
         .field("integrator", r.integrator)
         .field("linear_limit", r.linear_limit)
         .end_object();
+  w.end_array().key("one_step").begin_array();
+  for (const auto& r : s.one_step) {
+    w.begin_object().field("scheme", r.scheme).field("linear_limit", r.linear_limit);
+    if (s.options.experiments) {
+      limit(w, "measured_random", r.l2_random);
+      limit(w, "measured_smooth", r.l2_smooth);
+    }
+    w.end_object();
+  }
   w.end_array().end_object();
   return w.str() + "\n";
 }

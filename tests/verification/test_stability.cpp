@@ -19,6 +19,7 @@
 #include "compare/gnuplot.hpp"
 #include "compare/stability.hpp"
 #include "core/butcher_tableau.hpp"
+#include "fv/lax_wendroff.hpp"
 #include "fv/stability_limit.hpp"
 #include "tests/case_path.hpp"
 #include "tests/masslab_command.hpp"
@@ -65,6 +66,36 @@ TEST_CASE("Random data grows just above the linear limit and not just below it",
         compare::kGrowthTolerance);
   CHECK(compare::l2_growth_per_step("upwind5", "rk4", 1.05 * nu, 200, 64, compare::InitialData::kRandom) >
         compare::kGrowthTolerance);
+}
+
+TEST_CASE("Lax-Wendroff: the limit 1 from its amplification factor, measured within 5 percent, second order",
+          "[verification][stability]") {
+  // |G|^2 = 1 - nu^2 (1 - nu^2) (1 - cos theta)^2 (Lax & Wendroff 1960): stable exactly up to nu = 1.
+  CHECK(std::abs(fv::lax_wendroff_cfl_limit() - 1.0) < 1e-5);
+  compare::StabilityOptions o;
+  o.schemes = {"donor"};
+  o.integrators = {"euler"};
+  const auto s = compare::stability_study("test", o);
+  REQUIRE(s.one_step.size() == 1);
+  const auto& lw = s.one_step.front();
+  CHECK(lw.scheme == "lax-wendroff");
+  REQUIRE(lw.l2_random.limit);
+  INFO("measured " << *lw.l2_random.limit);
+  CHECK(std::abs(*lw.l2_random.limit - 1.0) < 0.05);
+  CHECK(compare::lax_wendroff_l2_growth_per_step(1.05, 200, 64, compare::InitialData::kRandom) >
+        compare::kGrowthTolerance);
+  // The step itself: one period of a sine at nu = 0.5 on 32 and 64 cells, the error falls by 4 (order 2).
+  auto period_error = [](int cells) {
+    std::vector<double> q(cells), flux;
+    for (int i = 0; i < cells; ++i) q[i] = std::sin(2 * M_PI * (i + 0.5) / cells);
+    for (int n = 0; n < 2 * cells; ++n) fv::lax_wendroff_step(q, 0.5, flux);
+    double e = 0;
+    for (int i = 0; i < cells; ++i) e = std::max(e, std::abs(q[i] - std::sin(2 * M_PI * (i + 0.5) / cells)));
+    return e;
+  };
+  const double order = std::log2(period_error(32) / period_error(64));
+  INFO("order " << order);
+  CHECK(std::abs(order - 2.0) < 0.1);
 }
 
 TEST_CASE("Limited schemes make no new extrema below their TVD bound and some above it",
