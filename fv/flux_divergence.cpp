@@ -40,7 +40,7 @@ FluxDivergence<D>::FluxDivergence(const core::Grid<D>& grid, const core::Box<D>&
     : grid_(grid.with_ghost(kGhostLayers)),
       box_(box),
       scheme_(scheme),
-      sparse_(sparse),
+      sparse_(sparse && !(D == 1 && grid.cells(0) >= 2 * kSegmentCells)),
       layout_(grid_),
       faces_(grid_, box_, velocity),
       ghosts_(grid_, box_, faces_, layout_, scheme.extrapolation_degree, std::move(inflow)) {
@@ -63,7 +63,11 @@ FluxDivergence<D>::FluxDivergence(const core::Grid<D>& grid, const core::Box<D>&
   }
   y_bounds_ = split(ny, cy);
   z_bounds_ = split(nz, cz);
-  units_ = cy * cz;
+  // A 1D row of at least two segments' worth of cells is cut into segments (sparse_ is off then).
+  const int nx = grid_.cells(0);
+  const long cx = D == 1 && nx >= 2 * kSegmentCells ? nx / kSegmentCells : 1;
+  x_bounds_ = split(nx, cx);
+  units_ = cx * cy * cz;
   tallies_.resize(units_);
 }
 
@@ -105,9 +109,12 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
                                    UnitTally& tally) {
   const int nx = grid_.cells(0);
   const int ny = D >= 2 ? grid_.cells(1) : 1, nz = D >= 3 ? grid_.cells(2) : 1;
-  const long ychunks = static_cast<long>(y_bounds_.size()) - 1;
-  const int y0 = y_bounds_[unit % ychunks], y1 = y_bounds_[unit % ychunks + 1];
-  const int z0 = z_bounds_[unit / ychunks], z1 = z_bounds_[unit / ychunks + 1];
+  const long xchunks = static_cast<long>(x_bounds_.size()) - 1, ychunks = static_cast<long>(y_bounds_.size()) - 1;
+  const int x0 = x_bounds_[unit % xchunks], x1 = x_bounds_[unit % xchunks + 1], n = x1 - x0;
+  const long yz = unit / xchunks;
+  const int y0 = y_bounds_[yz % ychunks], y1 = y_bounds_[yz % ychunks + 1];
+  const int z0 = z_bounds_[yz / ychunks], z1 = z_bounds_[yz / ychunks + 1];
+  const bool whole_row = n == nx;
   const bool ax = faces_.active(0), ay = D >= 2 && faces_.active(std::min(1, D - 1)),
              az = D >= 3 && faces_.active(std::min(2, D - 1));
   const std::array<bool, 3> open{!box_.periodic(0), D >= 2 && !box_.periodic(std::min(1, D - 1)),
@@ -156,32 +163,40 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
   if (az)
     for (int y = y0; y < y1; ++y) {
       double* F = Fz_lo + (y - y0) * nx;
-      z_lo_nonzero[y - y0] = faces(std::min(2, D - 1), cell(0, y, z0), nx, F);
-      if (open[2] && z0 == 0 && z_lo_nonzero[y - y0]) tally.outflow[2] -= row_sum(F, nx);
+      z_lo_nonzero[y - y0] = faces(std::min(2, D - 1), cell(x0, y, z0), n, F);
+      if (open[2] && z0 == 0 && z_lo_nonzero[y - y0]) tally.outflow[2] -= row_sum(F, n);
     }
   for (int z = z0; z < z1; ++z) {
-    bool y_lo_nonzero = ay && faces(std::min(1, D - 1), cell(0, y0, z), nx, Fy_lo);
-    if (open[1] && y0 == 0 && y_lo_nonzero) tally.outflow[1] -= row_sum(Fy_lo, nx);
+    bool y_lo_nonzero = ay && faces(std::min(1, D - 1), cell(x0, y0, z), n, Fy_lo);
+    if (open[1] && y0 == 0 && y_lo_nonzero) tally.outflow[1] -= row_sum(Fy_lo, n);
     for (int y = y0; y < y1; ++y) {
       const long r = y + static_cast<long>(ny) * z;
-      if (ax && !x_inflow_) ghosts_.fill_x_row(r, 0.0, q, row_nonzero);  // no inflow: t unused
-      const bool x_nonzero = ax && faces(0, cell(0, y, z), nx + 1, Fx);
-      if (open[0] && x_nonzero) tally.outflow[0] += Fx[nx] - Fx[0];
-      const bool y_hi_nonzero = ay && faces(std::min(1, D - 1), cell(0, y + 1, z), nx, Fy_hi);
-      if (open[1] && y + 1 == ny && y_hi_nonzero) tally.outflow[1] += row_sum(Fy_hi, nx);
+      // x ghosts: filled here while the row is in cache; a segmented row's before the sweep (sweep()).
+      if (ax && !x_inflow_ && whole_row) ghosts_.fill_x_row(r, 0.0, q, row_nonzero);  // no inflow: t unused
+      const bool x_nonzero = ax && faces(0, cell(x0, y, z), n + 1, Fx);
+      if (open[0] && x_nonzero) {
+        if (whole_row)
+          tally.outflow[0] += Fx[n] - Fx[0];
+        else if (x0 == 0)
+          tally.outflow[0] -= Fx[0];
+        else if (x1 == nx)
+          tally.outflow[0] += Fx[n];
+      }
+      const bool y_hi_nonzero = ay && faces(std::min(1, D - 1), cell(x0, y + 1, z), n, Fy_hi);
+      if (open[1] && y + 1 == ny && y_hi_nonzero) tally.outflow[1] += row_sum(Fy_hi, n);
       double* fz_lo = az ? Fz_lo + (y - y0) * nx : nullptr;
       double* fz_hi = az ? Fz_hi + (y - y0) * nx : nullptr;
       if (az) {
-        z_hi_nonzero[y - y0] = faces(std::min(2, D - 1), cell(0, y, z + 1), nx, fz_hi);
-        if (open[2] && z + 1 == nz && z_hi_nonzero[y - y0]) tally.outflow[2] += row_sum(fz_hi, nx);
+        z_hi_nonzero[y - y0] = faces(std::min(2, D - 1), cell(x0, y, z + 1), n, fz_hi);
+        if (open[2] && z + 1 == nz && z_hi_nonzero[y - y0]) tally.outflow[2] += row_sum(fz_hi, n);
       }
       // The axes in order x, y, z, each added to the row once: the same sum as a sweep axis by axis.
       bool assigned = false;
-      add_difference(L, assigned, Fx, x_nonzero, Fx + 1, x_nonzero, inv_dx[0], nx);
-      if (ay) add_difference(L, assigned, Fy_lo, y_lo_nonzero, Fy_hi, y_hi_nonzero, inv_dx[1], nx);
+      add_difference(L, assigned, Fx, x_nonzero, Fx + 1, x_nonzero, inv_dx[0], n);
+      if (ay) add_difference(L, assigned, Fy_lo, y_lo_nonzero, Fy_hi, y_hi_nonzero, inv_dx[1], n);
       if (az)
-        add_difference(L, assigned, fz_lo, z_lo_nonzero[y - y0], fz_hi, z_hi_nonzero[y - y0], inv_dx[2], nx);
-      emit(r, assigned ? L : nullptr);
+        add_difference(L, assigned, fz_lo, z_lo_nonzero[y - y0], fz_hi, z_hi_nonzero[y - y0], inv_dx[2], n);
+      emit(r, x0, n, assigned ? L : nullptr);
       std::swap(Fy_lo, Fy_hi);
       y_lo_nonzero = y_hi_nonzero;
     }
@@ -214,6 +229,7 @@ double FluxDivergence<D>::sweep(double t, double* q, unsigned char* row_nonzero,
   for (int a = 0; a < D; ++a) serial_ghosts[a] = ghosts_.needs_inflow(a);
   for (int a = 0; a < D; ++a)
     if (faces_.active(a) && serial_ghosts[a]) ghosts_.fill_axis(a, t, q, row_nonzero);
+  if (x_bounds_.size() > 2 && faces_.active(0) && !x_inflow_) ghosts_.fill_x_row(0, 0.0, q, row_nonzero);
   auto stage = [&] {
     for (int a = 1; a < D; ++a) {
       if (!faces_.active(a) || serial_ghosts[a]) continue;
@@ -265,12 +281,12 @@ void FluxDivergence<D>::operator()(double t, std::span<const double> y, std::spa
     if (sparse_) row_nonzero_[row_flag(r)] = std::any_of(src, src + nx, [](double v) { return v != 0.0; });
   });
   const double rate =
-      sweep(t, q_.data(), sparse_ ? row_nonzero_.data() : nullptr, [&](long r, const double* L) {
-        double* d = dydt.data() + r * nx;
+      sweep(t, q_.data(), sparse_ ? row_nonzero_.data() : nullptr, [&](long r, int x0, int n, const double* L) {
+        double* d = dydt.data() + r * nx + x0;
         if (L)
-          std::memcpy(d, L, sizeof(double) * nx);
+          std::memcpy(d, L, sizeof(double) * n);
         else
-          std::fill(d, d + nx, 0.0);
+          std::fill(d, d + n, 0.0);
       });
   if (dydt.size() > grid_.interior_size()) dydt[grid_.interior_size()] = rate;
 }

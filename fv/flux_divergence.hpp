@@ -43,10 +43,13 @@ class FluxDivergence {
                                                    // parts references to each other
   FluxDivergence& operator=(const FluxDivergence&) = delete;
 
-  // Receives the values of L = -div_h F on interior x-row r (rows numbered over y, then z), or nullptr where
-  // every face flux touching the row is exactly zero (sparse mode); called once per row, from the thread that
-  // made it.
-  using RowSink = core::FunctionRef<void(long r, const double* L)>;
+  // Receives the values of L = -div_h F on cells x0 .. x0 + n - 1 of interior x-row r (rows numbered over y,
+  // then z), or nullptr where every face flux touching them is exactly zero (sparse mode); called once per row
+  // or row segment, from the thread that made it. Rows are whole (x0 = 0, n = nx) except a long 1D row, which
+  // is cut into segments of about kSegmentCells (a split fixed by the grid, so any thread count gives the same
+  // bits; sparse mode is off there, its mask being one flag per row).
+  using RowSink = core::FunctionRef<void(long r, int x0, int n, const double* L)>;
+  static constexpr int kSegmentCells = 16384;
 
   // dydt = -div_h(F(y)) at time t; y and dydt hold the interior cells, x fastest. If dydt has one entry more,
   // it receives the net outflow rate through the domain boundary, sum over boundary faces of F A (outward),
@@ -86,6 +89,7 @@ class FluxDivergence {
   GhostFill<D> ghosts_;    // reads grid_, box_, faces_ and layout_
   bool x_inflow_ = false;  // an x side may take inflow data (filled before the sweep, serially)
   long units_ = 1;
+  std::vector<int> x_bounds_;               // segment starts along x (1D only; else 0, nx)
   std::vector<int> y_bounds_, z_bounds_;    // block starts along y and z (units: y blocks fastest)
   std::vector<double> q_;                   // ghosted copy of y for operator()
   std::vector<unsigned char> row_nonzero_;  // its row flags, sparse mode only

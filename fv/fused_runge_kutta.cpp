@@ -116,10 +116,9 @@ void FusedRungeKutta<D>::store(std::span<double> cells) const {
 }
 
 template <int D>
-void FusedRungeKutta<D>::combine_row(long r, const double* L, double w_last, Field& out, Field* keep,
-                                     bool last) {
-  const int n = nx_;
-  const std::ptrdiff_t o = rhs_.row_offset(r);
+void FusedRungeKutta<D>::combine_row(long r, int x0, int n, const double* L, double w_last, Field& out,
+                                     Field* keep, bool last) {
+  const std::ptrdiff_t o = rhs_.row_offset(r) + x0;
   const std::size_t f = sparse_ ? rhs_.row_flag(r) : 0;
   if (keep) {
     double* k = keep->q.data() + o;
@@ -182,21 +181,20 @@ void FusedRungeKutta<D>::combine_row(long r, const double* L, double w_last, Fie
       break;
   }
   if (sparse_) out.nonzero[f] = std::any_of(dst, dst + n, [](double v) { return v != 0.0; });
-  if (last) check_row(dst);
+  if (last) check_row(dst, n);
 }
 
 template <int D>
-void FusedRungeKutta<D>::check_row(const double* row) const {
+void FusedRungeKutta<D>::check_row(const double* row, int n) const {
   bool bad = false;
-  for (int m = 0; m < nx_; ++m) bad |= !(std::abs(row[m]) <= DBL_MAX);
+  for (int m = 0; m < n; ++m) bad |= !(std::abs(row[m]) <= DBL_MAX);
   if (bad) bad_.store(true, std::memory_order_relaxed);
 }
 
 template <int D>
-void FusedRungeKutta<D>::two_register_row(long r, const double* L, double alpha, double beta, double dt,
-                                          const Field& in, Field& out, bool last) {
-  const int n = nx_;
-  const std::ptrdiff_t o = rhs_.row_offset(r);
+void FusedRungeKutta<D>::two_register_row(long r, int x0, int n, const double* L, double alpha, double beta,
+                                          double dt, const Field& in, Field& out, bool last) {
+  const std::ptrdiff_t o = rhs_.row_offset(r) + x0;
   const std::size_t f = sparse_ ? rhs_.row_flag(r) : 0;
   const double* y = y_.q.data() + o;
   const double* q = in.q.data() + o;
@@ -227,7 +225,7 @@ void FusedRungeKutta<D>::two_register_row(long r, const double* L, double alpha,
   else
     for (int m = 0; m < n; ++m) dst[m] = beta * q[m];
   if (sparse_) out.nonzero[f] = std::any_of(dst, dst + n, [](double v) { return v != 0.0; });
-  if (last) check_row(dst);
+  if (last) check_row(dst, n);
 }
 
 template <int D>
@@ -250,7 +248,9 @@ void FusedRungeKutta<D>::step_two_register(double t, double dt) {
     const double alpha = tableau_.shu_osher_alpha[i], beta = tableau_.shu_osher_beta[i];
     const double rate =
         rhs_.sweep(t + tableau_.c[i] * dt, in.q.data(), sparse_ ? in.nonzero.data() : nullptr,
-                   [&](long r, const double* L) { two_register_row(r, L, alpha, beta, dt, in, out, last); });
+                   [&](long r, int x0, int n, const double* L) {
+                     two_register_row(r, x0, n, L, alpha, beta, dt, in, out, last);
+                   });
     if (last && alpha != 0.0) {
       out.outflow = core::add_compensated(y_.outflow, beta * ((in.outflow - y_.outflow) + dt * rate), outflow_carry_);
     } else {
@@ -282,7 +282,7 @@ void FusedRungeKutta<D>::step_butcher(double t, double dt) {
     Field* keep = keep_[i] ? &k_[i] : nullptr;
     const double rate =
         rhs_.sweep(t + tableau_.c[i] * dt, in.q.data(), sparse_ ? in.nonzero.data() : nullptr,
-                   [&](long r, const double* L) { combine_row(r, L, w_last, out, keep, last); });
+                   [&](long r, int x0, int n, const double* L) { combine_row(r, x0, n, L, w_last, out, keep, last); });
     if (keep) keep->outflow = rate;
     // Increment first, as in the cells (combine_terms).
     double inc = 0.0;

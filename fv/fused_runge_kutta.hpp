@@ -53,14 +53,15 @@ class FusedRungeKutta {
     double outflow = 0.0;
   };
   void allocate(Field& f) const;
-  // out = y + sum_j w_j k_j over the stored k_j of `terms`, then + w_last L; one row of cells.
-  void combine_row(long r, const double* L, double w_last, Field& out, Field* keep, bool last);
-  // out = alpha y + beta (in + dt L) on one row.
-  void two_register_row(long r, const double* L, double alpha, double beta, double dt, const Field& in,
-                        Field& out, bool last);
+  // out = y + sum_j w_j k_j over the stored k_j of `terms`, then + w_last L; cells x0 .. x0 + n - 1 of a row
+  // (the sweep's RowSink: a whole row, or a segment of a long 1D row).
+  void combine_row(long r, int x0, int n, const double* L, double w_last, Field& out, Field* keep, bool last);
+  // out = alpha y + beta (in + dt L) on the same cells.
+  void two_register_row(long r, int x0, int n, const double* L, double alpha, double beta, double dt,
+                        const Field& in, Field& out, bool last);
   void step_butcher(double t, double dt);
   void step_two_register(double t, double dt);
-  void check_row(const double* row) const;
+  void check_row(const double* row, int n) const;
 
   core::ButcherTableau tableau_;
   FluxDivergence<D>& rhs_;
