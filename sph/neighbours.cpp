@@ -37,15 +37,22 @@ CellList<D>::CellList(const core::Box<D>& box, double radius) : box_(box), radiu
                                 std::to_string(radius));
   for (int a = 0; a < D; ++a) {
     periodic_[a] = box.periodic(a);
-    if (!periodic_[a]) continue;
-    const double l = box.length(a);
-    if (radius > 0.5 * l)
+    if (periodic_[a] && radius > 0.5 * box.length(a))
       throw std::invalid_argument("CellList: search radius " + std::to_string(radius) + " exceeds half the periodic length " +
-                                  std::to_string(l) + " of axis " + std::to_string(a) +
+                                  std::to_string(box.length(a)) + " of axis " + std::to_string(a) +
                                   ": a particle would meet several images of one neighbour (use more particles per "
                                   "axis or a smaller h)");
-    // Cells of size l / n_ >= radius: fewer cells than l / radius (the cap) only makes them larger.
-    n_[a] = clamped_floor(l / radius, 1, static_cast<int>(kMaxCellsPerAxis<D>));
+  }
+  // Half-size cells where every periodic axis holds 5 of them (else a cell would be searched twice).
+  reach_ = 2;
+  for (int a = 0; a < D; ++a)
+    if (periodic_[a] && clamped_floor(box.length(a) / (radius / 2), 1, static_cast<int>(kMaxCellsPerAxis<D>)) < 5)
+      reach_ = 1;
+  for (int a = 0; a < D; ++a) {
+    if (!periodic_[a]) continue;
+    const double l = box.length(a);
+    // Cells of size l / n_ >= radius / R: fewer cells than R l / radius (the cap) only makes them larger.
+    n_[a] = clamped_floor(l / (radius / reach_), 1, static_cast<int>(kMaxCellsPerAxis<D>));
     // Fewer than 3 cells would visit one cell twice through the images: collapse to one cell, minimum image.
     if (n_[a] < 3) {
       n_[a] = 1;
@@ -77,7 +84,7 @@ void CellList<D>::build(std::span<const Vec<D>> x) {
       if (periodic_[a]) periodic_cells *= n_[a];
       else ++open_axes;
     }
-    double size = radius_;
+    double size = radius_ / reach_;
     auto open_cells = [&](double s) {
       double c = 1;
       for (int a = 0; a < D; ++a)
@@ -92,7 +99,7 @@ void CellList<D>::build(std::span<const Vec<D>> x) {
       const double extent = n ? hi[a] - lo[a] : 0.0;
       n_[a] = clamped_floor(extent / size, 1, static_cast<int>(kMaxCellsPerAxis<D>));
       origin_[a] = n ? lo[a] : 0.0;
-      cell_size_[a] = extent > 0 ? std::max(extent / n_[a], radius_) : radius_;
+      cell_size_[a] = extent > 0 ? std::max(extent / n_[a], radius_ / reach_) : radius_ / reach_;
     }
   }
   int total = 1;

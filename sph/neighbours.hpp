@@ -27,10 +27,13 @@ inline double squared_norm(const Vec<D>& d) {
   return s;
 }
 
-// Particles binned into cells of size >= radius, sorted by cell (counting sort) with a wrapped copy of their
-// positions in that order, so pair loops read memory in cell order. Periodic axes need 3 cells or more; with
-// fewer (radius > L/3) that axis collapses to one cell searched with the minimum image, which is exact while
-// radius <= L/2; beyond that a particle meets several images of one neighbour and the constructor throws.
+// Particles binned into cells of size >= radius / R, sorted by cell (counting sort) with a wrapped copy of their
+// positions in that order, so pair loops read memory in cell order; a particle's candidates are the (2R + 1)^D
+// cells around its own. R = 2 (half-size cells) where every periodic axis has at least 5 of them: the searched
+// volume is then (5/2)^D radius^D instead of 3^D radius^D, 1.7x fewer candidates in 3D; else R = 1. Periodic
+// axes need 2R + 1 cells or more; with fewer than 3 (radius > L/3) that axis collapses to one cell searched with
+// the minimum image, which is exact while radius <= L/2; beyond that a particle meets several images of one
+// neighbour and the constructor throws.
 template <int D>
 class CellList {
  public:
@@ -64,8 +67,9 @@ class CellList {
     visit_axis<D - 1>(c, 0, Vec<D>::Zero(), xk, k, g);
   }
 
+  int reach_cells() const { return reach_; }  // R: cells searched on each side
   // Runs of consecutive sorted particles around sorted particle k: calls g(begin, end, shift) for every run of
-  // neighbouring cells along x (up to 3 cells; split where the periodic wrap changes the image), each with its one
+  // neighbouring cells along x (up to 2R + 1 cells; split where the periodic wrap changes the image), each with its one
   // image shift, so that d = (x_k + shift) - x_k2. Particle k itself lies in one of the runs. Needs
   // segments_exact() (no axis searched by the minimum image).
   bool segments_exact() const { return !any_minimum_image_; }
@@ -94,25 +98,25 @@ class CellList {
   template <int A, class G>
   void rows(const std::array<int, D>& c, int cell, Vec<D> shift, G& g) const {
     if constexpr (A == 0) {
-      const int n = n_[0], cx = c[0];
+      const int n = n_[0], cx = c[0], R = reach_;
       auto run = [&](int c_lo, int c_hi, double sx) {
         Vec<D> s = shift;
         s[0] += sx;
         g(start_[cell + c_lo], start_[cell + c_hi + 1], static_cast<const Vec<D>&>(s));
       };
       if (!periodic_[0]) {
-        run(std::max(cx - 1, 0), std::min(cx + 1, n - 1), 0.0);
-      } else if (cx == 0) {
-        run(n - 1, n - 1, box_.length(0));  // the image below the box: x_k2 - L, so x_k + L - x_k2
-        run(0, 1, 0.0);
-      } else if (cx == n - 1) {
-        run(n - 2, n - 1, 0.0);
-        run(0, 0, -box_.length(0));
+        run(std::max(cx - R, 0), std::min(cx + R, n - 1), 0.0);
+      } else if (cx - R < 0) {
+        run(n + cx - R, n - 1, box_.length(0));  // the image below the box: x_k2 - L, so x_k + L - x_k2
+        run(0, cx + R, 0.0);
+      } else if (cx + R > n - 1) {
+        run(cx - R, n - 1, 0.0);
+        run(0, cx + R - n, -box_.length(0));
       } else {
-        run(cx - 1, cx + 1, 0.0);
+        run(cx - R, cx + R, 0.0);
       }
     } else {
-      for (int o = -1; o <= 1; ++o) {
+      for (int o = -reach_; o <= reach_; ++o) {
         int cn;
         Vec<D> s = shift;
         if (neighbour_cell(A, c[A] + o, cn, s[A])) rows<A - 1>(c, cell + cn * stride_[A], s, g);
@@ -120,7 +124,7 @@ class CellList {
     }
   }
 
-  // Cell index c along axis a, possibly one past either end: false beyond an open side; else its index in the box
+  // Cell index c along axis a, possibly R past either end: false beyond an open side; else its index in the box
   // and, added to shift, the image offset of x_k - x_k2 (+L for a cell wrapped from below, -L from above).
   bool neighbour_cell(int a, int c, int& cn, double& shift) const {
     cn = c;
@@ -134,7 +138,8 @@ class CellList {
   template <int A, class G>
   void visit_axis(const std::array<int, D>& c, int cell, Vec<D> shift, const Vec<D>& xk, int k, G& g) const {
     const int n = n_[A];
-    const int lo = n >= 3 || !periodic_[A] ? -1 : 0, hi = n >= 3 || !periodic_[A] ? 1 : 0;
+    const bool search = n >= 3 || !periodic_[A];  // periodic axes of 1 cell: that cell, by the minimum image
+    const int lo = search ? -reach_ : 0, hi = search ? reach_ : 0;
     for (int o = lo; o <= hi; ++o) {
       int cn;
       Vec<D> s = shift;
@@ -159,6 +164,7 @@ class CellList {
 
   core::Box<D> box_;
   double radius_;
+  int reach_ = 1;
   std::array<int, D> n_{}, stride_{};
   std::array<bool, D> periodic_{}, minimum_image_{};
   bool any_minimum_image_ = false;
