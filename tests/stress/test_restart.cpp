@@ -307,48 +307,44 @@ TEST_CASE("Ctrl-C with --checkpoint-every, then --restart, gives the uninterrupt
   }
 }
 
+namespace {
+
+// Starts masslab with `args` into `out`, sends SIGINT 100 ms later (during the set-up of a 64^3 grid), and
+// checks the exit 130 within 20 s and a summary.json, the only file, marked interrupted and not measured.
+Exit stop_during_setup(std::vector<std::string> args, const fs::path& out) {
+  fs::remove_all(out);
+  args.insert(args.end(), {"--set", "fv.cells=[64,64,64]", "--set", "t_end=100", "--set",
+                           "output.snapshots=[0.0,100.0]", "--out", out.string()});
+  const auto start = std::chrono::steady_clock::now();
+  const Exit r = run_masslab(args, [](pid_t pid) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    ::kill(pid, SIGINT);
+  });
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  INFO(r.err);
+  CHECK(r.code == 130);
+  CHECK(seconds < 20);
+  const auto s = summary_numbers(out / "summary.json");
+  CHECK(s.at("interrupted") == "true");
+  CHECK(s.at("measured") == "false");
+  for (const auto& e : fs::directory_iterator(out)) CHECK(e.path().filename() == "summary.json");
+  return r;
+}
+
+}  // namespace
+
 TEST_CASE("Ctrl-C during set-up exits 130 right after it with a summary marked interrupted and nothing measured",
           "[stress][restart][interrupt]") {
   // The initial and exact cell averages of 64^3 cells take over a second here (40^3, under half a second, was
   // sometimes done before the signal came); the run itself would take minutes.
   const fs::path out = scratch() / "setup_stop";
-  fs::remove_all(out);
-  const auto start = std::chrono::steady_clock::now();
-  const Exit r = run_masslab({"run", masslab::tests::case_path("gaussian_3d"), "--set", "fv.cells=[64,64,64]",
-                              "--set", "t_end=100", "--set", "output.snapshots=[0.0,100.0]", "--out", out.string()},
-                             [](pid_t pid) {
-                               std::this_thread::sleep_for(std::chrono::milliseconds(100));
-                               ::kill(pid, SIGINT);
-                             });
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  INFO(r.err);
-  CHECK(r.code == 130);
-  CHECK(seconds < 20);
-  const auto s = summary_numbers(out / "summary.json");
-  CHECK(s.at("interrupted") == "true");
-  CHECK(s.at("measured") == "false");
-  CHECK(s.at("steps") == "0");
-  for (const auto& e : fs::directory_iterator(out)) CHECK(e.path().filename() == "summary.json");
+  const Exit r = stop_during_setup({"run", masslab::tests::case_path("gaussian_3d")}, out);
+  CHECK(summary_numbers(out / "summary.json").at("steps") == "0");
 }
 
 TEST_CASE("Ctrl-C during the set-up of compare exits 130 with a summary naming the solver that measured nothing",
           "[stress][restart][interrupt]") {
-  const fs::path out = scratch() / "compare_setup_stop";
-  fs::remove_all(out);
-  const auto start = std::chrono::steady_clock::now();
-  const Exit r = run_masslab({"compare", masslab::tests::case_path("gaussian_3d"), "--set", "fv.cells=[64,64,64]",
-                              "--set", "t_end=100", "--set", "output.snapshots=[0.0,100.0]", "--out", out.string()},
-                             [](pid_t pid) {
-                               std::this_thread::sleep_for(std::chrono::milliseconds(100));
-                               ::kill(pid, SIGINT);
-                             });
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  INFO(r.err);
-  CHECK(r.code == 130);
-  CHECK(seconds < 20);
+  const Exit r = stop_during_setup({"compare", masslab::tests::case_path("gaussian_3d")},
+                                   scratch() / "compare_setup_stop");
   CHECK_THAT(r.err, Catch::Contains("interrupted during the set-up of fv"));
-  const auto s = summary_numbers(out / "summary.json");
-  CHECK(s.at("interrupted") == "true");
-  CHECK(s.at("measured") == "false");
-  for (const auto& e : fs::directory_iterator(out)) CHECK(e.path().filename() == "summary.json");
 }
