@@ -68,32 +68,31 @@ FluxDivergence<D>::FluxDivergence(const core::Grid<D>& grid, const core::Box<D>&
   const long cx = D == 1 && nx >= 2 * kSegmentCells ? nx / kSegmentCells : 1;
   x_bounds_ = split(nx, cx);
   units_ = cx * cy * cz;
+  zeros_.assign(nx + 1, 0.0);
   tallies_.resize(units_);
 }
 
 namespace {
 
-// L (=|+=) -(hi - lo) inv_dx over one row, where a face row flagged zero is read as zeros (never filled): the
-// sparse path then makes exactly the values of the dense one.
-inline void add_difference(double* L, bool& assigned, const double* lo, bool lo_nonzero, const double* hi,
-                           bool hi_nonzero, double inv_dx, int n) {
-  if (!lo_nonzero && !hi_nonzero) return;
-  if (!assigned) {
-    if (lo_nonzero && hi_nonzero)
-      for (int m = 0; m < n; ++m) L[m] = -(hi[m] - lo[m]) * inv_dx;
-    else if (hi_nonzero)
-      for (int m = 0; m < n; ++m) L[m] = -(hi[m] - 0.0) * inv_dx;
-    else
-      for (int m = 0; m < n; ++m) L[m] = -(0.0 - lo[m]) * inv_dx;
-    assigned = true;
-    return;
+// L = -(hi_0 - lo_0) inv_0 - (hi_1 - lo_1) inv_1 - ... over one row, the N axes that carry flux in the order
+// x, y, z, in one pass (one store of L per cell). A face row flagged zero is passed as the zero row, so the sparse
+// path makes exactly the values of the dense one; an axis whose two face rows are both zero is left out.
+template <int N>
+void differences(double* __restrict L, const std::array<const double*, 3>& hi, const std::array<const double*, 3>& lo,
+                 const std::array<double, 3>& inv, int n) {
+  const double* __restrict h0 = hi[0];
+  const double* __restrict l0 = lo[0];
+  const double* __restrict h1 = hi[N > 1 ? 1 : 0];
+  const double* __restrict l1 = lo[N > 1 ? 1 : 0];
+  const double* __restrict h2 = hi[N > 2 ? 2 : 0];
+  const double* __restrict l2 = lo[N > 2 ? 2 : 0];
+  const double i0 = inv[0], i1 = inv[N > 1 ? 1 : 0], i2 = inv[N > 2 ? 2 : 0];
+  for (int m = 0; m < n; ++m) {
+    double t = -(h0[m] - l0[m]) * i0;
+    if constexpr (N > 1) t -= (h1[m] - l1[m]) * i1;
+    if constexpr (N > 2) t -= (h2[m] - l2[m]) * i2;
+    L[m] = t;
   }
-  if (lo_nonzero && hi_nonzero)
-    for (int m = 0; m < n; ++m) L[m] -= (hi[m] - lo[m]) * inv_dx;
-  else if (hi_nonzero)
-    for (int m = 0; m < n; ++m) L[m] -= (hi[m] - 0.0) * inv_dx;
-  else
-    for (int m = 0; m < n; ++m) L[m] -= (0.0 - lo[m]) * inv_dx;
 }
 
 inline double row_sum(const double* F, int n) {
@@ -191,12 +190,22 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
         if (open[2] && z + 1 == nz && z_hi_nonzero[y - y0]) tally.outflow[2] += row_sum(fz_hi, n);
       }
       // The axes in order x, y, z, each added to the row once: the same sum as a sweep axis by axis.
-      bool assigned = false;
-      add_difference(L, assigned, Fx, x_nonzero, Fx + 1, x_nonzero, inv_dx[0], n);
-      if (ay) add_difference(L, assigned, Fy_lo, y_lo_nonzero, Fy_hi, y_hi_nonzero, inv_dx[1], n);
-      if (az)
-        add_difference(L, assigned, fz_lo, z_lo_nonzero[y - y0], fz_hi, z_hi_nonzero[y - y0], inv_dx[2], n);
-      emit(r, x0, n, assigned ? L : nullptr);
+      std::array<const double*, 3> hi{}, lo{};
+      std::array<double, 3> inv{};
+      int terms = 0;
+      auto axis_term = [&](const double* l, bool l_nonzero, const double* h, bool h_nonzero, double i) {
+        if (!l_nonzero && !h_nonzero) return;
+        lo[terms] = l_nonzero ? l : zeros_.data();
+        hi[terms] = h_nonzero ? h : zeros_.data();
+        inv[terms++] = i;
+      };
+      axis_term(Fx, x_nonzero, Fx + 1, x_nonzero, inv_dx[0]);
+      if (ay) axis_term(Fy_lo, y_lo_nonzero, Fy_hi, y_hi_nonzero, inv_dx[1]);
+      if (az) axis_term(fz_lo, z_lo_nonzero[y - y0], fz_hi, z_hi_nonzero[y - y0], inv_dx[2]);
+      if (terms == 1) differences<1>(L, hi, lo, inv, n);
+      if (terms == 2) differences<2>(L, hi, lo, inv, n);
+      if (terms == 3) differences<3>(L, hi, lo, inv, n);
+      emit(r, x0, n, terms ? L : nullptr);
       std::swap(Fy_lo, Fy_hi);
       y_lo_nonzero = y_hi_nonzero;
     }

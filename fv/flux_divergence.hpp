@@ -91,6 +91,7 @@ class FluxDivergence {
   long units_ = 1;
   std::vector<int> x_bounds_;               // segment starts along x (1D only; else 0, nx)
   std::vector<int> y_bounds_, z_bounds_;    // block starts along y and z (units: y blocks fastest)
+  std::vector<double> zeros_;               // a face row of zeros: where a face row is skipped (sparse mode)
   std::vector<double> q_;                   // ghosted copy of y for operator()
   std::vector<unsigned char> row_nonzero_;  // its row flags, sparse mode only
   std::vector<double>

@@ -186,8 +186,9 @@ void FusedRungeKutta<D>::combine_row(long r, int x0, int n, const double* L, dou
 
 template <int D>
 void FusedRungeKutta<D>::check_row(const double* row, int n) const {
-  bool bad = false;
-  for (int m = 0; m < n; ++m) bad |= !(std::abs(row[m]) <= DBL_MAX);
+  int bad = 0;  // an int OR reduction: the loop vectorises (a bool one did not)
+#pragma omp simd reduction(| : bad)
+  for (int m = 0; m < n; ++m) bad |= !(std::abs(row[m]) <= DBL_MAX) ? 1 : 0;
   if (bad) bad_.store(true, std::memory_order_relaxed);
 }
 
