@@ -9,6 +9,7 @@ add_library(masslab_core
   characteristics.cpp
   exact_solution.cpp
   quadrature.cpp
+  separable.cpp
   remap.cpp
   butcher_tableau.cpp
   time_integrator.cpp

@@ -31,12 +31,77 @@ double ExactSolution<D>::operator()(const Vec<D>& x, double t) const {
 }
 
 template <int D>
+std::vector<double> ExactSolution<D>::initial_averages(const Grid<D>& grid, const QuadratureSpec& spec) const {
+  // Kept up to 2^21 cells (16 MiB): a larger grid is computed again rather than held twice.
+  constexpr std::size_t kMaxKept = std::size_t{1} << 21;
+  InitialCache& c = *cache_;
+  std::lock_guard lock(c.mutex);
+  const bool same = !c.averages.empty() && c.lo == grid.lo() && c.hi == grid.hi() && c.cells == grid.cells() &&
+                    c.points == spec.points && c.adaptive == spec.adaptive &&
+                    c.error_controlled == spec.error_controlled && c.tolerance == spec.tolerance;
+  if (same) return c.averages;
+  std::vector<double> averages = core::cell_averages<D>(grid, rho0_.value, spec);
+  if (averages.size() <= kMaxKept) {
+    c.lo = grid.lo();
+    c.hi = grid.hi();
+    c.cells = grid.cells();
+    c.points = spec.points;
+    c.adaptive = spec.adaptive;
+    c.error_controlled = spec.error_controlled;
+    c.tolerance = spec.tolerance;
+    c.averages = averages;
+  }
+  return averages;
+}
+
+template <int D>
+bool ExactSolution<D>::returns_home(double t) const {
+  if (D == 1 || !use_closed_form_) return false;
+  Index<D> k{};
+  for (;;) {
+    Vec<D> x;
+    for (int a = 0; a < D; ++a) x[a] = box_.lo[a] + (0.25 + 0.25 * k[a]) * box_.length(a);
+    const auto closed = u_.characteristic(x, t);
+    if (!closed || !(std::abs(closed->second - 1.0) <= 1e-15)) return false;
+    const Vec<D> foot = box_.wrap(closed->first);
+    for (int a = 0; a < D; ++a)
+      if (!(std::abs(foot[a] - x[a]) <= 1e-15 * box_.length(a))) return false;
+    int a = 0;
+    while (a < D && ++k[a] == 3) k[a++] = 0;
+    if (a == D) return true;
+  }
+}
+
+template <int D>
+std::optional<SeparableForm<D>> ExactSolution<D>::separable_at(double t) const {
+  const SeparableForm<D>* form = separable_form<D>(rho0_.value);
+  // The catalogue fields whose closed form maps each axis on its own: X_a = x_a - U_a t and
+  // X_a = x0_a + (x_a - x0_a) e^{-a_a t}; periodic wrapping acts axis by axis too.
+  if (!form || !use_closed_form_ || (u_.name != "uniform" && u_.name != "linear")) return std::nullopt;
+  const Vec<D> centre = 0.5 * (box_.lo + box_.hi);
+  const auto at_centre = u_.characteristic(centre, t);
+  if (!at_centre) return std::nullopt;
+  std::array<std::function<double(double)>, D> foot;
+  for (int a = 0; a < D; ++a)
+    foot[a] = [this, a, t, centre](double s) {
+      Vec<D> x = centre;
+      x[a] = s;
+      return box_.wrap(u_.characteristic(x, t)->first)[a];
+    };
+  return composed<D>(*form, std::move(foot), at_centre->second);
+}
+
+template <int D>
 std::vector<double> ExactSolution<D>::cell_averages(const Grid<D>& grid, double t, const QuadratureSpec& spec) const {
-  if (t == 0.0) return core::cell_averages<D>(grid, rho0_.value, spec);
+  if (t == 0.0) return initial_averages(grid, spec);
   // A closed form, unless it does not apply at this time (a reversing field between periods).
   const Vec<D> centre = 0.5 * (box_.lo + box_.hi);
-  if (!u_.u || (use_closed_form_ && u_.characteristic(centre, t)))
+  if (!u_.u || (use_closed_form_ && u_.characteristic(centre, t))) {
+    if (returns_home(t)) return initial_averages(grid, spec);
+    if (separable_rule_applies<D>(spec))
+      if (const auto form = separable_at(t)) return separable_cell_averages<D>(grid, *form, spec);
     return core::cell_averages<D>(grid, [&](const Vec<D>& x) { return (*this)(x, t); }, spec);
+  }
   if (D == 1 && box_.all_periodic()) return face_preimage_averages(grid, t, spec);
   const CharacteristicTracer<D> tracer(u_, box_);
   QuadratureSpec traced = spec;

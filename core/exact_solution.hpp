@@ -4,8 +4,15 @@
 // are traced backwards in batches by CharacteristicTracer. Exact cell averages in 1D on a periodic line need no
 // divergence at all: the mass of a cell at t is the mass of rho0 between the feet of its faces,
 //   avg_i(t) = (1/dx) integral_{X(x_{i-1/2})}^{X(x_{i+1/2})} rho0(xi) d xi.
+// Cheap cases first: a separable rho0 (core/separable.hpp) under a characteristic that maps each axis on its own
+// (uniform translation, the linear field) is averaged by one-dimensional rows; at a time where the closed form
+// returns every point home (whole periods of a translation, rotation, swirl or deformation) the averages are those
+// of t = 0, computed once per grid and kept.
 #pragma once
 
+#include <memory>
+#include <mutex>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -15,6 +22,7 @@
 #include "core/grid.hpp"
 #include "core/profile.hpp"
 #include "core/quadrature.hpp"
+#include "core/separable.hpp"
 #include "core/velocity.hpp"
 
 namespace masslab::core {
@@ -38,10 +46,27 @@ class ExactSolution {
 
  private:
   std::vector<double> face_preimage_averages(const Grid<D>& grid, double t, const QuadratureSpec& spec) const;
+  // The averages of rho0, computed once per grid and rule (the last one asked for is kept).
+  std::vector<double> initial_averages(const Grid<D>& grid, const QuadratureSpec& spec) const;
+  // Whether the closed form at t maps a probe lattice of the box onto itself (to 1e-15 of the box) with factor 1:
+  // the catalogue's closed forms are affine maps, or the identity at whole periods, so the lattice decides.
+  bool returns_home(double t) const;
+  // rho(., t) as a separable form, where rho0 is separable and the closed form maps each axis on its own.
+  std::optional<SeparableForm<D>> separable_at(double t) const;
   Box<D> box_;
   Profile<D> rho0_;
   VelocityField<D> u_;
   bool use_closed_form_;
+  struct InitialCache {
+    std::mutex mutex;
+    Vec<D> lo, hi;
+    Index<D> cells{};
+    int points = 0;
+    bool adaptive = false, error_controlled = false;
+    double tolerance = 0;
+    std::vector<double> averages;
+  };
+  std::shared_ptr<InitialCache> cache_ = std::make_shared<InitialCache>();
 };
 
 extern template class ExactSolution<1>;

@@ -1,12 +1,14 @@
 // Profile catalogue. Each entry reads its parameters from Params and rejects the rest.
 #include "core/profile.hpp"
 
+#include <bit>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
 
 #include "core/errors.hpp"
 #include "core/expression.hpp"
+#include "core/separable.hpp"
 
 namespace masslab::core {
 namespace {
@@ -45,25 +47,53 @@ Profile<D> make_profile(const std::string& name, Params& p, const std::string& w
     // offset + amplitude * sin(pi * k . x)
     const double offset = p.number("offset", 0.0), amplitude = p.number("amplitude", 1.0);
     const Vec<D> k = to_vec<D>(p.numbers("wavenumber", D, std::vector<double>(D, 1.0)));
-    out.value = [=](const Vec<D>& x) { return offset + amplitude * std::sin(std::numbers::pi * k.dot(x)); };
+    // Separable as Im prod_a (cos + i sin)(pi k_a x_a): the terms with an odd number m of sines, sign + for
+    // m = 1 (mod 4), - for m = 3 (mod 4).
+    SeparableForm<D> form;
+    form.offset = offset;
+    for (int sines = 0; sines < (1 << D); ++sines) {
+      const int m = std::popcount(static_cast<unsigned>(sines));
+      if (m % 2 == 0) continue;
+      SeparableTerm<D> term;
+      term.coefficient = m % 4 == 1 ? amplitude : -amplitude;
+      for (int a = 0; a < D; ++a) {
+        const double kappa = std::numbers::pi * k[a];
+        if (sines >> a & 1) term.factor[a] = [kappa](double s) { return std::sin(kappa * s); };
+        else term.factor[a] = [kappa](double s) { return std::cos(kappa * s); };
+      }
+      form.terms.push_back(std::move(term));
+    }
+    out.value = SeparableFunction<D>{
+        [=](const Vec<D>& x) { return offset + amplitude * std::sin(std::numbers::pi * k.dot(x)); }, std::move(form)};
   } else if (name == "gaussian") {
     // offset + amplitude * exp(-|x - c|^2 / (2 w^2))
     const double offset = p.number("offset", 0.0), amplitude = p.number("amplitude", 1.0);
     const double w = p.number("width");
     if (!(w > 0)) p.fail("width", "must be > 0");
     const Vec<D> c = to_vec<D>(p.numbers("center", D));
-    out.value = [=](const Vec<D>& x) { return offset + amplitude * std::exp(-(x - c).squaredNorm() / (2 * w * w)); };
+    SeparableTerm<D> term;  // exp(-|x - c|^2 / (2 w^2)) = prod_a exp(-(x_a - c_a)^2 / (2 w^2))
+    term.coefficient = amplitude;
+    for (int a = 0; a < D; ++a)
+      term.factor[a] = [ca = c[a], w](double s) { return std::exp(-(s - ca) * (s - ca) / (2 * w * w)); };
+    out.value = SeparableFunction<D>{
+        [=](const Vec<D>& x) { return offset + amplitude * std::exp(-(x - c).squaredNorm() / (2 * w * w)); },
+        SeparableForm<D>{offset, {term}}};
   } else if (name == "square") {
     // inside where lo <= x < hi on every axis, else outside
     const Vec<D> lo = to_vec<D>(p.numbers("lo", D)), hi = to_vec<D>(p.numbers("hi", D));
     const double in = p.number("inside", 1.0), outside = p.number("outside", 0.0);
     for (int a = 0; a < D; ++a)
       if (!(hi[a] > lo[a])) p.fail("hi", "must exceed lo on every axis");
-    out.value = [=](const Vec<D>& x) {
-      for (int a = 0; a < D; ++a)
-        if (x[a] < lo[a] || x[a] >= hi[a]) return outside;
-      return in;
-    };
+    SeparableTerm<D> term;  // outside + (inside - outside) prod_a [lo_a <= x_a < hi_a]
+    term.coefficient = in - outside;
+    for (int a = 0; a < D; ++a)
+      term.factor[a] = [l = lo[a], h = hi[a]](double s) { return s < l || s >= h ? 0.0 : 1.0; };
+    out.value = SeparableFunction<D>{[=](const Vec<D>& x) {
+                                       for (int a = 0; a < D; ++a)
+                                         if (x[a] < lo[a] || x[a] >= hi[a]) return outside;
+                                       return in;
+                                     },
+                                     SeparableForm<D>{outside, {term}}};
     out.discontinuous = true;
   } else if (name == "cosine_bell") {
     // offset + amplitude (1 + cos(pi r / R)) / 2 for r = |x - c| < R (LeVeque 1996)

@@ -1,5 +1,6 @@
 // Gauss-Legendre tensor rules and GSL adaptive quadrature for cell averages.
 #include "core/quadrature.hpp"
+#include "core/separable.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -51,10 +52,9 @@ double adaptive_average_1d(const std::function<double(double)>& f, double a, dou
   g.function = [](double x, void* p) { return (*static_cast<const std::function<double(double)>*>(p))(x); };
   g.params = const_cast<std::function<double(double)>*>(&f);
   double result = 0, error = 0;
-  gsl_error_handler_t* old = gsl_set_error_handler_off();
+  // GSL's error handler is a process-wide switch: the program turns it off once at start (quadrature.hpp).
   const int status = gsl_integration_qag(&g, a, b, tolerance, tolerance, kLimit, GSL_INTEG_GAUSS21, ws.get(),
                                          &result, &error);
-  gsl_set_error_handler(old);
   // Round-off limits (GSL_EROUND) on a jump are expected at this tolerance; anything else is a failure.
   if (status != GSL_SUCCESS && status != GSL_EROUND && status != GSL_EMAXITER)
     throw std::runtime_error(std::string("adaptive quadrature failed: ") + gsl_strerror(status));
@@ -259,7 +259,7 @@ std::vector<double> cell_averages(const Grid<D>& grid, const PointBatch<D>& f, c
     f(std::span<const Vec<D>>(&x, 1), std::span<double>(&value, 1));
     return value;
   };
-  // The 1D adaptive rule switches GSL's global error handler, so it stays serial.
+  // The 1D adaptive rule: a few hundred cells of QAG, serial.
   if (D == 1 && spec.adaptive) {
     for (long k = 0; k < n; ++k) {
       const Cell<D> c = cell_at(k);
@@ -305,6 +305,8 @@ std::vector<double> cell_averages(const Grid<D>& grid, const PointBatch<D>& f, c
 template <int D>
 std::vector<double> cell_averages(const Grid<D>& grid, const std::function<double(const Vec<D>&)>& f,
                                   const QuadratureSpec& spec) {
+  if (separable_rule_applies<D>(spec))
+    if (const SeparableForm<D>* form = separable_form<D>(f)) return separable_cell_averages<D>(grid, *form, spec);
   return cell_averages<D>(
       grid,
       PointBatch<D>([&f](std::span<const Vec<D>> x, std::span<double> out) {

@@ -41,6 +41,9 @@ template <int D>
 double cell_average(const std::function<double(const Vec<D>&)>& f, const Vec<D>& lo, const Vec<D>& hi,
                     const GaussLegendre& rule);
 
+// GSL's QAG to `tolerance`. Its round-off and iteration-limit statuses are expected on jumps and are returned,
+// not reported: a program using it turns GSL's error handler off once at start (gsl_set_error_handler_off(), as
+// masslab's main and the tests' main do), since switching that process-wide handler per call races under OpenMP.
 double adaptive_average_1d(const std::function<double(double)>& f, double a, double b, double tolerance);
 
 // The averages of f over the intervals [a_k, b_k] by the rule `spec` names (Gauss-Legendre, adaptive or
@@ -50,7 +53,9 @@ std::vector<double> interval_averages(const std::function<double(double)>& f,
                                       const QuadratureSpec& spec);
 
 // Averages of f over every interior cell of the grid, x-fastest order. Blocks of cells are evaluated in
-// parallel; the result does not depend on the thread count.
+// parallel; the result does not depend on the thread count. A profile that carries its separable form
+// (core/separable.hpp) is averaged, in 2D and 3D under the fixed tensor rule, by one-dimensional rows: the same
+// rule to round-off, n D evaluations per cell instead of n^D.
 template <int D>
 std::vector<double> cell_averages(const Grid<D>& grid, const PointBatch<D>& f, const QuadratureSpec& spec);
 template <int D>
