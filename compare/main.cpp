@@ -1,6 +1,7 @@
 // masslab: the command line (DESIGN.md section 5). main() alone turns exceptions into messages and exit
 // codes: 0 success, 1 numerical failure, 2 bad input.
 #include <fmt/format.h>
+#include <gsl/gsl_errno.h>
 #include <omp.h>
 #include <signal.h>
 #include <unistd.h>
@@ -571,6 +572,7 @@ void check_command_line(const Common& o, const BenchOptions& b, const std::optio
 }  // namespace
 
 int main(int argc, char** argv) {
+  gsl_set_error_handler_off();  // once, before any thread: GSL statuses are returned (core/quadrature.hpp)
   CLI::App app{
       "masslab: conservation of mass three ways (weak-form FV, strong form, SPH) on verification cases"};
   app.require_subcommand(1);

@@ -1,7 +1,12 @@
 // Lattice particles with exact cell masses m_i = integral over cell_i of rho0 (Gauss-Legendre tensor rule, or GSL
-// QAG in 1D for discontinuous profiles), seeded jitter (std::mt19937_64), reservoir layers on open axes.
+// QAG in 1D for discontinuous profiles; expression profiles by the error-controlled rule of core::cell_averages,
+// separable profiles in 2D and 3D by its one-dimensional rows), seeded jitter (std::mt19937_64), reservoir layers
+// on open axes.
 #include "sph/particles.hpp"
 #include "sph/parallel.hpp"
+
+#include "core/grid.hpp"
+#include "core/separable.hpp"
 
 #include <cmath>
 #include <random>
@@ -44,9 +49,24 @@ ParticleSet<D> lattice_particles(const core::Box<D>& box, const std::vector<int>
   p.h.assign(total, h0);
   const core::GaussLegendre rule(quadrature.points);
   const double volume = dx.prod();
-  // Catalogue profiles are plain functions; muparser expressions must not be evaluated from two threads, and
-  // the adaptive 1D rule switches GSL's global error handler.
-  const bool parallel = rho0.name != "expr" && !quadrature.adaptive;
+  // Error-controlled rules (expression profiles: a cell cut by a jump gets QAG in 1D, bisection in 2D and 3D) and
+  // separable profiles are averaged over the lattice as one grid, x fastest like the particles.
+  std::vector<double> grid_averages;
+  if (quadrature.error_controlled ||
+      (core::separable_rule_applies<D>(quadrature) && core::separable_form<D>(rho0.value))) {
+    Vec<D> lo = box.lo, hi = box.hi;
+    core::Index<D> cells;
+    for (int a = 0; a < D; ++a) {
+      cells[a] = extent[a];
+      if (extent[a] == counts[a]) continue;
+      lo[a] = box.lo[a] + first[a] * dx[a];
+      hi[a] = lo[a] + extent[a] * dx[a];
+    }
+    grid_averages = core::cell_averages<D>(core::Grid<D>(lo, hi, cells), rho0.value, quadrature);
+  }
+  // Profiles may be evaluated from several threads (every mass is its own cell's); QAG's failure throws, which
+  // must not leave an OpenMP loop, so the 1D adaptive rule stays serial.
+  const bool parallel = !quadrature.adaptive;
   auto cell_of = [&](long n) {
     Vec<D> lo;
     for (int a = 0; a < D; ++a) {
@@ -59,7 +79,9 @@ ParticleSet<D> lattice_particles(const core::Box<D>& box, const std::vector<int>
   for (long n = 0; n < total; ++n) {
     const Vec<D> lo = cell_of(n), hi = lo + dx;
     double average;
-    if constexpr (D == 1) {
+    if (!grid_averages.empty()) {
+      average = grid_averages[n];
+    } else if constexpr (D == 1) {
       if (quadrature.adaptive) {
         average = core::adaptive_average_1d([&](double s) { return rho0.value(Vec<1>(s)); }, lo[0], hi[0],
                                             quadrature.tolerance);

@@ -3,8 +3,8 @@
 include(Catch)
 
 function(masslab_test_executable target label)
-  add_executable(${target} ${ARGN})
-  target_link_libraries(${target} PRIVATE masslab_compare Catch2::Catch2WithMain masslab_warnings masslab_tuning)
+  add_executable(${target} ${PROJECT_SOURCE_DIR}/tests/main.cpp ${ARGN})
+  target_link_libraries(${target} PRIVATE masslab_compare Catch2::Catch2 masslab_warnings masslab_tuning)
   target_compile_definitions(${target} PRIVATE MASSLAB_CASES_DIR="${MASSLAB_CASES_DIR}"
                                                MASSLAB_EXECUTABLE="$<TARGET_FILE:masslab>")
   # One OpenMP thread per test: ctest runs tests side by side, and oversubscribed OpenMP spins badly.
