@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <future>
 #include <stdexcept>
 
 #include "compare/gnuplot.hpp"
@@ -138,11 +139,19 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
     write_file_atomic(dir / name, content);
     written.push_back(dir / name);
   };
-  auto plot = [&](const std::string& stem, const std::string& script) {
+  // Pictures: each gnuplot (about 50 ms of start-up and drawing) runs beside the rest of the output and the other
+  // pictures; the report and the list of files take a picture's lines, where it was asked for, once it exists.
+  struct Picture {
+    std::future<std::filesystem::path> png;
+    std::size_t report_at, written_at;
+    std::string text;  // the report's lines about it
+  };
+  std::vector<Picture> pictures;
+  std::string report;
+  auto plot = [&](const std::string& stem, const std::string& script, std::string text) {
     written.push_back(dir / (stem + ".gp"));
-    const auto png = plot_png(dir, stem, script);
-    if (!png.empty()) written.push_back(png);
-    return !png.empty();
+    pictures.push_back({std::async(std::launch::async, [dir, stem, script] { return plot_png(dir, stem, script); }),
+                        report.size(), written.size(), std::move(text)});
   };
   std::vector<int> ref_cells;
   if (reference)
@@ -157,7 +166,7 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
   put("mass.csv", mass);
 
   // report.md: the case, the side-by-side table, the pictures, the settings.
-  std::string report = fmt::format("# {}\n\n{}\n\n", c.name, c.description);
+  report = fmt::format("# {}\n\n{}\n\n", c.name, c.description);
   for (const auto& r : reports)
     if (r.interrupted)
       report += fmt::format("**Interrupted**: {} was stopped at t = {:g} of t_end = {:g}; its numbers measure the "
@@ -229,7 +238,7 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
             "set xlabel 't'\nset ylabel '|M(t) - M(0)| / M(0)'\n"
             "set title {}\nset yrange [3e-18:*]\nplot {}\n",
             gnuplot_quote(c.name + ": mass drift of each method (1e-17 = exact)"), curves);
-    if (plot("mass_drift", script)) report += "\n![mass drift](mass_drift.png)\n";
+    plot("mass_drift", script, "\n![mass drift](mass_drift.png)\n");
   }
 
   if constexpr (D == 1) {
@@ -266,7 +275,7 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
               "set title 'density at t = {:g}'\nplot {}\nset ylabel 'rho - rho_exact'\n"
               "set title 'error (each against the exact value of its own kind)'\nplot {}\nunset multiplot\n",
               gnuplot_quote(c.name), c.t_end, top, bottom);
-      if (plot("profiles", script)) report += "\n![profiles](profiles.png)\n";
+      plot("profiles", script, "\n![profiles](profiles.png)\n");
     }
   } else {
     // VTK per solver on its own grid, and mid-plane slices at t_end.
@@ -333,14 +342,20 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
               "set size ratio -1\nset xlabel 'x'\nset ylabel 'y'\nunset key\nset autoscale xfix\nset autoscale yfix\n"
               "set multiplot layout {},3 title {}\n{}unset multiplot\n",
               rows, gnuplot_quote(fmt::format("{}: {} at t = {:g}", c.name, where, c.t_end)), panels);
-      if (plot("slices", script))
-        report += fmt::format(
-            "\n![slices](slices.png)\n\nSlices: {} at t = {:g}; one row per method: its density, the exact "
-            "cell averages, the error.\n",
-            where, c.t_end);
+      plot("slices", script,
+           fmt::format("\n![slices](slices.png)\n\nSlices: {} at t = {:g}; one row per method: its density, the "
+                       "exact cell averages, the error.\n",
+                       where, c.t_end));
     }
   }
 
+  // The pictures' lines, last first so that the earlier places stay where they were.
+  for (auto p = pictures.rbegin(); p != pictures.rend(); ++p) {
+    const std::filesystem::path png = p->png.get();
+    if (png.empty()) continue;
+    report.insert(p->report_at, p->text);
+    written.insert(written.begin() + static_cast<std::ptrdiff_t>(p->written_at), png);
+  }
   report += "\n## Settings\n\n";
   for (const auto& r : reports) {
     report += fmt::format("- **{}**: {}; grid {}; {} steps, {} stage evaluations", r.solver, r.settings,

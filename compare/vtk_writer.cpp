@@ -41,27 +41,27 @@ std::string xml_escape(const std::string& s) {
   return out;
 }
 
+// Written through a pointer into a string sized once (a 48^3 snapshot is 2.6 MB of base64 per field).
 std::string base64(const std::vector<unsigned char>& bytes) {
   static constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  out.reserve((bytes.size() + 2) / 3 * 4);
+  std::string out((bytes.size() + 2) / 3 * 4, '=');
+  char* o = out.data();
+  const unsigned char* b = bytes.data();
   std::size_t i = 0;
-  for (; i + 3 <= bytes.size(); i += 3) {
-    const std::uint32_t v =
-        (std::uint32_t{bytes[i]} << 16) | (std::uint32_t{bytes[i + 1]} << 8) | bytes[i + 2];
-    out += kAlphabet[(v >> 18) & 63];
-    out += kAlphabet[(v >> 12) & 63];
-    out += kAlphabet[(v >> 6) & 63];
-    out += kAlphabet[v & 63];
+  for (; i + 3 <= bytes.size(); i += 3, o += 4) {
+    const std::uint32_t v = (std::uint32_t{b[i]} << 16) | (std::uint32_t{b[i + 1]} << 8) | b[i + 2];
+    o[0] = kAlphabet[(v >> 18) & 63];
+    o[1] = kAlphabet[(v >> 12) & 63];
+    o[2] = kAlphabet[(v >> 6) & 63];
+    o[3] = kAlphabet[v & 63];
   }
   const std::size_t rest = bytes.size() - i;
   if (rest > 0) {
-    std::uint32_t v = std::uint32_t{bytes[i]} << 16;
-    if (rest == 2) v |= std::uint32_t{bytes[i + 1]} << 8;
-    out += kAlphabet[(v >> 18) & 63];
-    out += kAlphabet[(v >> 12) & 63];
-    out += rest == 2 ? kAlphabet[(v >> 6) & 63] : '=';
-    out += '=';
+    std::uint32_t v = std::uint32_t{b[i]} << 16;
+    if (rest == 2) v |= std::uint32_t{b[i + 1]} << 8;
+    o[0] = kAlphabet[(v >> 18) & 63];
+    o[1] = kAlphabet[(v >> 12) & 63];
+    if (rest == 2) o[2] = kAlphabet[(v >> 6) & 63];  // else '=', as the last one
   }
   return out;
 }
@@ -94,8 +94,12 @@ std::string data_array(const char* type, const std::string& name, int components
     std::vector<unsigned char> bytes;
     bytes.reserve(sizeof(std::uint64_t) + values.size() * sizeof(T));
     append_raw(bytes, static_cast<std::uint64_t>(values.size() * sizeof(T)));
-    for (const T& v : values) append_raw(bytes, v);
-    body = indent + "  " + base64(bytes) + "\n";
+    const std::size_t header = bytes.size();
+    bytes.resize(header + values.size() * sizeof(T));
+    if (!values.empty()) std::memcpy(bytes.data() + header, values.data(), values.size() * sizeof(T));
+    body = indent + "  ";
+    body += base64(bytes);
+    body += '\n';
   } else {
     head += " format=\"ascii\">\n";
     // Six values a line keeps the file readable and lines short.
