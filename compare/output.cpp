@@ -147,6 +147,7 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
     std::string text;  // the report's lines about it
   };
   std::vector<Picture> pictures;
+  std::future<std::vector<std::filesystem::path>> vtk_files;  // 2D and 3D fields, written by a task of their own
   std::string report;
   auto plot = [&](const std::string& stem, const std::string& script, std::string text) {
     written.push_back(dir / (stem + ".gp"));
@@ -278,26 +279,35 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
       plot("profiles", script, "\n![profiles](profiles.png)\n");
     }
   } else {
-    // VTK per solver on its own grid, and mid-plane slices at t_end.
-    for (const auto& r : reports) {
-      core::Index<D> n;
-      for (int a = 0; a < D; ++a) n[a] = r.grid_cells[a];
-      const core::Grid<D> grid(c.box.lo, c.box.hi, n);
-      std::vector<std::pair<double, std::string>> series;
-      for (const auto& s : r.snapshots) {
-        std::vector<double> error(s.grid_rho.size());
-        for (std::size_t i = 0; i < error.size(); ++i) error[i] = s.grid_rho[i] - s.grid_exact[i];
-        const std::string name = fmt::format("{}_t{:.6f}.vti", r.solver, s.t);
-        put(name,
-            vti_document<D>(grid, {{"rho", s.grid_rho}, {"rho_exact", s.grid_exact}, {"error", error}}, s.t));
-        series.emplace_back(s.t, name);
+    // VTK per solver on its own grid (written beside the slices and their picture: at 48^3 each snapshot is
+    // 8 MB of base64), and mid-plane slices at t_end.
+    vtk_files = std::async(std::launch::async, [&c, &reports, &dir] {
+      std::vector<std::filesystem::path> files;
+      for (const auto& r : reports) {
+        core::Index<D> n;
+        for (int a = 0; a < D; ++a) n[a] = r.grid_cells[a];
+        const core::Grid<D> grid(c.box.lo, c.box.hi, n);
+        std::vector<std::pair<double, std::string>> series;
+        for (const auto& s : r.snapshots) {
+          std::vector<double> error(s.grid_rho.size());
+          for (std::size_t i = 0; i < error.size(); ++i) error[i] = s.grid_rho[i] - s.grid_exact[i];
+          const std::string name = fmt::format("{}_t{:.6f}.vti", r.solver, s.t);
+          write_file_atomic(dir / name, vti_document<D>(grid, {{"rho", s.grid_rho}, {"rho_exact", s.grid_exact},
+                                                               {"error", error}}, s.t));
+          files.push_back(dir / name);
+          series.emplace_back(s.t, name);
+        }
+        if (!series.empty()) {
+          write_file_atomic(dir / (r.solver + ".pvd"), pvd_document(series));
+          files.push_back(dir / (r.solver + ".pvd"));
+        }
       }
-      if (!series.empty()) {
-        put(r.solver + ".pvd", pvd_document(series));
+      return files;
+    });
+    for (const auto& r : reports)
+      if (!r.snapshots.empty())
         report += fmt::format(
             "\nFields of {0}: [{0}.pvd]({0}.pvd) (ParaView: rho, rho_exact, error per cell)\n", r.solver);
-      }
-    }
     std::string panels;
     int rows = 0;
     for (const auto& r : reports) {
@@ -349,6 +359,8 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
     }
   }
 
+  if (vtk_files.valid())
+    for (auto& f : vtk_files.get()) written.push_back(std::move(f));
   // The pictures' lines, last first so that the earlier places stay where they were.
   for (auto p = pictures.rbegin(); p != pictures.rend(); ++p) {
     const std::filesystem::path png = p->png.get();
