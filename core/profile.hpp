@@ -14,6 +14,8 @@ namespace masslab::core {
 template <int D>
 struct Profile {
   std::string name;
+  // Gaussian, sine and square hold a SeparableFunction (core/separable.hpp): the same point values, and the
+  // product form that cell_averages uses in 2D and 3D.
   std::function<double(const Vec<D>&)> value;
   bool discontinuous = false;  // exact cell averages then use adaptive quadrature (1D) or more points
 };
