@@ -309,12 +309,14 @@ TEST_CASE("Ctrl-C with --checkpoint-every, then --restart, gives the uninterrupt
 
 namespace {
 
-// Starts masslab with `args` into `out`, sends SIGINT 100 ms later (during the set-up of a 64^3 grid), and
-// checks the exit 130 within 20 s and a summary.json, the only file, marked interrupted and not measured.
+// Starts masslab with `args` into `out`, sends SIGINT 100 ms later (during the set-up of deformation_3d on a
+// 64^3 grid: the sphere's cell averages by 6^3-point rules and adaptive cells on its surface, about a second
+// here; gaussian_3d's separable averages now take under 0.1 s), and checks the exit 130 within 20 s and a
+// summary.json, the only file, marked interrupted and not measured.
 Exit stop_during_setup(std::vector<std::string> args, const fs::path& out) {
   fs::remove_all(out);
-  args.insert(args.end(), {"--set", "fv.cells=[64,64,64]", "--set", "t_end=100", "--set",
-                           "output.snapshots=[0.0,100.0]", "--out", out.string()});
+  args.insert(args.end(), {"--set", "fv.cells=[64,64,64]", "--set", "t_end=3.0", "--set",
+                           "output.snapshots=[0.0,3.0]", "--out", out.string()});
   const auto start = std::chrono::steady_clock::now();
   const Exit r = run_masslab(args, [](pid_t pid) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
@@ -335,16 +337,14 @@ Exit stop_during_setup(std::vector<std::string> args, const fs::path& out) {
 
 TEST_CASE("Ctrl-C during set-up exits 130 right after it with a summary marked interrupted and nothing measured",
           "[stress][restart][interrupt]") {
-  // The initial and exact cell averages of 64^3 cells take over a second here (40^3, under half a second, was
-  // sometimes done before the signal came); the run itself would take minutes.
   const fs::path out = scratch() / "setup_stop";
-  const Exit r = stop_during_setup({"run", masslab::tests::case_path("gaussian_3d")}, out);
+  const Exit r = stop_during_setup({"run", masslab::tests::case_path("deformation_3d")}, out);
   CHECK(summary_numbers(out / "summary.json").at("steps") == "0");
 }
 
 TEST_CASE("Ctrl-C during the set-up of compare exits 130 with a summary naming the solver that measured nothing",
           "[stress][restart][interrupt]") {
-  const Exit r = stop_during_setup({"compare", masslab::tests::case_path("gaussian_3d")},
+  const Exit r = stop_during_setup({"compare", masslab::tests::case_path("deformation_3d")},
                                    scratch() / "compare_setup_stop");
   CHECK_THAT(r.err, Catch::Contains("interrupted during the set-up of fv"));
 }
