@@ -8,6 +8,11 @@ add_library(masslab_compare
   output.cpp
   gnuplot.cpp
   bench.cpp
+  bench_busy_loop.cpp
+  bench_loaded.cpp
+  bench_scaling.cpp
+  bench_triad.cpp
+  openmp_start.cpp
   work_precision.cpp
   vtk_writer.cpp
   kernels_report.cpp

@@ -70,14 +70,21 @@ FvThroughput fv_throughput(const core::Case<D>& c, long steps, int repeats) {
   return t;
 }
 
-std::string throughput_json(const std::string& case_name, const FvThroughput& t) {
+std::string throughput_json(const std::string& case_name, const FvThroughput& t,
+                            const std::optional<TriadBandwidth>& triad) {
   JsonWriter w;
   w.begin_object().field("case", case_name).key("throughput").begin_object();
   w.field("solver", "fv").field("scheme", t.scheme).field("integrator", t.integrator).field("grid", t.grid);
   w.field("threads", t.threads).field("steps", t.steps).field("repeats", t.repeats).field("cells", t.cells).field("wall_s", t.wall_s);
   w.field("cell_stage_updates_per_s", t.cell_stage_updates_per_s);
   w.field("bytes_per_cell_stage_estimate", t.bytes_per_cell_stage);
-  w.field("memory_traffic_GB_per_s_estimate", t.cell_stage_updates_per_s * t.bytes_per_cell_stage * 1e-9);
+  const double gb_s = t.cell_stage_updates_per_s * t.bytes_per_cell_stage * 1e-9;
+  w.field("memory_traffic_GB_per_s_estimate", gb_s);
+  if (triad) {
+    w.field("triad_GB_per_s", triad->GB_per_s).field("fraction_of_triad", gb_s / triad->GB_per_s);
+    w.field("triad_array_MiB", triad->array_MiB).field("triad_threads", triad->threads);
+    w.field("triad_repeats", triad->repeats);
+  }
   w.key("face_rows").begin_array();
   for (long v : t.face_rows) w.value(v);
   w.end_array().key("skipped_rows").begin_array();

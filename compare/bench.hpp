@@ -2,9 +2,11 @@
 // work-precision sweeps are in work_precision.hpp). Figures, not tests.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "compare/bench_triad.hpp"
 #include "compare/measure.hpp"
 #include "core/butcher_tableau.hpp"
 #include "fv/fv_solver.hpp"
@@ -29,6 +31,9 @@ struct FvThroughput {
 template <int D>
 FvThroughput fv_throughput(const core::Case<D>& c, long steps, int repeats = 3);
 
-std::string throughput_json(const std::string& case_name, const FvThroughput& t);
+// summary.json of `bench --throughput`: the kernel's numbers and, when given, the triad measured in the same run
+// with the kernel's estimated traffic as a fraction of it.
+std::string throughput_json(const std::string& case_name, const FvThroughput& t,
+                            const std::optional<TriadBandwidth>& triad = std::nullopt);
 
 }  // namespace masslab::compare

@@ -20,10 +20,14 @@
 #include <iterator>
 
 #include "compare/bench.hpp"
+#include "compare/bench_loaded.hpp"
+#include "compare/bench_scaling.hpp"
+#include "compare/bench_triad.hpp"
 #include "compare/gnuplot.hpp"
 #include "compare/json_writer.hpp"
 #include "compare/kernels_report.hpp"
 #include "compare/measure.hpp"
+#include "compare/openmp_start.hpp"
 #include "compare/output.hpp"
 #include "compare/run_checkpoint.hpp"
 #include "compare/solver_registry.hpp"
@@ -418,6 +422,10 @@ int cmd_converge(const Common& o, const std::vector<int>& levels, std::optional<
 
 struct BenchOptions {
   bool throughput = false;
+  bool loaded = false;   // --throughput --loaded: 1 against N threads next to a busy loop
+  bool scaling = false;  // --scaling: time per step against cells or particles
+  int rounds = 5;
+  std::optional<int> threads;  // --threads: the N of --loaded (default 2)
   long steps = 20;
   int repeats = 3;
   std::vector<std::string> schemes, integrators;
@@ -435,6 +443,46 @@ int cmd_bench(const Common& o, const BenchOptions& b) {
             b.out.empty() ? std::filesystem::path(c.output.dir) / "bench" : std::filesystem::path(b.out);
         check_output_dir(dir, b.out, c);
         check_levels(b.levels, std::decay_t<decltype(c)>::kDim);
+        if (b.loaded) {
+          if (!b.throughput) throw ml::core::InputError("command line", "--loaded", "", "needs --throughput");
+          const int n = b.threads.value_or(2), previous = omp_get_max_threads();
+          ml::compare::LoadedOptions lo{n, b.rounds, b.budget_s, stop_requested};
+          const bool sph = o.solver == "sph";
+          const std::string what = sph ? "sph summation density" : "fv throughput";
+          const auto study = ml::compare::loaded_study(
+              [&](int threads) {
+                if (sph) {
+                  const auto t = ml::compare::sph_throughput(c, threads, b.repeats);
+                  return t.cell_build_s + t.density_s;
+                }
+                omp_set_num_threads(threads);
+                const double wall = ml::compare::fv_throughput(c, b.steps, b.repeats).wall_s;
+                omp_set_num_threads(previous);
+                return wall;
+              },
+              lo);
+          fmt::print("{}", ml::compare::loaded_text(c.name + ": " + what, study));
+          ml::compare::write_file_atomic(dir / "summary.json", ml::compare::loaded_json(c.name, what, study));
+          return study.interrupted ? stopped_status() : 0;
+        }
+        if (b.scaling) {
+          using CaseT = std::decay_t<decltype(c)>;
+          ml::compare::ScalingOptions so{b.levels, b.steps, b.repeats, b.budget_s, stop_requested, {}};
+          if (o.progress || ::isatty(2)) so.progress = [](const std::string& line) { fmt::print(stderr, "{}\n", line); };
+          const auto study = ml::compare::scaling_study<CaseT::kDim>(
+              ml::compare::solver_entry(o.solver),
+              [&](const std::vector<std::string>& extra) {
+                std::vector<std::string> sets = o.sets;
+                sets.insert(sets.end(), extra.begin(), extra.end());
+                return std::get<CaseT>(ml::core::load_case(o.case_file, sets, o.max_steps));
+              },
+              so);
+          fmt::print("{}", ml::compare::scaling_text(study));
+          ml::compare::write_file_atomic(dir / "scaling.json", ml::compare::scaling_json(study));
+          ml::compare::write_file_atomic(dir / "scaling.csv", ml::compare::scaling_csv(study));
+          fmt::print("wrote scaling.json, .csv to {}\n", dir.string());
+          return study.interrupted ? stopped_status() : 0;
+        }
         if (b.throughput && o.solver == "sph") {
           const auto t = ml::compare::sph_throughput(c, omp_get_max_threads());
           fmt::print(
@@ -463,18 +511,23 @@ int cmd_bench(const Common& o, const BenchOptions& b) {
           throw ml::core::InputError("command line", "--solver", "sph", "bench for sph needs --throughput");
         if (b.throughput) {
           const auto t = ml::compare::fv_throughput(c, b.steps, b.repeats);
+          const auto triad = ml::compare::triad_bandwidth(t.threads);
           fmt::print(
               "{}: fv {} {}, grid {}, {} thread{}: {:.3e} cell-stage updates/s ({} steps in {:.3f} s, "
               "fastest of {})\n",
               c.name, t.scheme, t.integrator, t.grid, t.threads, t.threads == 1 ? "" : "s",
               t.cell_stage_updates_per_s, t.steps, t.wall_s, t.repeats);
-          fmt::print("  memory traffic estimate {:.0f} bytes per cell-stage, {:.1f} GB/s\n",
-                     t.bytes_per_cell_stage, t.cell_stage_updates_per_s * t.bytes_per_cell_stage * 1e-9);
+          const double gb_s = t.cell_stage_updates_per_s * t.bytes_per_cell_stage * 1e-9;
+          fmt::print(
+              "  memory traffic estimate {:.0f} bytes per cell-stage, {:.1f} GB/s: {:.2f} of the triad's {:.1f} GB/s "
+              "(a = b + s c, 3 x {:.0f} MiB, {} thread{}, best of {})\n",
+              t.bytes_per_cell_stage, gb_s, gb_s / triad.GB_per_s, triad.GB_per_s, triad.array_MiB, triad.threads,
+              triad.threads == 1 ? "" : "s", triad.repeats);
           for (std::size_t a = 0; a < t.face_rows.size(); ++a)
             if (t.face_rows[a] || t.skipped_rows[a])
               fmt::print("  axis {}: {} face rows computed, {} skipped as exactly zero\n", "xyz"[a],
                          t.face_rows[a], t.skipped_rows[a]);
-          ml::compare::write_file_atomic(dir / "summary.json", ml::compare::throughput_json(c.name, t));
+          ml::compare::write_file_atomic(dir / "summary.json", ml::compare::throughput_json(c.name, t, triad));
           return 0;
         }
         if (b.levels.empty())
@@ -557,6 +610,8 @@ void check_command_line(const Common& o, const BenchOptions& b, const std::optio
          fmt::format("must be in 1..{:g} (--max-steps raises the limit)", o.max_steps));
   if (b.repeats < 1 || b.repeats > kMaxRepeats)
     fail("--repeats", std::to_string(b.repeats), fmt::format("must be in 1..{}", kMaxRepeats));
+  if (b.rounds < 1 || b.rounds > kMaxRepeats)
+    fail("--rounds", std::to_string(b.rounds), fmt::format("must be in 1..{}", kMaxRepeats));
   if (static_cast<double>(b.steps) * b.repeats > o.max_steps)
     fail("--steps", std::to_string(b.steps),
          fmt::format("times --repeats {} is more than {:g} steps (--max-steps raises the limit)", b.repeats,
@@ -571,6 +626,7 @@ void check_command_line(const Common& o, const BenchOptions& b, const std::optio
 }  // namespace
 
 int main(int argc, char** argv) {
+  ml::compare::adopt_default_wait_policy(argv);  // before anything else: may execute the program again
   CLI::App app{
       "masslab: conservation of mass three ways (weak-form FV, strong form, SPH) on verification cases"};
   app.require_subcommand(1);
@@ -629,7 +685,12 @@ int main(int argc, char** argv) {
   add_common(bench);
   bench->add_flag("--throughput", bench_options.throughput,
                   "cell-stage updates per second of the case's settings");
-  bench->add_option("--steps", bench_options.steps, "time steps to time (throughput)");
+  bench->add_flag("--loaded", bench_options.loaded,
+                  "with --throughput: 1 against N threads (default 2) while a busy loop holds one of two CPUs");
+  bench->add_option("--rounds", bench_options.rounds, "interleaved rounds of --loaded (1..1000, default 5)");
+  bench->add_flag("--scaling", bench_options.scaling,
+                  "wall time per step against cells or particles over --levels, fitted exponent");
+  bench->add_option("--steps", bench_options.steps, "time steps to time (throughput, scaling)");
   bench->add_option("--repeats", bench_options.repeats,
                     "timed repeats; the fastest counts (throughput, 1..1000)");
   bench->add_option("--threads", threads, "OpenMP threads, 1..1024 (default: OMP_NUM_THREADS or all cores)");
@@ -693,6 +754,7 @@ int main(int argc, char** argv) {
     if (threads) omp_set_num_threads(*threads);
     install_stop_handlers();
     if (*cases) return cmd_cases(cases_dir);
+    bench_options.threads = threads;
     if (*bench) return cmd_bench(common, bench_options);
     if (*kernels) {
       if (const auto why = unwritable(kernels_out))

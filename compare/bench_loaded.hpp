@@ -1,0 +1,43 @@
+// `masslab bench --throughput --loaded` (issue 10, "threads that never lose"): N threads against 1 while another
+// process holds one of the two cores the benchmark runs on (compare/bench_busy_loop.hpp). Rounds interleave the
+// two thread counts (the order alternating), and each round's ratio t_N / t_1 of the best wall times is kept:
+// the acceptance is ratio <= 1.2 in every round. A benchmark, not a test: the numbers depend on the machine.
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace masslab::compare {
+
+struct LoadedRound {
+  double t1_s = 0, tn_s = 0, ratio = 0;  // ratio = tn_s / t1_s
+};
+
+struct LoadedStudy {
+  int threads = 2;
+  std::vector<LoadedRound> rounds;
+  double ratio_median = 0, ratio_max = 0;
+  std::optional<int> busy_cpu;  // empty: nothing pinned (one CPU allowed)
+  std::vector<int> bench_cpus;
+  std::string wait_policy;
+  bool busy_loop_ended = false;  // the busy loop's time limit came before the last round (rounds cut short)
+  bool interrupted = false;      // stop() said so between two measurements
+};
+
+struct LoadedOptions {
+  int threads = 2;
+  int rounds = 5;
+  double limit_s = 60;  // the busy loop ends after this at the latest
+  std::function<bool()> stop;  // asked between measurements (Ctrl-C)
+};
+
+// `wall(threads)` runs the benchmark kernel on that many threads and returns its wall time in seconds.
+LoadedStudy loaded_study(const std::function<double(int)>& wall, const LoadedOptions& o);
+
+// The printed lines (one per round, then the summary) and the JSON object of summary.json.
+std::string loaded_text(const std::string& what, const LoadedStudy& s);
+std::string loaded_json(const std::string& case_name, const std::string& what, const LoadedStudy& s);
+
+}  // namespace masslab::compare
