@@ -22,7 +22,11 @@ LoadedStudy loaded_study(const std::function<double(int)>& wall, const LoadedOpt
   s.busy_cpu = cpus.busy_cpu();
   s.bench_cpus = cpus.bench_cpus();
   BusyLoop busy(o.limit_s, s.busy_cpu);
+  s.busy_pid = busy.pid();
   auto stopped = [&] { return o.stop && o.stop(); };
+  // One call of each count first, not counted: the first pays for the thread pool, page faults and caches.
+  for (int threads : {1, o.threads})
+    if (!stopped()) wall(threads);
   for (int r = 0; r < o.rounds && !s.interrupted; ++r) {
     LoadedRound round;
     // Odd rounds start with N threads: a drift of the machine's load favours neither count.
@@ -66,7 +70,7 @@ std::string loaded_text(const std::string& what, const LoadedStudy& s) {
   std::string out = fmt::format("{}: loaded ({}; {})\n", what, where(s), s.wait_policy);
   for (std::size_t k = 0; k < s.rounds.size(); ++k) {
     const auto& r = s.rounds[k];
-    out += fmt::format("  round {}: 1 thread {:.4f} s, {} threads {:.4f} s, ratio {:.3f}\n", k + 1, r.t1_s,
+    out += fmt::format("  round {}: 1 thread {:.4g} s, {} threads {:.4g} s, ratio {:.3f}\n", k + 1, r.t1_s,
                        s.threads, r.tn_s, r.ratio);
   }
   if (s.rounds.empty())
@@ -83,6 +87,7 @@ std::string loaded_json(const std::string& case_name, const std::string& what, c
   JsonWriter w;
   w.begin_object().field("case", case_name).key("loaded").begin_object();
   w.field("benchmark", what).field("threads", s.threads).field("wait_policy", s.wait_policy);
+  w.field("busy_pid", s.busy_pid);
   w.key("busy_cpu");
   if (s.busy_cpu)
     w.value(*s.busy_cpu);

@@ -1,7 +1,8 @@
 // `masslab bench --throughput --loaded` (issue 10, "threads that never lose"): N threads against 1 while another
-// process holds one of the two cores the benchmark runs on (compare/bench_busy_loop.hpp). Rounds interleave the
-// two thread counts (the order alternating), and each round's ratio t_N / t_1 of the best wall times is kept:
-// the acceptance is ratio <= 1.2 in every round. A benchmark, not a test: the numbers depend on the machine.
+// process holds one of the two cores the benchmark runs on (compare/bench_busy_loop.hpp). After one uncounted
+// call of each thread count (thread pool, page faults), rounds interleave the two counts (the order alternating)
+// and keep each round's ratio t_N / t_1 of the best wall times: the acceptance is ratio <= 1.2 in every round.
+// A benchmark, not a test: the numbers depend on the machine.
 #pragma once
 
 #include <functional>
@@ -19,6 +20,7 @@ struct LoadedStudy {
   int threads = 2;
   std::vector<LoadedRound> rounds;
   double ratio_median = 0, ratio_max = 0;
+  long busy_pid = 0;             // the child, gone when loaded_study returns
   std::optional<int> busy_cpu;  // empty: nothing pinned (one CPU allowed)
   std::vector<int> bench_cpus;
   std::string wait_policy;

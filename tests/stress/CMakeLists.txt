@@ -7,6 +7,7 @@ masslab_test_executable(masslab_stress_tests stress
   test_restart.cpp
   test_long_run_bounds.cpp
   test_output_layout.cpp
+  test_bench_modes.cpp
 )
 add_dependencies(masslab_stress_tests masslab)
 # test_vtk_output.cpp runs read_vtk.py from the source tree; test_bad_cases.cpp reads bad_cases/ there.

@@ -1,0 +1,217 @@
+// The benchmark modes of issue 10 through the real masslab executable: the lines and summary files of
+// `bench --throughput` (triad), `--throughput --loaded` (rounds and ratio) and `--scaling` (table and fitted
+// exponent) parse, their numbers agree with each other, the busy loop is gone afterwards, and the OpenMP wait
+// policy defaults to passive unless the user chose. Formats and consistency only: no timing is asserted.
+#include <catch2/catch.hpp>
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "tests/case_path.hpp"
+#include "tests/masslab_command.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path scratch(const std::string& name) {
+  const auto dir = fs::temp_directory_path() / ("masslab_bench_modes_" + std::to_string(::getpid())) / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+std::string read(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// The number after "KEY": in a JSON text (a number, not null), or nothing.
+std::optional<double> json_number(const std::string& json, const std::string& key) {
+  std::smatch m;
+  if (!std::regex_search(json, m, std::regex("\"" + key + "\": (-?[0-9][0-9.eE+-]*)"))) return std::nullopt;
+  return std::stod(m[1].str());
+}
+
+// Sets an environment variable for one scope (nullptr: unset), and puts the old value back.
+class ScopedEnv {
+ public:
+  ScopedEnv(const char* name, const char* value) : name_(name) {
+    if (const char* old = std::getenv(name)) old_ = old;
+    if (value)
+      ::setenv(name, value, 1);
+    else
+      ::unsetenv(name);
+  }
+  ~ScopedEnv() {
+    if (old_)
+      ::setenv(name_.c_str(), old_->c_str(), 1);
+    else
+      ::unsetenv(name_.c_str());
+  }
+
+ private:
+  std::string name_;
+  std::optional<std::string> old_;
+};
+
+const std::string kCase = masslab::tests::case_path("gaussian_3d");
+
+}  // namespace
+
+TEST_CASE("bench --throughput prints the triad bandwidth and the kernel's fraction of it", "[stress][bench]") {
+  const auto dir = scratch("triad");
+  const auto r = masslab::tests::masslab_command(
+      "bench " + kCase + " --throughput --set fv.cells=16 --steps 3 --repeats 1 --out " + dir.string(), dir);
+  INFO(r.out << r.err);
+  REQUIRE(r.code == 0);
+  std::smatch m;
+  REQUIRE(std::regex_search(r.out, m,
+                            std::regex("([0-9.]+) GB/s: ([0-9.]+) of the triad's ([0-9.]+) GB/s \\(a = b \\+ s c, "
+                                       "3 x ([0-9]+) MiB, ([0-9]+) threads?, best of ([0-9]+)\\)")));
+  const double kernel = std::stod(m[1].str()), fraction = std::stod(m[2].str()), triad = std::stod(m[3].str());
+  CHECK(triad > 0);
+  CHECK(std::stod(m[4].str()) >= 64);  // arrays much larger than a cache
+  CHECK(fraction == Approx(kernel / triad).margin(0.01 + 0.06 * fraction));  // printed rounded
+  const std::string json = read(dir / "summary.json");
+  const auto gb = json_number(json, "memory_traffic_GB_per_s_estimate");
+  const auto t = json_number(json, "triad_GB_per_s");
+  const auto f = json_number(json, "fraction_of_triad");
+  REQUIRE(gb);
+  REQUIRE(t);
+  REQUIRE(f);
+  CHECK(*t == Approx(triad).epsilon(0.06));
+  CHECK(*f == Approx(*gb / *t).epsilon(1e-12));
+}
+
+TEST_CASE("bench --throughput --loaded prints every round and the ratio, and leaves no busy loop behind",
+          "[stress][bench]") {
+  const auto dir = scratch("loaded");
+  const auto r = masslab::tests::masslab_command("bench " + kCase +
+                                                     " --throughput --loaded --rounds 3 --set fv.cells=16 --steps 3 "
+                                                     "--repeats 1 --budget-s 120 --out " + dir.string(),
+                                                 dir);
+  INFO(r.out << r.err);
+  REQUIRE(r.code == 0);
+  const std::regex round("round ([0-9]+): 1 thread ([0-9.e-]+) s, 2 threads ([0-9.e-]+) s, ratio ([0-9.]+)");
+  std::vector<double> ratios;
+  for (std::sregex_iterator it(r.out.begin(), r.out.end(), round), end; it != end; ++it) {
+    const double t1 = std::stod((*it)[2].str()), t2 = std::stod((*it)[3].str()), ratio = std::stod((*it)[4].str());
+    CHECK(std::stoi((*it)[1].str()) == static_cast<int>(ratios.size()) + 1);
+    CHECK(t1 > 0);
+    CHECK(ratio == Approx(t2 / t1).epsilon(0.02).margin(0.002));
+    ratios.push_back(ratio);
+  }
+  REQUIRE(ratios.size() == 3);
+  std::smatch m;
+  REQUIRE(std::regex_search(r.out, m,
+                            std::regex("loaded ratio t2/t1: median ([0-9.]+), worst ([0-9.]+) of 3 rounds")));
+  std::sort(ratios.begin(), ratios.end());
+  CHECK(std::stod(m[1].str()) == Approx(ratios[1]).margin(1e-3));
+  CHECK(std::stod(m[2].str()) == Approx(ratios[2]).margin(1e-3));
+  const std::string json = read(dir / "summary.json");
+  const auto worst = json_number(json, "ratio_max");
+  const auto pid = json_number(json, "busy_pid");
+  REQUIRE(worst);
+  REQUIRE(pid);
+  CHECK(*worst == Approx(ratios[2]).margin(1e-3));
+  // The child was killed and reaped before masslab exited: no such process is left.
+  REQUIRE(*pid > 0);
+  CHECK(::kill(static_cast<pid_t>(*pid), 0) == -1);
+  CHECK(errno == ESRCH);
+}
+
+TEST_CASE("bench --scaling prints a row per level and the least-squares exponent of those rows",
+          "[stress][bench]") {
+  for (const std::string solver : {"fv", "sph"}) {
+    const auto dir = scratch("scaling_" + solver);
+    const auto r = masslab::tests::masslab_command("bench " + kCase + " --solver " + solver +
+                                                       " --scaling --levels 12,16,20 --steps 2 --repeats 1 --out " +
+                                                       dir.string(),
+                                                   dir);
+    INFO(solver << "\n" << r.out << r.err);
+    REQUIRE(r.code == 0);
+    const std::regex row("\\| ([0-9]+) \\| ([0-9.e+]+) \\| ([0-9.e+-]+) \\| ([0-9]+) \\|");
+    std::vector<double> x, y;
+    for (std::sregex_iterator it(r.out.begin(), r.out.end(), row), end; it != end; ++it) {
+      const int n = std::stoi((*it)[1].str());
+      CHECK(std::stod((*it)[2].str()) == Approx(std::pow(n, 3)).epsilon(1e-3));
+      x.push_back(std::log(std::pow(n, 3)));
+      y.push_back(std::log(std::stod((*it)[3].str())));
+    }
+    REQUIRE(x.size() == 3);
+    double mx = 0, my = 0, sxy = 0, sxx = 0;
+    for (std::size_t i = 0; i < x.size(); ++i) mx += x[i] / 3, my += y[i] / 3;
+    for (std::size_t i = 0; i < x.size(); ++i) sxy += (x[i] - mx) * (y[i] - my), sxx += (x[i] - mx) * (x[i] - mx);
+    std::smatch m;
+    REQUIRE(std::regex_search(r.out, m, std::regex("fitted exponent (-?[0-9.]+) \\+- ([0-9.]+) \\(t_step ~ (cells|particles)")));
+    CHECK(m[3].str() == (solver == "sph" ? "particles" : "cells"));
+    CHECK(std::stod(m[1].str()) == Approx(sxy / sxx).margin(2e-3));  // rows printed to 5 digits
+    const std::string json = read(dir / "scaling.json");
+    const auto p = json_number(json, "exponent");
+    REQUIRE(p);
+    CHECK(*p == Approx(std::stod(m[1].str())).margin(1e-3));
+    CHECK(read(dir / "scaling.csv").rfind("N,count,step_s,steps,level_s\n", 0) == 0);
+  }
+}
+
+TEST_CASE("bench modes refuse what they cannot measure with one line naming the option", "[stress][bench]") {
+  const auto dir = scratch("refusals");
+  const auto loaded = masslab::tests::masslab_command("bench " + kCase + " --loaded --out " + dir.string(), dir);
+  CHECK(loaded.code == 2);
+  CHECK(loaded.err == "masslab: error: command line: --loaded = (missing): needs --throughput\n");
+  const auto one = masslab::tests::masslab_command("bench " + kCase + " --scaling --levels 16 --out " + dir.string(), dir);
+  CHECK(one.code == 2);
+  CHECK(one.err == "masslab: error: command line: --levels = 16: --scaling needs two levels or more\n");
+  const auto rounds = masslab::tests::masslab_command(
+      "bench " + kCase + " --throughput --loaded --rounds 0 --out " + dir.string(), dir);
+  CHECK(rounds.code == 2);
+  CHECK(rounds.err == "masslab: error: command line: --rounds = 0: must be in 1..1000\n");
+}
+
+TEST_CASE("OpenMP waits passively unless the user set OMP_WAIT_POLICY or GOMP_SPINCOUNT", "[stress][bench]") {
+  const auto dir = scratch("policy");
+  const ScopedEnv display("OMP_DISPLAY_ENV", "verbose");
+  const std::string args = "cases --dir " + std::string(MASSLAB_CASES_DIR);
+  {
+    const ScopedEnv policy("OMP_WAIT_POLICY", nullptr), spin("GOMP_SPINCOUNT", nullptr);
+    const auto r = masslab::tests::masslab_command(args, dir);
+    REQUIRE(r.code == 0);
+    if (r.err.find("OPENMP DISPLAY ENVIRONMENT") == std::string::npos) {
+      WARN("the OpenMP runtime is not libgomp: its settings cannot be read");
+      return;
+    }
+    // libgomp shows its settings once per start: the first start spins (300000), the second, executed with
+    // OMP_WAIT_POLICY=passive, does not.
+    CHECK(r.err.find("GOMP_SPINCOUNT = '300000'") != std::string::npos);
+    CHECK(r.err.rfind("GOMP_SPINCOUNT = '0'") > r.err.rfind("GOMP_SPINCOUNT = '300000'"));
+  }
+  {
+    const ScopedEnv policy("OMP_WAIT_POLICY", "active"), spin("GOMP_SPINCOUNT", nullptr);
+    const auto r = masslab::tests::masslab_command(args, dir);
+    REQUIRE(r.code == 0);
+    CHECK(r.err.find("OMP_WAIT_POLICY = 'ACTIVE'") != std::string::npos);
+    CHECK(r.err.find("GOMP_SPINCOUNT = '0'") == std::string::npos);
+  }
+  {
+    const ScopedEnv policy("OMP_WAIT_POLICY", nullptr), spin("GOMP_SPINCOUNT", "1234");
+    const auto r = masslab::tests::masslab_command(args, dir);
+    REQUIRE(r.code == 0);
+    CHECK(r.err.find("GOMP_SPINCOUNT = '1234'") != std::string::npos);
+    CHECK(r.err.find("GOMP_SPINCOUNT = '0'") == std::string::npos);
+  }
+}
