@@ -16,12 +16,13 @@ namespace masslab::compare {
 namespace {
 
 // Elements per array: 4 x the last-level cache (sysconf; 0 where the system does not say), at least 64 MiB,
-// at most 256 MiB, while three arrays take at most a quarter of the machine's memory.
+// at most 128 MiB (4 x the 32 MiB L3 of one core complex; glibc reports 256 MiB on this project's VM, lscpu
+// 32 MiB), while the three arrays take at most a quarter of the machine's memory.
 long triad_elements() {
   long cache = ::sysconf(_SC_LEVEL3_CACHE_SIZE);
   if (cache <= 0) cache = ::sysconf(_SC_LEVEL2_CACHE_SIZE);
   constexpr double kMiB = 1024.0 * 1024.0;
-  double bytes = std::clamp(4.0 * static_cast<double>(std::max(cache, 0L)), 64 * kMiB, 256 * kMiB);
+  double bytes = std::clamp(4.0 * static_cast<double>(std::max(cache, 0L)), 64 * kMiB, 128 * kMiB);
   const double memory = core::physical_memory_bytes();
   while (memory > 0 && 3 * bytes > memory / 4 && bytes > kMiB) bytes /= 2;
   return static_cast<long>(bytes / sizeof(double));

@@ -16,7 +16,7 @@ struct TriadBandwidth {
 };
 
 // threads <= 0: OpenMP's current default. Each array holds max(64 MiB, 4 x the last-level cache), at most
-// 256 MiB, and halves while three of them would not fit in a quarter of the physical memory.
+// 128 MiB, and halves while three of them would not fit in a quarter of the physical memory.
 TriadBandwidth triad_bandwidth(int threads, int repeats = 6);
 
 }  // namespace masslab::compare
