@@ -6,7 +6,11 @@
 
 #include <fmt/format.h>
 
+#include <omp.h>
+
+#include "compare/bench.hpp"
 #include "compare/bench_busy_loop.hpp"
+#include "compare/sph_bench.hpp"
 #include "compare/json_writer.hpp"
 #include "compare/openmp_start.hpp"
 
@@ -56,6 +60,27 @@ LoadedStudy loaded_study(const std::function<double(int)>& wall, const LoadedOpt
   }
   return s;
 }
+
+template <int D>
+double throughput_wall(const core::Case<D>& c, const std::string& solver, int threads, long steps, int repeats) {
+  if (solver == "sph") {
+    const auto t = sph_throughput(c, threads, repeats);
+    return t.cell_build_s + t.density_s;
+  }
+  const int previous = omp_get_max_threads();
+  omp_set_num_threads(threads);
+  const double wall = fv_throughput(c, steps, repeats).wall_s;
+  omp_set_num_threads(previous);
+  return wall;
+}
+
+std::string throughput_what(const std::string& solver) {
+  return solver == "sph" ? "sph summation density" : "fv throughput";
+}
+
+template double throughput_wall<1>(const core::Case<1>&, const std::string&, int, long, int);
+template double throughput_wall<2>(const core::Case<2>&, const std::string&, int, long, int);
+template double throughput_wall<3>(const core::Case<3>&, const std::string&, int, long, int);
 
 namespace {
 

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "core/case.hpp"
+
 namespace masslab::compare {
 
 struct LoadedRound {
@@ -37,6 +39,15 @@ struct LoadedOptions {
 
 // `wall(threads)` runs the benchmark kernel on that many threads and returns its wall time in seconds.
 LoadedStudy loaded_study(const std::function<double(int)>& wall, const LoadedOptions& o);
+
+// The wall time of one throughput measurement on `threads` threads, for loaded_study: the FV steps of the case's
+// settings (fv_throughput, fastest of `repeats`) or, for solver "sph", the cell-list build and summation density
+// (sph_throughput). The OpenMP thread count is restored afterwards.
+template <int D>
+double throughput_wall(const core::Case<D>& c, const std::string& solver, int threads, long steps, int repeats);
+
+// What throughput_wall measures, for the printed lines: "fv throughput", "sph summation density".
+std::string throughput_what(const std::string& solver);
 
 // The printed lines (one per round, then the summary) and the JSON object of summary.json.
 std::string loaded_text(const std::string& what, const LoadedStudy& s);

@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 
 #include "compare/json_writer.hpp"
+#include "compare/output.hpp"
 #include "core/errors.hpp"
 
 namespace masslab::compare {
@@ -130,6 +131,24 @@ ScalingStudy scaling_study(const SolverEntry& e,
   return s;
 }
 
+template <int D>
+ScalingStudy scaling_study(const SolverEntry& e, const std::string& case_file, const std::vector<std::string>& sets,
+                           double max_steps, const ScalingOptions& o) {
+  return scaling_study<D>(
+      e,
+      [&](const std::vector<std::string>& extra) {
+        std::vector<std::string> all = sets;
+        all.insert(all.end(), extra.begin(), extra.end());
+        return std::get<core::Case<D>>(core::load_case(case_file, all, max_steps));
+      },
+      o);
+}
+
+void write_scaling_outputs(const ScalingStudy& s, const std::filesystem::path& dir) {
+  write_file_atomic(dir / "scaling.json", scaling_json(s));
+  write_file_atomic(dir / "scaling.csv", scaling_csv(s));
+}
+
 std::string scaling_text(const ScalingStudy& s) {
   std::string out = fmt::format("Scaling of {} on {} ({}, {} thread{}): wall time per step against {}\n", s.solver,
                                 s.case_name, s.settings, s.threads, s.threads == 1 ? "" : "s", s.unit);
@@ -175,6 +194,12 @@ std::string scaling_csv(const ScalingStudy& s) {
   return out;
 }
 
+template ScalingStudy scaling_study<1>(const SolverEntry&, const std::string&, const std::vector<std::string>&,
+                                       double, const ScalingOptions&);
+template ScalingStudy scaling_study<2>(const SolverEntry&, const std::string&, const std::vector<std::string>&,
+                                       double, const ScalingOptions&);
+template ScalingStudy scaling_study<3>(const SolverEntry&, const std::string&, const std::vector<std::string>&,
+                                       double, const ScalingOptions&);
 template ScalingStudy scaling_study<1>(const SolverEntry&,
                                        const std::function<core::Case<1>(const std::vector<std::string>&)>&,
                                        const ScalingOptions&);

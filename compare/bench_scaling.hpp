@@ -7,6 +7,7 @@
 // or before one that would, its time predicted from the last level's in proportion to the count.
 #pragma once
 
+#include <filesystem>
 #include <functional>
 #include <optional>
 #include <string>
@@ -57,8 +58,15 @@ ScalingStudy scaling_study(const SolverEntry& e,
 // The slope of log y against log x and its standard error (empty with fewer than two points or a value <= 0).
 std::optional<std::pair<double, double>> log_log_slope(const std::vector<double>& x, const std::vector<double>& y);
 
+// The same for the case file with the command line's --set overrides and --max-steps.
+template <int D>
+ScalingStudy scaling_study(const SolverEntry& e, const std::string& case_file, const std::vector<std::string>& sets,
+                           double max_steps, const ScalingOptions& o);
+
 std::string scaling_text(const ScalingStudy& s);
 std::string scaling_json(const ScalingStudy& s);
 std::string scaling_csv(const ScalingStudy& s);
+// scaling.json and scaling.csv in `dir` (written atomically).
+void write_scaling_outputs(const ScalingStudy& s, const std::filesystem::path& dir);
 
 }  // namespace masslab::compare

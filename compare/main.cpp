@@ -445,41 +445,21 @@ int cmd_bench(const Common& o, const BenchOptions& b) {
         check_levels(b.levels, std::decay_t<decltype(c)>::kDim);
         if (b.loaded) {
           if (!b.throughput) throw ml::core::InputError("command line", "--loaded", "", "needs --throughput");
-          const int n = b.threads.value_or(2), previous = omp_get_max_threads();
-          ml::compare::LoadedOptions lo{n, b.rounds, b.budget_s, stop_requested};
-          const bool sph = o.solver == "sph";
-          const std::string what = sph ? "sph summation density" : "fv throughput";
+          const ml::compare::LoadedOptions lo{b.threads.value_or(2), b.rounds, b.budget_s, stop_requested};
           const auto study = ml::compare::loaded_study(
-              [&](int threads) {
-                if (sph) {
-                  const auto t = ml::compare::sph_throughput(c, threads, b.repeats);
-                  return t.cell_build_s + t.density_s;
-                }
-                omp_set_num_threads(threads);
-                const double wall = ml::compare::fv_throughput(c, b.steps, b.repeats).wall_s;
-                omp_set_num_threads(previous);
-                return wall;
-              },
-              lo);
+              [&](int n) { return ml::compare::throughput_wall(c, o.solver, n, b.steps, b.repeats); }, lo);
+          const std::string what = ml::compare::throughput_what(o.solver);
           fmt::print("{}", ml::compare::loaded_text(c.name + ": " + what, study));
           ml::compare::write_file_atomic(dir / "summary.json", ml::compare::loaded_json(c.name, what, study));
           return study.interrupted ? stopped_status() : 0;
         }
         if (b.scaling) {
-          using CaseT = std::decay_t<decltype(c)>;
           ml::compare::ScalingOptions so{b.levels, b.steps, b.repeats, b.budget_s, stop_requested, {}};
           if (o.progress || ::isatty(2)) so.progress = [](const std::string& line) { fmt::print(stderr, "{}\n", line); };
-          const auto study = ml::compare::scaling_study<CaseT::kDim>(
-              ml::compare::solver_entry(o.solver),
-              [&](const std::vector<std::string>& extra) {
-                std::vector<std::string> sets = o.sets;
-                sets.insert(sets.end(), extra.begin(), extra.end());
-                return std::get<CaseT>(ml::core::load_case(o.case_file, sets, o.max_steps));
-              },
-              so);
+          const auto study = ml::compare::scaling_study<std::decay_t<decltype(c)>::kDim>(
+              ml::compare::solver_entry(o.solver), o.case_file, o.sets, o.max_steps, so);
           fmt::print("{}", ml::compare::scaling_text(study));
-          ml::compare::write_file_atomic(dir / "scaling.json", ml::compare::scaling_json(study));
-          ml::compare::write_file_atomic(dir / "scaling.csv", ml::compare::scaling_csv(study));
+          ml::compare::write_scaling_outputs(study, dir);
           fmt::print("wrote scaling.json, .csv to {}\n", dir.string());
           return study.interrupted ? stopped_status() : 0;
         }
