@@ -1,5 +1,5 @@
-// A competing process for `masslab bench --throughput --loaded` (issue 10): a forked child that spins on one CPU,
-// as another user's job holding a core would. It ends by itself after a time limit, dies with its parent
+// A competing process for `masslab bench --throughput --loaded` (issue 10): a forked child that spins on one
+// CPU, as another user's job holding a core would. It ends by itself after a time limit, dies with its parent
 // (PR_SET_PDEATHSIG), takes the default action on SIGINT and SIGTERM (a Ctrl-C at the terminal reaches the
 // whole process group), and the destructor kills and reaps it: it is never left behind, on success, on an
 // exception or on a signal.

@@ -1,18 +1,18 @@
-// The loaded rounds of `masslab bench --throughput --loaded`: 1 and N threads interleaved next to a busy loop.
+// The loaded rounds of `masslab bench --throughput --loaded`: 1 and N threads interleaved next to a busy
+// loop.
 #include "compare/bench_loaded.hpp"
+
+#include <fmt/format.h>
+#include <omp.h>
 
 #include <algorithm>
 #include <stdexcept>
 
-#include <fmt/format.h>
-
-#include <omp.h>
-
 #include "compare/bench.hpp"
 #include "compare/bench_busy_loop.hpp"
-#include "compare/sph_bench.hpp"
 #include "compare/json_writer.hpp"
 #include "compare/openmp_start.hpp"
+#include "compare/sph_bench.hpp"
 
 namespace masslab::compare {
 
@@ -62,7 +62,8 @@ LoadedStudy loaded_study(const std::function<double(int)>& wall, const LoadedOpt
 }
 
 template <int D>
-double throughput_wall(const core::Case<D>& c, const std::string& solver, int threads, long steps, int repeats) {
+double throughput_wall(const core::Case<D>& c, const std::string& solver, int threads, long steps,
+                       int repeats) {
   if (solver == "sph") {
     const auto t = sph_throughput(c, threads, repeats);
     return t.cell_build_s + t.density_s;
@@ -101,8 +102,9 @@ std::string loaded_text(const std::string& what, const LoadedStudy& s) {
   if (s.rounds.empty())
     out += "  no round finished\n";
   else
-    out += fmt::format("  loaded ratio t{}/t1: median {:.3f}, worst {:.3f} of {} round{} (target <= 1.2)\n",
-                       s.threads, s.ratio_median, s.ratio_max, s.rounds.size(), s.rounds.size() == 1 ? "" : "s");
+    out +=
+        fmt::format("  loaded ratio t{}/t1: median {:.3f}, worst {:.3f} of {} round{} (target <= 1.2)\n",
+                    s.threads, s.ratio_median, s.ratio_max, s.rounds.size(), s.rounds.size() == 1 ? "" : "s");
   if (s.busy_loop_ended) out += "  the busy loop's time limit (--budget-s) ended the rounds early\n";
   if (s.interrupted) out += "  interrupted: the rounds above were measured\n";
   return out;

@@ -1,8 +1,8 @@
-// `masslab bench --throughput --loaded` (issue 10, "threads that never lose"): N threads against 1 while another
-// process holds one of the two cores the benchmark runs on (compare/bench_busy_loop.hpp). After one uncounted
-// call of each thread count (thread pool, page faults), rounds interleave the two counts (the order alternating)
-// and keep each round's ratio t_N / t_1 of the best wall times: the acceptance is ratio <= 1.2 in every round.
-// A benchmark, not a test: the numbers depend on the machine.
+// `masslab bench --throughput --loaded` (issue 10, "threads that never lose"): N threads against 1 while
+// another process holds one of the two cores the benchmark runs on (compare/bench_busy_loop.hpp). After one
+// uncounted call of each thread count (thread pool, page faults), rounds interleave the two counts (the order
+// alternating) and keep each round's ratio t_N / t_1 of the best wall times: the acceptance is ratio <= 1.2
+// in every round. A benchmark, not a test: the numbers depend on the machine.
 #pragma once
 
 #include <functional>
@@ -22,7 +22,7 @@ struct LoadedStudy {
   int threads = 2;
   std::vector<LoadedRound> rounds;
   double ratio_median = 0, ratio_max = 0;
-  long busy_pid = 0;             // the child, gone when loaded_study returns
+  long busy_pid = 0;            // the child, gone when loaded_study returns
   std::optional<int> busy_cpu;  // empty: nothing pinned (one CPU allowed)
   std::vector<int> bench_cpus;
   std::string wait_policy;
@@ -33,18 +33,19 @@ struct LoadedStudy {
 struct LoadedOptions {
   int threads = 2;
   int rounds = 5;
-  double limit_s = 60;  // the busy loop ends after this at the latest
+  double limit_s = 60;         // the busy loop ends after this at the latest
   std::function<bool()> stop;  // asked between measurements (Ctrl-C)
 };
 
 // `wall(threads)` runs the benchmark kernel on that many threads and returns its wall time in seconds.
 LoadedStudy loaded_study(const std::function<double(int)>& wall, const LoadedOptions& o);
 
-// The wall time of one throughput measurement on `threads` threads, for loaded_study: the FV steps of the case's
-// settings (fv_throughput, fastest of `repeats`) or, for solver "sph", the cell-list build and summation density
-// (sph_throughput). The OpenMP thread count is restored afterwards.
+// The wall time of one throughput measurement on `threads` threads, for loaded_study: the FV steps of the
+// case's settings (fv_throughput, fastest of `repeats`) or, for solver "sph", the cell-list build and
+// summation density (sph_throughput). The OpenMP thread count is restored afterwards.
 template <int D>
-double throughput_wall(const core::Case<D>& c, const std::string& solver, int threads, long steps, int repeats);
+double throughput_wall(const core::Case<D>& c, const std::string& solver, int threads, long steps,
+                       int repeats);
 
 // What throughput_wall measures, for the printed lines: "fv throughput", "sph summation density".
 std::string throughput_what(const std::string& solver);

@@ -1,6 +1,7 @@
 // The scaling sweep of `masslab bench --scaling`: time per step at each level, and the fitted exponent.
 #include "compare/bench_scaling.hpp"
 
+#include <fmt/format.h>
 #include <gsl/gsl_fit.h>
 #include <omp.h>
 
@@ -8,8 +9,6 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
-
-#include <fmt/format.h>
 
 #include "compare/json_writer.hpp"
 #include "compare/output.hpp"
@@ -23,7 +22,8 @@ std::string resolution_key(const SolverEntry& e) {
   return table + (e.name() == "sph" ? ".particles" : ".cells");
 }
 
-std::optional<std::pair<double, double>> log_log_slope(const std::vector<double>& x, const std::vector<double>& y) {
+std::optional<std::pair<double, double>> log_log_slope(const std::vector<double>& x,
+                                                       const std::vector<double>& y) {
   if (x.size() < 2 || x.size() != y.size()) return std::nullopt;
   std::vector<double> lx, ly;
   for (std::size_t i = 0; i < x.size(); ++i) {
@@ -71,15 +71,16 @@ ScalingStudy scaling_study(const SolverEntry& e,
     e.validate(cases.back());
   }
   s.case_name = cases.front().name;
-  const long wanted = 1 + o.steps * o.repeats;  // one warm-up step (first touch of the arrays), then the windows
+  const long wanted =
+      1 + o.steps * o.repeats;  // one warm-up step (first touch of the arrays), then the windows
   for (std::size_t i = 0; i < cases.size() && !s.interrupted; ++i) {
     const int n = o.levels[i];
     const double count = std::pow(static_cast<double>(n), D);
     if (!s.levels.empty()) {
       const double predicted = s.levels.back().level_s * count / s.levels.back().count;
       if (predicted > o.budget_s) {
-        s.stopped_by_budget = fmt::format("before N = {} (predicted {:.3g} s, over --budget-s {:g})", n,
-                                          predicted, o.budget_s);
+        s.stopped_by_budget =
+            fmt::format("before N = {} (predicted {:.3g} s, over --budget-s {:g})", n, predicted, o.budget_s);
         break;
       }
     }
@@ -107,8 +108,9 @@ ScalingStudy scaling_study(const SolverEntry& e,
     const long timed = static_cast<long>(ends.size()) - 1;
     if (timed < 1) {
       if (s.interrupted) break;
-      cases[i].source.fail("t_end", fmt::format("N = {} reaches t_end in {} step: --scaling times two or more",
-                                                n, ends.size()));
+      cases[i].source.fail(
+          "t_end",
+          fmt::format("N = {} reaches t_end in {} step: --scaling times two or more", n, ends.size()));
     }
     l.steps = std::min(o.steps, timed);
     l.step_s = std::numeric_limits<double>::infinity();
@@ -116,9 +118,11 @@ ScalingStudy scaling_study(const SolverEntry& e,
       l.step_s = std::min(l.step_s, seconds(ends[w * l.steps], ends[(w + 1) * l.steps]) / l.steps);
     s.levels.push_back(l);
     if (o.progress)
-      o.progress(fmt::format("{} N={}: {:.4g} s per step ({:.4g} s the level)", s.solver, n, l.step_s, l.level_s));
+      o.progress(
+          fmt::format("{} N={}: {:.4g} s per step ({:.4g} s the level)", s.solver, n, l.step_s, l.level_s));
     if (l.level_s > o.budget_s && i + 1 < cases.size()) {
-      s.stopped_by_budget = fmt::format("after N = {} ({:.3g} s, over --budget-s {:g})", n, l.level_s, o.budget_s);
+      s.stopped_by_budget =
+          fmt::format("after N = {} ({:.3g} s, over --budget-s {:g})", n, l.level_s, o.budget_s);
       break;
     }
   }
@@ -132,8 +136,8 @@ ScalingStudy scaling_study(const SolverEntry& e,
 }
 
 template <int D>
-ScalingStudy scaling_study(const SolverEntry& e, const std::string& case_file, const std::vector<std::string>& sets,
-                           double max_steps, const ScalingOptions& o) {
+ScalingStudy scaling_study(const SolverEntry& e, const std::string& case_file,
+                           const std::vector<std::string>& sets, double max_steps, const ScalingOptions& o) {
   return scaling_study<D>(
       e,
       [&](const std::vector<std::string>& extra) {
@@ -150,17 +154,20 @@ void write_scaling_outputs(const ScalingStudy& s, const std::filesystem::path& d
 }
 
 std::string scaling_text(const ScalingStudy& s) {
-  std::string out = fmt::format("Scaling of {} on {} ({}, {} thread{}): wall time per step against {}\n", s.solver,
-                                s.case_name, s.settings, s.threads, s.threads == 1 ? "" : "s", s.unit);
-  out += fmt::format("| N | {} | s per step | steps timed | s the level |\n| ---: | ---: | ---: | ---: | ---: |\n",
-                     s.unit);
+  std::string out =
+      fmt::format("Scaling of {} on {} ({}, {} thread{}): wall time per step against {}\n", s.solver,
+                  s.case_name, s.settings, s.threads, s.threads == 1 ? "" : "s", s.unit);
+  out += fmt::format(
+      "| N | {} | s per step | steps timed | s the level |\n| ---: | ---: | ---: | ---: | ---: |\n", s.unit);
   for (const auto& l : s.levels)
-    out += fmt::format("| {} | {:.4g} | {:.4e} | {} | {:.3g} |\n", l.N, l.count, l.step_s, l.steps, l.level_s);
+    out +=
+        fmt::format("| {} | {:.4g} | {:.4e} | {} | {:.3g} |\n", l.N, l.count, l.step_s, l.steps, l.level_s);
   if (s.exponent)
-    out += fmt::format("fitted exponent {:.3f}{} (t_step ~ {}^p, log-log least squares over {} levels; target "
-                       "1.00 +- 0.05)\n",
-                       *s.exponent, s.exponent_stderr ? fmt::format(" +- {:.3f}", *s.exponent_stderr) : "",
-                       s.unit, s.levels.size());
+    out += fmt::format(
+        "fitted exponent {:.3f}{} (t_step ~ {}^p, log-log least squares over {} levels; target "
+        "1.00 +- 0.05)\n",
+        *s.exponent, s.exponent_stderr ? fmt::format(" +- {:.3f}", *s.exponent_stderr) : "", s.unit,
+        s.levels.size());
   else
     out += "fitted exponent: needs two levels timed\n";
   if (!s.stopped_by_budget.empty()) out += "stopped by the budget " + s.stopped_by_budget + "\n";
@@ -194,12 +201,12 @@ std::string scaling_csv(const ScalingStudy& s) {
   return out;
 }
 
-template ScalingStudy scaling_study<1>(const SolverEntry&, const std::string&, const std::vector<std::string>&,
-                                       double, const ScalingOptions&);
-template ScalingStudy scaling_study<2>(const SolverEntry&, const std::string&, const std::vector<std::string>&,
-                                       double, const ScalingOptions&);
-template ScalingStudy scaling_study<3>(const SolverEntry&, const std::string&, const std::vector<std::string>&,
-                                       double, const ScalingOptions&);
+template ScalingStudy scaling_study<1>(const SolverEntry&, const std::string&,
+                                       const std::vector<std::string>&, double, const ScalingOptions&);
+template ScalingStudy scaling_study<2>(const SolverEntry&, const std::string&,
+                                       const std::vector<std::string>&, double, const ScalingOptions&);
+template ScalingStudy scaling_study<3>(const SolverEntry&, const std::string&,
+                                       const std::vector<std::string>&, double, const ScalingOptions&);
 template ScalingStudy scaling_study<1>(const SolverEntry&,
                                        const std::function<core::Case<1>(const std::vector<std::string>&)>&,
                                        const ScalingOptions&);

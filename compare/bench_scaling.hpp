@@ -1,10 +1,11 @@
-// `masslab bench CASE --scaling --levels 32,64,128,256` (issue 10): wall time per time step against the number
-// of cells (FV, strong form) or particles (SPH), N per axis, and the exponent p of t_step ~ count^p fitted by
-// least squares on log-log (GSL gsl_fit_linear), with its standard error; an operator whose work is linear in
-// the count shows p = 1 (target 1.00 +- 0.05 for FV and SPH). Each level is a case with `TABLE.KEY = N` set
-// (fv.cells, strong.cells, sph.particles), so that the solver's own memory check (core::check_memory) refuses a
-// level that does not fit before anything runs; the sweep stops after a level that took longer than the budget,
-// or before one that would, its time predicted from the last level's in proportion to the count.
+// `masslab bench CASE --scaling --levels 32,64,128,256` (issue 10): wall time per time step against the
+// number of cells (FV, strong form) or particles (SPH), N per axis, and the exponent p of t_step ~ count^p
+// fitted by least squares on log-log (GSL gsl_fit_linear), with its standard error; an operator whose work is
+// linear in the count shows p = 1 (target 1.00 +- 0.05 for FV and SPH). Each level is a case with `TABLE.KEY
+// = N` set (fv.cells, strong.cells, sph.particles), so that the solver's own memory check
+// (core::check_memory) refuses a level that does not fit before anything runs; the sweep stops after a level
+// that took longer than the budget, or before one that would, its time predicted from the last level's in
+// proportion to the count.
 #pragma once
 
 #include <filesystem>
@@ -20,10 +21,10 @@ namespace masslab::compare {
 
 struct ScalingLevel {
   int N = 0;
-  double count = 0;            // cells or particles: N^D
-  long steps = 0;              // timed steps per window
-  double step_s = 0;           // wall time per step: the fastest window's mean
-  double level_s = 0;          // the whole level: set-up and every step taken
+  double count = 0;    // cells or particles: N^D
+  long steps = 0;      // timed steps per window
+  double step_s = 0;   // wall time per step: the fastest window's mean
+  double level_s = 0;  // the whole level: set-up and every step taken
 };
 
 struct ScalingStudy {
@@ -42,7 +43,7 @@ struct ScalingOptions {
   long steps = 20;  // timed steps per window
   int repeats = 3;  // windows per level; the fastest counts
   double budget_s = 60;
-  std::function<bool()> stop;                          // Ctrl-C: asked after every step
+  std::function<bool()> stop;                        // Ctrl-C: asked after every step
   std::function<void(const std::string&)> progress;  // one line per level
 };
 
@@ -56,12 +57,13 @@ ScalingStudy scaling_study(const SolverEntry& e,
                            const ScalingOptions& o);
 
 // The slope of log y against log x and its standard error (empty with fewer than two points or a value <= 0).
-std::optional<std::pair<double, double>> log_log_slope(const std::vector<double>& x, const std::vector<double>& y);
+std::optional<std::pair<double, double>> log_log_slope(const std::vector<double>& x,
+                                                       const std::vector<double>& y);
 
 // The same for the case file with the command line's --set overrides and --max-steps.
 template <int D>
-ScalingStudy scaling_study(const SolverEntry& e, const std::string& case_file, const std::vector<std::string>& sets,
-                           double max_steps, const ScalingOptions& o);
+ScalingStudy scaling_study(const SolverEntry& e, const std::string& case_file,
+                           const std::vector<std::string>& sets, double max_steps, const ScalingOptions& o);
 
 std::string scaling_text(const ScalingStudy& s);
 std::string scaling_json(const ScalingStudy& s);

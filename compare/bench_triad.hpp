@@ -1,16 +1,17 @@
 // The memory bandwidth a kernel can hope for, measured in the same run (issue 10): a STREAM-like triad
 // a[i] = b[i] + s c[i] over three arrays much larger than the last-level cache, OpenMP static schedule with
-// the arrays first touched by the same threads, best of `repeats`. Bytes counted as STREAM does: 24 per element
-// (two reads, one write; write-allocate traffic not counted, as in the kernels' own estimates). McCalpin,
-// "Memory Bandwidth and Machine Balance in Current High Performance Computers", IEEE TCCA Newsletter, 1995.
+// the arrays first touched by the same threads, best of `repeats`. Bytes counted as STREAM does: 24 per
+// element (two reads, one write; write-allocate traffic not counted, as in the kernels' own estimates).
+// McCalpin, "Memory Bandwidth and Machine Balance in Current High Performance Computers", IEEE TCCA
+// Newsletter, 1995.
 #pragma once
 
 namespace masslab::compare {
 
 struct TriadBandwidth {
-  double GB_per_s = 0;      // 24 bytes x elements / fastest repeat
-  double array_MiB = 0;     // each of the three arrays
-  double best_s = 0;        // the fastest repeat
+  double GB_per_s = 0;   // 24 bytes x elements / fastest repeat
+  double array_MiB = 0;  // each of the three arrays
+  double best_s = 0;     // the fastest repeat
   int threads = 0;
   int repeats = 0;
 };

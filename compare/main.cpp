@@ -455,7 +455,8 @@ int cmd_bench(const Common& o, const BenchOptions& b) {
         }
         if (b.scaling) {
           ml::compare::ScalingOptions so{b.levels, b.steps, b.repeats, b.budget_s, stop_requested, {}};
-          if (o.progress || ::isatty(2)) so.progress = [](const std::string& line) { fmt::print(stderr, "{}\n", line); };
+          if (o.progress || ::isatty(2))
+            so.progress = [](const std::string& line) { fmt::print(stderr, "{}\n", line); };
           const auto study = ml::compare::scaling_study<std::decay_t<decltype(c)>::kDim>(
               ml::compare::solver_entry(o.solver), o.case_file, o.sets, o.max_steps, so);
           fmt::print("{}", ml::compare::scaling_text(study));

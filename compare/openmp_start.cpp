@@ -1,12 +1,12 @@
-// OpenMP's default wait policy, set before the runtime starts by executing the program again (see the header).
+// OpenMP's default wait policy, set before the runtime starts by executing the program again (see the
+// header).
 #include "compare/openmp_start.hpp"
 
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <array>
 #include <cstdlib>
-
-#include <fmt/format.h>
 
 namespace masslab::compare {
 

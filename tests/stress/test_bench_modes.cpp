@@ -2,12 +2,11 @@
 // `bench --throughput` (triad), `--throughput --loaded` (rounds and ratio) and `--scaling` (table and fitted
 // exponent) parse, their numbers agree with each other, the busy loop is gone afterwards, and the OpenMP wait
 // policy defaults to passive unless the user chose. Formats and consistency only: no timing is asserted.
-#include <catch2/catch.hpp>
-
 #include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -73,17 +72,20 @@ const std::string kCase = masslab::tests::case_path("gaussian_3d");
 
 }  // namespace
 
-TEST_CASE("bench --throughput prints the triad bandwidth and the kernel's fraction of it", "[stress][bench]") {
+TEST_CASE("bench --throughput prints the triad bandwidth and the kernel's fraction of it",
+          "[stress][bench]") {
   const auto dir = scratch("triad");
   const auto r = masslab::tests::masslab_command(
       "bench " + kCase + " --throughput --set fv.cells=16 --steps 3 --repeats 1 --out " + dir.string(), dir);
   INFO(r.out << r.err);
   REQUIRE(r.code == 0);
   std::smatch m;
-  REQUIRE(std::regex_search(r.out, m,
-                            std::regex("([0-9.]+) GB/s: ([0-9.]+) of the triad's ([0-9.]+) GB/s \\(a = b \\+ s c, "
-                                       "3 x ([0-9]+) MiB, ([0-9]+) threads?, best of ([0-9]+)\\)")));
-  const double kernel = std::stod(m[1].str()), fraction = std::stod(m[2].str()), triad = std::stod(m[3].str());
+  REQUIRE(std::regex_search(
+      r.out, m,
+      std::regex("([0-9.]+) GB/s: ([0-9.]+) of the triad's ([0-9.]+) GB/s \\(a = b \\+ s c, "
+                 "3 x ([0-9]+) MiB, ([0-9]+) threads?, best of ([0-9]+)\\)")));
+  const double kernel = std::stod(m[1].str()), fraction = std::stod(m[2].str()),
+               triad = std::stod(m[3].str());
   CHECK(triad > 0);
   CHECK(std::stod(m[4].str()) >= 64);  // arrays much larger than a cache
   CHECK(fraction == Approx(kernel / triad).margin(0.01 + 0.06 * fraction));  // printed rounded
@@ -101,16 +103,19 @@ TEST_CASE("bench --throughput prints the triad bandwidth and the kernel's fracti
 TEST_CASE("bench --throughput --loaded prints every round and the ratio, and leaves no busy loop behind",
           "[stress][bench]") {
   const auto dir = scratch("loaded");
-  const auto r = masslab::tests::masslab_command("bench " + kCase +
-                                                     " --throughput --loaded --rounds 3 --set fv.cells=16 --steps 3 "
-                                                     "--repeats 1 --budget-s 120 --out " + dir.string(),
-                                                 dir);
+  const auto r =
+      masslab::tests::masslab_command("bench " + kCase +
+                                          " --throughput --loaded --rounds 3 --set fv.cells=16 --steps 3 "
+                                          "--repeats 1 --budget-s 120 --out " +
+                                          dir.string(),
+                                      dir);
   INFO(r.out << r.err);
   REQUIRE(r.code == 0);
   const std::regex round("round ([0-9]+): 1 thread ([0-9.e-]+) s, 2 threads ([0-9.e-]+) s, ratio ([0-9.]+)");
   std::vector<double> ratios;
   for (std::sregex_iterator it(r.out.begin(), r.out.end(), round), end; it != end; ++it) {
-    const double t1 = std::stod((*it)[2].str()), t2 = std::stod((*it)[3].str()), ratio = std::stod((*it)[4].str());
+    const double t1 = std::stod((*it)[2].str()), t2 = std::stod((*it)[3].str()),
+                 ratio = std::stod((*it)[4].str());
     CHECK(std::stoi((*it)[1].str()) == static_cast<int>(ratios.size()) + 1);
     CHECK(t1 > 0);
     CHECK(ratio == Approx(t2 / t1).epsilon(0.02).margin(0.002));
@@ -139,10 +144,10 @@ TEST_CASE("bench --scaling prints a row per level and the least-squares exponent
           "[stress][bench]") {
   for (const std::string solver : {"fv", "sph"}) {
     const auto dir = scratch("scaling_" + solver);
-    const auto r = masslab::tests::masslab_command("bench " + kCase + " --solver " + solver +
-                                                       " --scaling --levels 12,16,20 --steps 2 --repeats 1 --out " +
-                                                       dir.string(),
-                                                   dir);
+    const auto r = masslab::tests::masslab_command(
+        "bench " + kCase + " --solver " + solver +
+            " --scaling --levels 12,16,20 --steps 2 --repeats 1 --out " + dir.string(),
+        dir);
     INFO(solver << "\n" << r.out << r.err);
     REQUIRE(r.code == 0);
     const std::regex row("\\| ([0-9]+) \\| ([0-9.e+]+) \\| ([0-9.e+-]+) \\| ([0-9]+) \\|");
@@ -156,9 +161,11 @@ TEST_CASE("bench --scaling prints a row per level and the least-squares exponent
     REQUIRE(x.size() == 3);
     double mx = 0, my = 0, sxy = 0, sxx = 0;
     for (std::size_t i = 0; i < x.size(); ++i) mx += x[i] / 3, my += y[i] / 3;
-    for (std::size_t i = 0; i < x.size(); ++i) sxy += (x[i] - mx) * (y[i] - my), sxx += (x[i] - mx) * (x[i] - mx);
+    for (std::size_t i = 0; i < x.size(); ++i)
+      sxy += (x[i] - mx) * (y[i] - my), sxx += (x[i] - mx) * (x[i] - mx);
     std::smatch m;
-    REQUIRE(std::regex_search(r.out, m, std::regex("fitted exponent (-?[0-9.]+) \\+- ([0-9.]+) \\(t_step ~ (cells|particles)")));
+    REQUIRE(std::regex_search(
+        r.out, m, std::regex("fitted exponent (-?[0-9.]+) \\+- ([0-9.]+) \\(t_step ~ (cells|particles)")));
     CHECK(m[3].str() == (solver == "sph" ? "particles" : "cells"));
     CHECK(std::stod(m[1].str()) == Approx(sxy / sxx).margin(2e-3));  // rows printed to 5 digits
     const std::string json = read(dir / "scaling.json");
@@ -171,10 +178,12 @@ TEST_CASE("bench --scaling prints a row per level and the least-squares exponent
 
 TEST_CASE("bench modes refuse what they cannot measure with one line naming the option", "[stress][bench]") {
   const auto dir = scratch("refusals");
-  const auto loaded = masslab::tests::masslab_command("bench " + kCase + " --loaded --out " + dir.string(), dir);
+  const auto loaded =
+      masslab::tests::masslab_command("bench " + kCase + " --loaded --out " + dir.string(), dir);
   CHECK(loaded.code == 2);
   CHECK(loaded.err == "masslab: error: command line: --loaded = (missing): needs --throughput\n");
-  const auto one = masslab::tests::masslab_command("bench " + kCase + " --scaling --levels 16 --out " + dir.string(), dir);
+  const auto one =
+      masslab::tests::masslab_command("bench " + kCase + " --scaling --levels 16 --out " + dir.string(), dir);
   CHECK(one.code == 2);
   CHECK(one.err == "masslab: error: command line: --levels = 16: --scaling needs two levels or more\n");
   const auto rounds = masslab::tests::masslab_command(
