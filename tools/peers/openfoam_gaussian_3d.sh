@@ -152,9 +152,10 @@ declare -A ml_err ml_wall
 masslab_at() {  # M: fills ml_err[M], ml_wall[M]
   local m=$1 out="$WORK/masslab_$1"
   rm -rf "$out"
+  /usr/bin/time -f '%e' -o "$out.time" "$MASSLAB" run "$repo/cases/gaussian_3d.toml" --set "fv.cells=[$m,$m,$m]" \
+    --out "$out" > "$out.log" 2>&1 || true
   local t
-  t=$( { /usr/bin/time -f '%e' "$MASSLAB" run "$repo/cases/gaussian_3d.toml" --set "fv.cells=[$m,$m,$m]" \
-          --out "$out" > "$out.log" 2>&1; } 2>&1 | tail -1)
+  t=$(tail -1 "$out.time")
   ml_wall[$m]=$t
   [ -f "$out/summary.json" ] || { echo "masslab failed at M $m: $out.log" >&2; exit 1; }
   ml_err[$m]=$(/usr/bin/python3 -c "import json; print(json.load(open('$out/summary.json'))['solvers']['fv']['rel_L1'])")
@@ -173,7 +174,7 @@ for n in "${sizes[@]}"; do
     summary+=("$(printf '%-4s %-22s %-12s %-9s | none of ML_LEVELS reaches it' "$n" "${best_scheme[$n]}" "${best_err[$n]}" "${best_wall[$n]}")")
     continue
   fi
-  ratio=$(/usr/bin/python3 -c "print(f'{${best_wall[$n]} / max(${ml_wall[$found]}, 0.01):.0f}x')")
+  ratio=$(/usr/bin/python3 -c "print(f'{${best_wall[$n]} / max(${ml_wall[$found]}, 0.01):.1f}x')")
   summary+=("$(printf '%-4s %-22s %-12s %-9s | %-5s %-12.4e %-9s %s' "$n" "${best_scheme[$n]}" "${best_err[$n]}" \
     "${best_wall[$n]}" "$found" "${ml_err[$found]}" "${ml_wall[$found]}" "$ratio")")
 done
