@@ -162,6 +162,10 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
   std::string report;
   auto plot = [&](const std::string& stem, const std::string& script, std::string text) {
     written.push_back(dir / (stem + ".gp"));
+    if (!c.output.pictures) {  // the script only: gnuplot (about 60 ms a picture here) is not run
+      write_file_atomic(dir / (stem + ".gp"), script);
+      return;
+    }
     pictures.push_back({std::async(std::launch::async, [dir, stem, script] { return plot_png(dir, stem, script); }),
                         report.size(), written.size(), std::move(text)});
   };
@@ -380,6 +384,8 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
     report.insert(p->report_at, p->text);
     written.insert(written.begin() + static_cast<std::ptrdiff_t>(p->written_at), png);
   }
+  if (!c.output.pictures)
+    report += "\nPictures not drawn (`output.pictures = false`): `gnuplot NAME.gp` in this folder draws each one.\n";
   report += "\n## Settings\n\n";
   for (const auto& r : reports) {
     report += fmt::format("- **{}**: {}; grid {}; {} steps, {} stage evaluations", r.solver, r.settings,

@@ -25,6 +25,7 @@ namespace masslab::core {
 struct OutputSettings {
   std::string dir;
   std::vector<double> snapshots;
+  bool pictures = true;  // output.pictures: false writes the gnuplot scripts but does not run gnuplot
 };
 
 template <int D>

@@ -297,6 +297,7 @@ Case<D> build_case(const std::shared_ptr<const toml::table>& root, SettingsReade
         if (t < 0 || t > t_end) out->fail("snapshots", "every snapshot time must lie in [0, t_end]");
       c.output.snapshots = *s;
     }
+    if (auto pictures = out->boolean("pictures")) c.output.pictures = *pictures;
     out->finish();
   }
   // Solver tables: every other top-level table, kept raw for its solver.

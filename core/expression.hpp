@@ -1,5 +1,6 @@
 // A user expression in x, y, z and t, parsed once by muparser and evaluated many times.
-// Copies share one parser, so an Expression is cheap to copy but must not be evaluated from two threads at once.
+// Copies share one set of parsers, one per OpenMP thread (and one behind a lock for other threads), so an
+// Expression is cheap to copy and may be evaluated from parallel loops.
 #pragma once
 
 #include <memory>

@@ -364,3 +364,22 @@ TEST_CASE("The JSON reader of the layout test refuses what is not JSON", "[stres
   CHECK(j.object().at("a").array().size() == 5);
   CHECK(j.object().at("a").array()[1].number() == -2.5e-3);
 }
+
+TEST_CASE("output.pictures = false writes the gnuplot scripts and no PNG, and the report says so",
+          "[stress][output]") {
+  const auto dir = scratch("no_pictures");
+  const auto log = fs::temp_directory_path() / ("masslab_layout_pictures_" + std::to_string(::getpid()) + ".log");
+  const int code = masslab("run " + kSmall + " --set output.pictures=false --out " + dir.string(), log);
+  INFO(slurp(log));
+  REQUIRE(code == 0);
+  check_outputs(dir, {"fv"});
+  int scripts = 0;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    CHECK(e.path().extension() != ".png");
+    scripts += e.path().extension() == ".gp";
+  }
+  CHECK(scripts >= 2);  // profiles.gp and mass_drift.gp
+  CHECK_THAT(slurp(dir / "report.md"), Catch::Contains("output.pictures = false"));
+  fs::remove_all(dir);
+  fs::remove(log);
+}
