@@ -157,12 +157,14 @@ struct Upwind5 {
 };
 
 // The three third-order candidate face values and smoothness indicators of WENO5 (Jiang & Shu 1996).
+// The three candidate values are kept times 6 (p_k = 6 q_k) and the one division by 6 is folded into the blend's:
+// divisions bound the WENO face (seven per face took 8 cycles of the divider), so four instead of seven.
 struct Weno5Stencils {
   double p0, p1, p2, b0, b1, b2;
   Weno5Stencils(double qm2, double qm1, double q0, double qp1, double qp2) {
-    p0 = (2 * qm2 - 7 * qm1 + 11 * q0) / 6;
-    p1 = (-qm1 + 5 * q0 + 2 * qp1) / 6;
-    p2 = (2 * q0 + 5 * qp1 - qp2) / 6;
+    p0 = 2 * qm2 - 7 * qm1 + 11 * q0;
+    p1 = -qm1 + 5 * q0 + 2 * qp1;
+    p2 = 2 * q0 + 5 * qp1 - qp2;
     const double c0 = qm2 - 2 * qm1 + q0, c1 = qm1 - 2 * q0 + qp1, c2 = q0 - 2 * qp1 + qp2;
     const double s0 = qm2 - 4 * qm1 + 3 * q0, s1 = qm1 - qp1, s2 = 3 * q0 - 4 * qp1 + qp2;
     b0 = 13.0 / 12 * c0 * c0 + 0.25 * s0 * s0;
@@ -170,7 +172,7 @@ struct Weno5Stencils {
     b2 = 13.0 / 12 * c2 * c2 + 0.25 * s2 * s2;
   }
   double blend(double a0, double a1, double a2) const {
-    return (a0 * p0 + a1 * p1 + a2 * p2) / (a0 + a1 + a2);
+    return (a0 * p0 + a1 * p1 + a2 * p2) / (6 * (a0 + a1 + a2));
   }
 };
 
