@@ -23,6 +23,12 @@ namespace {
 constexpr int kChunk = 16;        // most rows per block along y and along z
 constexpr int kMinChunk = 4;      // fewest, when a small grid is split further
 constexpr int kTargetUnits = 16;  // blocks enough for load balance on a few threads
+// Threads pay off once a stage's work outweighs the cost of its parallel region (fork, barriers and, with passive
+// waiting, wake-ups: about 90 us a stage on this project's 2-vCPU VM). A cell's work grows with the stencil, so
+// the threshold counts cells times (1 + 2 radius): donor runs threaded from about 46^3 cells, PLM from 32^3,
+// PPM and WENO5 from 27^3. Measured, 2 threads against 1, SSPRK3: at 32^3 donor 0.77, PLM-MC 1.29, WENO5-Z 1.32;
+// at 48^3 1.02, 1.84, 1.87; at 64^3 1.72, 1.88, 1.92.
+constexpr long kThreadedWork = 3 * core::kParallelMinimumWork;
 
 // Block starts along an axis of n cells: `count` near-equal blocks, bounds[0] = 0, bounds[count] = n.
 std::vector<int> split(int n, long count) {
@@ -69,6 +75,7 @@ FluxDivergence<D>::FluxDivergence(const core::Grid<D>& grid, const core::Box<D>&
   x_bounds_ = split(nx, cx);
   units_ = cx * cy * cz;
   zeros_.assign(nx + 1, 0.0);
+  threaded_ = static_cast<long>(grid.interior_size()) * (1 + 2 * scheme.radius) >= kThreadedWork;
   tallies_.resize(units_);
 }
 
@@ -258,7 +265,7 @@ double FluxDivergence<D>::sweep(double t, double* q, unsigned char* row_nonzero,
       tallies_[u] = tally;
     }
   };
-  if (static_cast<long>(grid_.interior_size()) >= core::kParallelMinimumWork) {
+  if (threaded_) {
 #pragma omp parallel
     stage();
   } else {

@@ -88,6 +88,7 @@ class FluxDivergence {
   FaceVelocities<D> faces_;
   GhostFill<D> ghosts_;    // reads grid_, box_, faces_ and layout_
   bool x_inflow_ = false;  // an x side may take inflow data (filled before the sweep, serially)
+  bool threaded_ = false;  // the sweep forks threads: enough work per stage (kThreadedWork)
   long units_ = 1;
   std::vector<int> x_bounds_;               // segment starts along x (1D only; else 0, nx)
   std::vector<int> y_bounds_, z_bounds_;    // block starts along y and z (units: y blocks fastest)
