@@ -30,6 +30,13 @@ constexpr int kTargetUnits = 16;  // blocks enough for load balance on a few thr
 // at 48^3 1.02, 1.84, 1.87; at 64^3 1.72, 1.88, 1.92.
 constexpr long kThreadedWork = 3 * core::kParallelMinimumWork;
 
+// Segments of a 1D row of nx cells: a row of at least two segments' worth is cut (the split depends on the grid
+// only); other dimensions sweep whole rows.
+template <int D>
+long x_segments(int nx) {
+  return D == 1 && nx >= 2 * FluxDivergence<D>::kSegmentCells ? nx / FluxDivergence<D>::kSegmentCells : 1;
+}
+
 // Block starts along an axis of n cells: `count` near-equal blocks, bounds[0] = 0, bounds[count] = n.
 std::vector<int> split(int n, long count) {
   std::vector<int> bounds(count + 1);
@@ -46,7 +53,7 @@ FluxDivergence<D>::FluxDivergence(const core::Grid<D>& grid, const core::Box<D>&
     : grid_(grid.with_ghost(kGhostLayers)),
       box_(box),
       scheme_(scheme),
-      sparse_(sparse && !(D == 1 && grid.cells(0) >= 2 * kSegmentCells)),
+      sparse_(sparse && x_segments<D>(grid.cells(0)) == 1),  // one mask flag per row: not for segments
       layout_(grid_),
       faces_(grid_, box_, velocity),
       ghosts_(grid_, box_, faces_, layout_, scheme.extrapolation_degree, std::move(inflow)) {
@@ -69,9 +76,8 @@ FluxDivergence<D>::FluxDivergence(const core::Grid<D>& grid, const core::Box<D>&
   }
   y_bounds_ = split(ny, cy);
   z_bounds_ = split(nz, cz);
-  // A 1D row of at least two segments' worth of cells is cut into segments (sparse_ is off then).
   const int nx = grid_.cells(0);
-  const long cx = D == 1 && nx >= 2 * kSegmentCells ? nx / kSegmentCells : 1;
+  const long cx = x_segments<D>(nx);
   x_bounds_ = split(nx, cx);
   units_ = cx * cy * cz;
   zeros_.assign(nx + 1, 0.0);

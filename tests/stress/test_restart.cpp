@@ -338,7 +338,7 @@ Exit stop_during_setup(std::vector<std::string> args, const fs::path& out) {
 TEST_CASE("Ctrl-C during set-up exits 130 right after it with a summary marked interrupted and nothing measured",
           "[stress][restart][interrupt]") {
   const fs::path out = scratch() / "setup_stop";
-  const Exit r = stop_during_setup({"run", masslab::tests::case_path("deformation_3d")}, out);
+  stop_during_setup({"run", masslab::tests::case_path("deformation_3d")}, out);
   CHECK(summary_numbers(out / "summary.json").at("steps") == "0");
 }
 
