@@ -13,6 +13,7 @@ endif()
 option(MASSLAB_WERROR "Treat warnings as errors" OFF)
 option(MASSLAB_BUILD_TESTS "Build the Catch2 tests" ON)
 option(MASSLAB_NATIVE "Tune for the build machine (-march=native)" ON)
+option(MASSLAB_MPI "Distributed finite volumes on MPI ranks, where CMake finds MPI" ON)
 option(MASSLAB_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 if(MASSLAB_SANITIZE)
   # Every target, compile and link; undefined behaviour aborts instead of printing and going on. GCC leaves
@@ -42,6 +43,14 @@ find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(muparser REQUIRED CONFIG)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
+if(MASSLAB_MPI)
+  # Open MPI from Debian (libsundials-dev pulls it in). Off or not found: one process, every test as before.
+  find_package(MPI COMPONENTS CXX)
+endif()
+set(MASSLAB_HAVE_MPI OFF)
+if(MPI_CXX_FOUND)
+  set(MASSLAB_HAVE_MPI ON)
+endif()
 
 set(MASSLAB_CASES_DIR "${PROJECT_SOURCE_DIR}/cases")
 

@@ -83,6 +83,9 @@ struct Common {
   std::string solver = "fv";
   std::vector<std::string> solvers;               // compare, converge: several solvers
   double max_steps = ml::core::kDefaultMaxSteps;  // --max-steps: more estimated time steps are refused
+  // The ranks of this run: MPI's world under mpirun, one process otherwise (core/communicator.hpp).
+  std::shared_ptr<const ml::core::Communicator> world;
+  bool distributed() const { return world && world->size() > 1; }
 };
 
 // Limits of the command-line numbers: more threads than this made libgomp crash (100000: SIGSEGV); more
@@ -254,7 +257,8 @@ void print_report(const ml::compare::SolverReport& r) {
   if (r.open_domain)
     fmt::print("  open boundary: outflow {:.6g}, mass balance (M + outflow - M0) / M0 {:.3e}\n", r.outflow,
                r.mass_balance);
-  fmt::print("  {} steps in {:.3f} s: {:.3e} {}/s\n", r.steps, r.wall_s, r.throughput, r.work_unit);
+  fmt::print("  {} steps in {:.3f} s: {:.3e} {}/s{}\n", r.steps, r.wall_s, r.throughput, r.work_unit,
+             r.ranks > 1 ? fmt::format(" ({} ranks, {:.3e} per rank)", r.ranks, r.throughput / r.ranks) : "");
 }
 
 // run --checkpoint-every K, --restart FILE.
@@ -282,9 +286,14 @@ int cmd_run(const Common& o, const std::string& out, const RestartOptions& ro) {
         mo.keep_snapshots = true;
         mo.history = 200;
         mo.solver.allow_unstable = o.allow_unstable;
+        mo.solver.communicator = o.world;
         mo.progress = progress.callback();
         mo.stop_requested = stop_requested;
         mo.stop_during_setup = true;
+        if (o.distributed() && (ro.checkpoint_every || !ro.restart.empty()))
+          throw ml::core::InputError("command line", ro.checkpoint_every ? "--checkpoint-every" : "--restart",
+                                     ro.checkpoint_every ? std::to_string(*ro.checkpoint_every) : ro.restart,
+                                     "checkpoints are written by one-process runs only for now");
         const auto dir = output_dir(out, c.output.dir);
         check_output_dir(dir, out, c);
         mo.checkpoint.every = ro.checkpoint_every.value_or(0);
@@ -304,9 +313,10 @@ int cmd_run(const Common& o, const std::string& out, const RestartOptions& ro) {
                      (dir / "summary.json").string());
           return stopped_status();
         }
-        const auto files = ml::compare::write_run_outputs(c, {report}, dir);
-        fmt::print("{}: t = {:g}{}, {} threads\n", c.name, report.t_reached,
+        const auto files = ml::compare::write_run_outputs<D>(c, {report}, dir, nullptr, o.world.get());
+        fmt::print("{}: t = {:g}{}, {}{} threads\n", c.name, report.t_reached,
                    report.interrupted ? fmt::format(" of {:g} (interrupted)", c.t_end) : std::string(),
+                   report.ranks > 1 ? fmt::format("{} ranks x ", report.ranks) : std::string(),
                    omp_get_max_threads());
         print_report(report);
         fmt::print("  wrote {} files to {}\n", files.size(), dir.string());
@@ -321,6 +331,10 @@ int cmd_run(const Common& o, const std::string& out, const RestartOptions& ro) {
 }
 
 int cmd_compare(const Common& o, const std::string& out) {
+  if (o.distributed())
+    throw ml::core::DistributedUnsupported(
+        "compare runs on one rank for now (the strong form and SPH are single-rank): run it without mpirun, or "
+        "`mpirun -np N masslab run` for the finite volumes alone");
   const auto any = load(o);
   ProgressLine progress(o.progress || ::isatty(2));
   return std::visit(
@@ -417,7 +431,8 @@ int cmd_converge(const Common& o, const std::vector<int>& levels, std::optional<
         check_output_dir(dir, out, c);
         std::vector<ml::compare::ConvergenceTable> tables;
         for (const auto* e : chosen_solvers(o, false))
-          tables.push_back(ml::compare::converge(*e, c, levels, dt_power, progress.callback()));
+          tables.push_back(ml::compare::converge(*e, c, levels, dt_power, progress.callback(),
+                                                 ml::compare::TableNorms::kNative, o.world));
         fmt::print("{}", ml::compare::format_tables(tables, format));
         for (const std::string f : {"md", "csv", "json", "tex"})
           ml::compare::write_file_atomic(dir / ("convergence." + f), ml::compare::format_tables(tables, f));
@@ -616,10 +631,17 @@ void check_command_line(const Common& o, const BenchOptions& b, const std::optio
 int main(int argc, char** argv) {
   ml::compare::adopt_default_wait_policy(argv);  // before anything else: may execute the program again
   gsl_set_error_handler_off();  // once, before any thread: GSL statuses are returned (core/quadrature.hpp)
+  // Under mpirun every rank runs this program; rank 0 alone prints (the others' output would repeat it).
+  const auto world = ml::core::world_communicator(&argc, &argv);
+  if (world->rank() != 0) {
+    std::freopen("/dev/null", "w", stdout);
+    std::freopen("/dev/null", "w", stderr);
+  }
   CLI::App app{
       "masslab: conservation of mass three ways (weak-form FV, strong form, SPH) on verification cases"};
   app.require_subcommand(1);
   Common common;
+  common.world = world;
   auto add_common = [&](CLI::App* sub) {
     sub->add_option("case", common.case_file, "case file (TOML)")->required();
     sub->add_option("--set", common.sets, "override a case key, e.g. --set fv.scheme=ppm (repeatable)");
@@ -764,6 +786,9 @@ int main(int argc, char** argv) {
       return cmd_converge(common, levels, dt_power, format, out);
     }
   } catch (const ml::core::InputError& e) {
+    std::cerr << "masslab: error: " << one_line(e.what()) << "\n";
+    return 2;
+  } catch (const ml::core::DistributedUnsupported& e) {
     std::cerr << "masslab: error: " << one_line(e.what()) << "\n";
     return 2;
   } catch (const ml::core::NumericalError& e) {

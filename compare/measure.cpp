@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -100,6 +101,13 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
     return std::chrono::duration<double>(Clock::now() - start).count();
   };
   core::SolverOptions so = o.solver;
+  // A distributed run: every rank runs this driver in step; sums, extrema and the stop request are agreed on.
+  const core::Communicator* comm =
+      so.communicator && so.communicator->size() > 1 ? so.communicator.get() : nullptr;
+  auto stop_polled = [&] {
+    const bool stop = o.stop_requested && o.stop_requested();
+    return comm && o.stop_requested ? comm->any(stop) : stop;
+  };
   if (o.progress) so.progress = [&](double t, long steps) { o.progress(entry.name(), t, c.t_end, steps); };
   // The mass history: at the first step past each of `history` equal times, so that sampling it changes no step
   // (landing on those times would cut the steps and lower the CFL number actually run).
@@ -111,7 +119,7 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
     r.interrupted = true;  // nothing measured: no mass history, t_reached 0
     return r;
   };
-  auto stop_asked_in_setup = [&] { return o.stop_during_setup && o.stop_requested && o.stop_requested(); };
+  auto stop_asked_in_setup = [&] { return o.stop_during_setup && o.stop_requested && stop_polled(); };
   if (stop_asked_in_setup()) return nothing_measured();
   // history rows use the solver's cheapest exact-to-round-off sum; snapshot rows and t_end its mass().
   auto record = [&](double t, bool history = false) {
@@ -136,7 +144,7 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
   struct Stopped {};      // thrown from the step hook, caught around advance_to: the state is a whole step
   if (o.history > 0 || o.stop_requested || checkpointing)
     so.on_step = [&](double t) {
-      const bool stop = o.stop_requested && o.stop_requested();
+      const bool stop = stop_polled();
       if (stop && !checkpointing) throw Stopped{};
       if (o.history > 0 && self && t >= next_history * (1 - 1e-12)) {
         const auto start = Clock::now();
@@ -155,12 +163,16 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
   r.settings = solver->settings();
   r.native_kind = solver->sample_kind() == core::SampleKind::kCellAverages ? "cell averages" : "point values";
   r.cells = static_cast<long>(grid.interior_size());
-  for (int a = 0; a < D; ++a) r.grid_cells.push_back(grid.cells(a));
+  if (comm) r.cells = comm->sum(r.cells);
+  r.ranks = comm ? comm->size() : 1;
+  for (int a = 0; a < D; ++a) r.grid_cells.push_back(grid.global_cells()[a]);
+  if (comm)
+    for (int a = 0; a < D; ++a) r.block_first.push_back(grid.first()[a]), r.block_cells.push_back(grid.cells(a));
   r.open_domain = !c.box.all_periodic();
   r.work_unit = solver->work_unit();
   const std::vector<double> avg0 = solver->cell_averages(grid);
   r.mass0 = mass0 = solver->mass();
-  scale = mass_scale(avg0, grid.volume());
+  scale = mass_scale(avg0, grid.volume(), comm);
   if (stop_asked_in_setup()) return nothing_measured();
   if (checkpointing || !cp.restart.empty()) header = checkpoint_header(entry.name(), *solver, c.name, cp.case_text, cp.overrides);
   if (!cp.restart.empty()) {
@@ -223,7 +235,7 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
   const bool at_end = !r.snapshots.empty() && r.snapshots.back().t == t_final;
   const std::vector<double> grid_rho = at_end ? r.snapshots.back().grid_rho : solver->cell_averages(grid);
   const std::vector<double> exact = at_end ? r.snapshots.back().grid_exact : exact_averages(c, grid, t_final);
-  r.norms = error_norms(grid_rho, exact, grid.volume(), grid.domain_volume());
+  r.norms = error_norms(grid_rho, exact, grid.volume(), grid.domain_volume(), comm);
   if (solver->sample_kind() == core::SampleKind::kPointValues) {
     const auto n = native_samples(*solver, c, t_final);
     r.native_norms = weighted_error_norms(n.samples.values, n.exact, n.samples.volumes);
@@ -248,11 +260,24 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
     r.min = *lo;
     r.max = *hi;
   }
+  if (comm) {
+    r.samples = comm->sum(r.samples);
+    std::array<double, 2> extrema{-r.min, r.max};  // every rank has cells: no empty block
+    comm->max(extrema);
+    r.min = -extrema[0];
+    r.max = extrema[1];
+  }
   r.steps = solver->steps();
   r.stage_evaluations = solver->stage_evaluations();
   wall = std::max(0.0, wall - history_s);
+  if (comm) wall = comm->max(wall);  // the run lasts as long as its slowest rank
   r.wall_s = wall;
   r.work = solver->work();
+  if (comm) {
+    core::ExactSum w;
+    w.add(r.work);
+    r.work = comm->exact_sum(w);
+  }
   r.throughput = wall > 0 ? r.work / wall : 0;
   r.extras = solver->extras();
   r.cfl_regime = solver->cfl_regime();
@@ -273,6 +298,7 @@ template <int D>
 MeasureOptions<D> StudyLevels<D>::options(int n) {
   MeasureOptions<D> o;
   o.solver.resolution = n;
+  o.solver.communicator = comm_;
   if (!dt_power_) return o;
   const double dx = (base_.box.hi - base_.box.lo).minCoeff() / n;
   if (!dx0_) {
@@ -285,11 +311,12 @@ MeasureOptions<D> StudyLevels<D>::options(int n) {
 
 template <int D>
 ConvergenceTable converge(const SolverEntry& entry, const core::Case<D>& base, const std::vector<int>& levels,
-                          std::optional<double> dt_power, ProgressFn progress, TableNorms norms) {
+                          std::optional<double> dt_power, ProgressFn progress, TableNorms norms,
+                          std::shared_ptr<const core::Communicator> comm) {
   ConvergenceTable table;
   table.case_name = base.name;
   table.solver = entry.name();
-  StudyLevels<D> study(entry, base, dt_power);
+  StudyLevels<D> study(entry, base, dt_power, std::move(comm));
   const core::Case<D> c = study.level_case();
   for (int n : levels) {
     MeasureOptions<D> o = study.options(n);
@@ -331,7 +358,8 @@ ConvergenceTable converge(const SolverEntry& entry, const core::Case<D>& base, c
   template SolverReport run_solver<D>(const std::string&, const core::Case<D>&, bool, std::optional<double>, \
                                       ProgressFn);                                                           \
   template ConvergenceTable converge<D>(const SolverEntry&, const core::Case<D>&, const std::vector<int>&,   \
-                                        std::optional<double>, ProgressFn, TableNorms);
+                                        std::optional<double>, ProgressFn, TableNorms,                     \
+                                        std::shared_ptr<const core::Communicator>);
 MASSLAB_INSTANTIATE(1)
 MASSLAB_INSTANTIATE(2)
 MASSLAB_INSTANTIATE(3)

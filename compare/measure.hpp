@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <functional>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -49,7 +50,10 @@ struct SolverReport {
   double outflow = 0, mass_balance = 0;
   bool open_domain = false;
   long steps = 0, stage_evaluations = 0, cells = 0, samples = 0;
+  int ranks = 1;  // MPI ranks that shared the run (work and throughput are their totals)
   std::vector<int> grid_cells;                  // the solver's own grid, cells per axis
+  // A distributed run: this rank's block of that grid (its snapshots hold these cells only); else empty.
+  std::vector<int> block_first, block_cells;
   double wall_s = 0, work = 0, throughput = 0;  // throughput: work / wall_s, in work_unit per second
   std::string work_unit;
   std::vector<core::SolverExtra> extras;
@@ -115,8 +119,10 @@ SolverReport run_solver(const std::string& name, const core::Case<D>& c, bool ke
 template <int D>
 class StudyLevels {
  public:
-  StudyLevels(const SolverEntry& entry, const core::Case<D>& base, std::optional<double> dt_power)
-      : entry_(entry), base_(base), dt_power_(dt_power) {}
+  // comm: the ranks that share each level's run (empty: one process).
+  StudyLevels(const SolverEntry& entry, const core::Case<D>& base, std::optional<double> dt_power,
+              std::shared_ptr<const core::Communicator> comm = nullptr)
+      : entry_(entry), base_(base), dt_power_(dt_power), comm_(std::move(comm)) {}
   core::Case<D> level_case() const {
     core::Case<D> c = base_;
     c.output.snapshots = {c.t_end};
@@ -129,6 +135,7 @@ class StudyLevels {
   const SolverEntry& entry_;
   const core::Case<D>& base_;
   std::optional<double> dt_power_, dt0_, dx0_;
+  std::shared_ptr<const core::Communicator> comm_;
 };
 
 // Which errors a convergence table reports: the native ones (cell averages for FV; point values for the
@@ -142,7 +149,8 @@ enum class TableNorms { kNative, kGrid };
 template <int D>
 ConvergenceTable converge(const SolverEntry& entry, const core::Case<D>& c, const std::vector<int>& levels,
                           std::optional<double> dt_power = std::nullopt, ProgressFn progress = {},
-                          TableNorms norms = TableNorms::kNative);
+                          TableNorms norms = TableNorms::kNative,
+                          std::shared_ptr<const core::Communicator> comm = nullptr);
 
 // L1, L2 (weighted by `weights`, normalised by their sum) and Linf of numeric - exact, with relative norms.
 ErrorNorms weighted_error_norms(std::span<const double> numeric, std::span<const double> exact,

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <fstream>
 #include <future>
+#include <map>
 #include <stdexcept>
 
 #include "compare/gnuplot.hpp"
@@ -79,6 +80,8 @@ std::string summary_json(const std::string& case_name, const std::vector<SolverR
     w.end_array();
     w.field("samples", r.samples).field("wall_s", r.wall_s).field("throughput_unit", r.work_unit + "/s");
     w.field(rate_key(r.work_unit), r.throughput);
+    if (r.ranks > 1)  // the totals above are over the ranks; per rank, for scaling
+      w.field("ranks", r.ranks).field(rate_key(r.work_unit) + "_per_rank", r.throughput / r.ranks);
     if (r.work_unit == "cell-stage updates")
       w.field("cell_updates_per_s", r.wall_s > 0 ? static_cast<double>(r.cells) * r.steps / r.wall_s : 0.0);
     for (const auto& e : r.extras) w.field(e.key, e.value);
@@ -110,21 +113,100 @@ std::string png_header(const std::string& stem, int width, int height) {
       width, height, gnuplot_quote(gnuplot_temporary(stem)));
 }
 
-// A mid-plane slice (z = middle for 3D) of a field on a grid with cells n, as gnuplot matrix rows
-// "x,y,value".
+// The mid-plane of a field on a grid with cells n (z = n_z / 2 in 3D, the grid itself in 2D), x fastest.
 template <int D>
-std::string slice_csv(const std::vector<int>& n, const core::Box<D>& box, const std::vector<double>& v) {
+std::vector<double> mid_plane(const std::vector<int>& n, const std::vector<double>& v) {
+  const std::size_t nxy = static_cast<std::size_t>(n[0]) * (D > 1 ? n[1] : 1), k = D == 3 ? n[2] / 2 : 0;
+  return {v.begin() + static_cast<std::ptrdiff_t>(k * nxy), v.begin() + static_cast<std::ptrdiff_t>((k + 1) * nxy)};
+}
+
+// The same of a distributed field, on rank 0 (empty elsewhere): each rank whose block (r.block_first,
+// r.block_cells) holds cells of the plane sends them with their places. A plane, never the whole grid, travels.
+template <int D>
+std::vector<double> gathered_mid_plane(const SolverReport& r, const std::vector<double>& v,
+                                       const core::Communicator& comm) {
+  const int nx = r.grid_cells[0], ny = D > 1 ? r.grid_cells[1] : 1, k = D == 3 ? r.grid_cells[2] / 2 : 0;
+  const int bx = r.block_cells[0], by = D > 1 ? r.block_cells[1] : 1;
+  const int fx = r.block_first[0], fy = D > 1 ? r.block_first[1] : 0, fz = D == 3 ? r.block_first[2] : 0;
+  std::vector<double> mine;  // (place in the plane, value) pairs
+  if (D < 3 || (fz <= k && k < fz + r.block_cells[D - 1]))
+    for (int j = 0; j < by; ++j)
+      for (int i = 0; i < bx; ++i) {
+        mine.push_back(static_cast<double>(static_cast<long>(fy + j) * nx + fx + i));
+        mine.push_back(v[(static_cast<std::size_t>(k - fz) * by + j) * bx + i]);
+      }
+  const std::vector<double> all = comm.gather(mine);
+  std::vector<double> plane(comm.rank() == 0 ? static_cast<std::size_t>(nx) * ny : 0);
+  for (std::size_t m = 0; m + 1 < all.size(); m += 2) plane[static_cast<std::size_t>(all[m])] = all[m + 1];
+  return plane;
+}
+
+// A mid-plane (mid_plane) of a field on a grid with cells n, as gnuplot matrix rows "x,y,value".
+template <int D>
+std::string slice_csv(const std::vector<int>& n, const core::Box<D>& box, const std::vector<double>& plane) {
   std::string s = "# x,y,value\n";
-  const int nx = n[0], ny = D > 1 ? n[1] : 1, k = D == 3 ? n[2] / 2 : 0;
+  const int nx = n[0], ny = D > 1 ? n[1] : 1;
   for (int j = 0; j < ny; ++j) {
     for (int i = 0; i < nx; ++i) {
       const double x = box.lo[0] + (i + 0.5) * (box.hi[0] - box.lo[0]) / nx;
       const double y = D > 1 ? box.lo[1] + (j + 0.5) * (box.hi[1] - box.lo[1]) / ny : 0.0;
-      s += fmt::format("{:.9g},{:.9g},{:.9g}\n", x, y, v[static_cast<std::size_t>(k) * nx * ny + j * nx + i]);
+      s += fmt::format("{:.9g},{:.9g},{:.9g}\n", x, y, plane[static_cast<std::size_t>(j) * nx + i]);
     }
     s += "\n";
   }
   return s;
+}
+
+// A distributed run's fields: every rank writes its pieces (SOLVER_tT_pRANK.vti), rank 0 the .pvti of each
+// snapshot and the .pvd of each solver, and receives the mid-plane slices at t_end (planes[solver]: density
+// and exact). Collective; returns rank 0's files.
+template <int D>
+std::vector<std::filesystem::path> write_distributed_fields(
+    const core::Case<D>& c, const std::vector<SolverReport>& reports, const std::filesystem::path& dir,
+    const core::Communicator& comm, std::map<std::string, std::pair<std::vector<double>, std::vector<double>>>& planes) {
+  std::vector<std::filesystem::path> files;
+  for (const auto& r : reports) {
+    core::Index<D> n, first, cells;
+    for (int a = 0; a < D; ++a) n[a] = r.grid_cells[a], first[a] = r.block_first[a], cells[a] = r.block_cells[a];
+    const core::Grid<D> global(c.box.lo, c.box.hi, n);
+    const core::Grid<D> block = core::Grid<D>::block(c.box.lo, c.box.hi, n, first, cells);
+    // Every rank's block, on rank 0, for the .pvti pieces.
+    std::vector<double> mine;
+    for (int a = 0; a < D; ++a) mine.push_back(first[a]), mine.push_back(cells[a]);
+    const std::vector<double> blocks = comm.gather(mine);
+    std::vector<std::pair<double, std::string>> series;
+    for (const auto& s : r.snapshots) {
+      std::vector<double> error(s.grid_rho.size());
+      for (std::size_t i = 0; i < error.size(); ++i) error[i] = s.grid_rho[i] - s.grid_exact[i];
+      const std::string stem = fmt::format("{}_t{:.6f}", r.solver, s.t);
+      auto piece = [&](int rank) { return fmt::format("{}_p{}.vti", stem, rank); };
+      write_file_atomic(dir / piece(comm.rank()),
+                        vti_document<D>(block, {{"rho", s.grid_rho}, {"rho_exact", s.grid_exact}, {"error", error}}, s.t));
+      if (comm.rank() != 0) continue;
+      std::vector<VtiPiece<D>> pieces(comm.size());
+      for (int rank = 0; rank < comm.size(); ++rank) {
+        for (int a = 0; a < D; ++a) {
+          pieces[rank].first[a] = static_cast<int>(blocks[2 * (rank * D + a)]);
+          pieces[rank].cells[a] = static_cast<int>(blocks[2 * (rank * D + a) + 1]);
+        }
+        pieces[rank].file = piece(rank);
+        files.push_back(dir / piece(rank));
+      }
+      write_file_atomic(dir / (stem + ".pvti"), pvti_document<D>(global, pieces, {"rho", "rho_exact", "error"}));
+      files.push_back(dir / (stem + ".pvti"));
+      series.emplace_back(s.t, stem + ".pvti");
+    }
+    if (comm.rank() == 0 && !series.empty()) {
+      write_file_atomic(dir / (r.solver + ".pvd"), pvd_document(series));
+      files.push_back(dir / (r.solver + ".pvd"));
+    }
+    if (!r.snapshots.empty() && r.snapshots.back().t == c.t_end) {
+      auto rho = gathered_mid_plane<D>(r, r.snapshots.back().grid_rho, comm);
+      auto exact = gathered_mid_plane<D>(r, r.snapshots.back().grid_exact, comm);
+      planes[r.solver] = {std::move(rho), std::move(exact)};
+    }
+  }
+  return files;
 }
 
 }  // namespace
@@ -133,7 +215,8 @@ template <int D>
 std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
                                                      const std::vector<SolverReport>& all_reports,
                                                      const std::filesystem::path& dir,
-                                                     const ReferenceGrid<D>* reference) {
+                                                     const ReferenceGrid<D>* reference,
+                                                     const core::Communicator* comm) {
   // A solver stopped during its set-up measured nothing: summary.json names it ("measured": false), report.md
   // says so, and the table, mass.csv and the pictures hold the others.
   std::vector<SolverReport> reports;
@@ -145,6 +228,14 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
       unmeasured += fmt::format("**Interrupted during set-up**: {} was stopped before its first step; nothing of it "
                                 "was measured.\n\n",
                                 r.solver);
+  // Distributed: the fields are written by every rank, the rest by rank 0 alone.
+  const bool distributed = comm && comm->size() > 1;
+  std::map<std::string, std::pair<std::vector<double>, std::vector<double>>> planes;
+  std::vector<std::filesystem::path> piece_files;
+  if (distributed) {
+    if constexpr (D >= 2) piece_files = write_distributed_fields<D>(c, reports, dir, *comm, planes);
+    if (comm->rank() != 0) return {};
+  }
   std::vector<std::filesystem::path> written;
   auto put = [&](const std::string& name, const std::string& content) {
     write_file_atomic(dir / name, content);
@@ -297,7 +388,8 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
   } else {
     // VTK per solver on its own grid (written beside the slices and their picture: at 48^3 each snapshot is
     // 8 MB of base64), and mid-plane slices at t_end.
-    vtk_files = std::async(std::launch::async, [&c, &reports, &dir] {
+    if (distributed) written.insert(written.end(), piece_files.begin(), piece_files.end());
+    if (!distributed) vtk_files = std::async(std::launch::async, [&c, &reports, &dir] {
       std::vector<std::filesystem::path> files;
       for (const auto& r : reports) {
         core::Index<D> n;
@@ -331,8 +423,12 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
       const Snapshot& s = r.snapshots.back();
       const bool on_ref = reference && !s.ref_rho.empty();
       const std::vector<int> cells = on_ref ? ref_cells : r.grid_cells;
-      const std::vector<double>& rho = on_ref ? s.ref_rho : s.grid_rho;
-      const std::vector<double>& exact = on_ref ? reference->exact.at(c.t_end) : s.grid_exact;
+      // The mid-plane only: the picture's data, and its colour ranges.
+      const std::vector<double> rho = distributed ? planes.at(r.solver).first
+                                                  : mid_plane<D>(cells, on_ref ? s.ref_rho : s.grid_rho);
+      const std::vector<double> exact =
+          distributed ? planes.at(r.solver).second
+                      : mid_plane<D>(cells, on_ref ? reference->exact.at(c.t_end) : s.grid_exact);
       std::vector<double> error(rho.size());
       double emax = 0;
       for (std::size_t i = 0; i < rho.size(); ++i) {
@@ -413,7 +509,7 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
 #define MASSLAB_INSTANTIATE(D)                                                              \
   template std::vector<std::filesystem::path> write_run_outputs<D>(                         \
       const core::Case<D>&, const std::vector<SolverReport>&, const std::filesystem::path&, \
-      const ReferenceGrid<D>*);
+      const ReferenceGrid<D>*, const core::Communicator*);
 MASSLAB_INSTANTIATE(1)
 MASSLAB_INSTANTIATE(2)
 MASSLAB_INSTANTIATE(3)

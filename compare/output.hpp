@@ -20,11 +20,15 @@ void write_file_atomic(const std::filesystem::path& path, const std::string& con
 std::string summary_json(const std::string& case_name, const std::vector<SolverReport>& reports,
                          const std::vector<int>& reference_cells = {});
 
-// reference: the grid every solver was also measured on (compare), or nullptr (run).
+// reference: the grid every solver was also measured on (compare), or nullptr (run). comm: a distributed run,
+// called on every rank with its reports (snapshots of its block): each rank writes its VTK pieces, rank 0 the
+// .pvti and .pvd that join them and every other file (the mid-plane slices gathered from the ranks that hold
+// them); the list of files is rank 0's, empty elsewhere.
 template <int D>
 std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
                                                      const std::vector<SolverReport>& reports,
                                                      const std::filesystem::path& dir,
-                                                     const ReferenceGrid<D>* reference = nullptr);
+                                                     const ReferenceGrid<D>* reference = nullptr,
+                                                     const core::Communicator* comm = nullptr);
 
 }  // namespace masslab::compare

@@ -142,7 +142,8 @@ std::string vti_document(const core::Grid<D>& grid, const std::vector<NamedField
   std::string extent, origin, spacing;
   for (int a = 0; a < 3; ++a) {
     const char* sep = a == 0 ? "" : " ";
-    extent += fmt::format("{}0 {}", sep, a < D ? grid.cells(a) : 0);
+    // A block of a larger grid (one rank's piece of a .pvti) keeps the global origin: its extent is offset.
+    extent += fmt::format("{}{} {}", sep, a < D ? grid.first()[a] : 0, a < D ? grid.first()[a] + grid.cells(a) : 0);
     origin += fmt::format("{}{}", sep, format_value(a < D ? grid.lo()[a] : 0.0));
     spacing += fmt::format("{}{}", sep, format_value(a < D ? grid.dx()[a] : 1.0));
   }
@@ -196,6 +197,36 @@ std::string vtp_document(const std::vector<core::Vec<D>>& points, const std::vec
   return doc;
 }
 
+template <int D>
+std::string pvti_document(const core::Grid<D>& global, const std::vector<VtiPiece<D>>& pieces,
+                          const std::vector<std::string>& cell_fields) {
+  auto extent = [](const core::Index<D>& first, const core::Index<D>& cells) {
+    std::string e;
+    for (int a = 0; a < 3; ++a)
+      e += fmt::format("{}{} {}", a ? " " : "", a < D ? first[a] : 0, a < D ? first[a] + cells[a] : 0);
+    return e;
+  };
+  std::string origin, spacing;
+  for (int a = 0; a < 3; ++a) {
+    origin += fmt::format("{}{}", a ? " " : "", format_value(a < D ? global.lo()[a] : 0.0));
+    spacing += fmt::format("{}{}", a ? " " : "", format_value(a < D ? global.dx()[a] : 1.0));
+  }
+  std::string doc = file_head("PImageData");
+  doc += fmt::format("  <PImageData WholeExtent=\"{}\" GhostLevel=\"0\" Origin=\"{}\" Spacing=\"{}\">\n",
+                     extent(core::Index<D>{}, global.global_cells()), origin, spacing);
+  doc += "    <PPointData>\n    </PPointData>\n";
+  doc += cell_fields.empty() ? "    <PCellData>\n"
+                             : fmt::format("    <PCellData Scalars=\"{}\">\n", xml_escape(cell_fields.front()));
+  for (const auto& name : cell_fields)
+    doc += fmt::format("      <PDataArray type=\"Float64\" Name=\"{}\" NumberOfComponents=\"1\"/>\n",
+                       xml_escape(name));
+  doc += "    </PCellData>\n";
+  for (const auto& p : pieces)
+    doc += fmt::format("    <Piece Extent=\"{}\" Source=\"{}\"/>\n", extent(p.first, p.cells), xml_escape(p.file));
+  doc += "  </PImageData>\n</VTKFile>\n";
+  return doc;
+}
+
 std::string pvd_document(const std::vector<std::pair<double, std::string>>& entries) {
   std::string doc = fmt::format(
       "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"{}\">\n",
@@ -214,6 +245,10 @@ template std::string vti_document<2>(const core::Grid<2>&, const std::vector<Nam
                                      VtkEncoding);
 template std::string vti_document<3>(const core::Grid<3>&, const std::vector<NamedField>&, double,
                                      VtkEncoding);
+template std::string pvti_document<2>(const core::Grid<2>&, const std::vector<VtiPiece<2>>&,
+                                      const std::vector<std::string>&);
+template std::string pvti_document<3>(const core::Grid<3>&, const std::vector<VtiPiece<3>>&,
+                                      const std::vector<std::string>&);
 template std::string vtp_document<1>(const std::vector<core::Vec<1>>&, const std::vector<NamedField>&, double,
                                      VtkEncoding);
 template std::string vtp_document<2>(const std::vector<core::Vec<2>>&, const std::vector<NamedField>&, double,

@@ -23,13 +23,28 @@ enum class VtkEncoding { kBinary, kAscii };
 // A named array with one value per cell (or per point).
 using NamedField = std::pair<std::string, std::vector<double>>;
 
-// ImageData over the interior cells of `grid`: WholeExtent in point indices 0..n per axis (axes past D have
+// ImageData over the interior cells of `grid`: WholeExtent in point indices 0..n per axis (first .. first + n
+// for a block of a larger grid, Grid::is_block) (axes past D have
 // extent 0 0, origin 0 and spacing 1), Origin = lo, Spacing = dx, one Float64 CellData array per field in
 // x-fastest order (Grid::for_each_cell). Throws std::invalid_argument when a field does not hold
 // grid.interior_size() values.
 template <int D>
 std::string vti_document(const core::Grid<D>& grid, const std::vector<NamedField>& cell_fields, double time,
                          VtkEncoding encoding = VtkEncoding::kBinary);
+
+// One rank's piece of a distributed field: its cells first .. first + cells - 1, in `file` (relative to the
+// .pvti), written by vti_document on that rank's block grid.
+template <int D>
+struct VtiPiece {
+  core::Index<D> first{}, cells{};
+  std::string file;
+};
+
+// Parallel ImageData (.pvti) over `global`'s whole extent: the cell arrays' names and one Piece per rank, in
+// rank order. Format reference: "VTK File Formats", Parallel File Formats (PImageData).
+template <int D>
+std::string pvti_document(const core::Grid<D>& global, const std::vector<VtiPiece<D>>& pieces,
+                          const std::vector<std::string>& cell_fields);
 
 // PolyData with one vertex cell per point (so ParaView draws them), Points zero-padded to 3 components, and
 // one Float64 PointData array per field. Throws std::invalid_argument when a field does not hold one value

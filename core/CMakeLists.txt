@@ -18,6 +18,8 @@ add_library(masslab_core
   settings_reader.cpp
   case_loader.cpp
   checkpoint.cpp
+  communicator.cpp
+  decomposition.cpp
 )
 add_library(masslab::core ALIAS masslab_core)
 target_include_directories(masslab_core PUBLIC
@@ -26,6 +28,11 @@ target_include_directories(masslab_core PUBLIC
 target_link_libraries(masslab_core
   PUBLIC Eigen3::Eigen SUNDIALS::arkode SUNDIALS::cvode SUNDIALS::nvecserial GSL::gsl tomlplusplus::tomlplusplus fmt::fmt OpenMP::OpenMP_CXX
   PRIVATE muparser::muparser masslab_warnings)
+if(MASSLAB_HAVE_MPI)
+  target_sources(masslab_core PRIVATE mpi_communicator.cpp)
+  target_compile_definitions(masslab_core PRIVATE MASSLAB_HAVE_MPI)
+  target_link_libraries(masslab_core PRIVATE MPI::MPI_CXX)
+endif()
 # The tuning flags (-march=native) are PUBLIC: Eigen's alignment, and so the layout of our types, depends on them,
 # so everything linking masslab must be compiled the same way.
 target_link_libraries(masslab_core PUBLIC masslab_tuning)

@@ -37,7 +37,7 @@ std::vector<double> ExactSolution<D>::initial_averages(const Grid<D>& grid, cons
   InitialCache& c = *cache_;
   std::lock_guard lock(c.mutex);
   const bool same = !c.averages.empty() && c.lo == grid.lo() && c.hi == grid.hi() && c.cells == grid.cells() &&
-                    c.points == spec.points && c.adaptive == spec.adaptive &&
+                    c.first == grid.first() && c.points == spec.points && c.adaptive == spec.adaptive &&
                     c.error_controlled == spec.error_controlled && c.tolerance == spec.tolerance;
   if (same) return c.averages;
   std::vector<double> averages = core::cell_averages<D>(grid, rho0_.value, spec);
@@ -45,6 +45,7 @@ std::vector<double> ExactSolution<D>::initial_averages(const Grid<D>& grid, cons
     c.lo = grid.lo();
     c.hi = grid.hi();
     c.cells = grid.cells();
+    c.first = grid.first();
     c.points = spec.points;
     c.adaptive = spec.adaptive;
     c.error_controlled = spec.error_controlled;

@@ -60,7 +60,7 @@ class ExactSolution {
   struct InitialCache {
     std::mutex mutex;
     Vec<D> lo, hi;
-    Index<D> cells{};
+    Index<D> cells{}, first{};
     int points = 0;
     bool adaptive = false, error_controlled = false;
     double tolerance = 0;

@@ -7,7 +7,7 @@ namespace masslab::core {
 
 template <int D>
 Grid<D>::Grid(const Vec<D>& lo, const Vec<D>& hi, const Index<D>& cells, int ghost)
-    : lo_(lo), hi_(hi), n_(cells), ghost_(ghost) {
+    : lo_(lo), hi_(hi), n_(cells), global_(cells), ghost_(ghost) {
   if (ghost < 0) throw std::invalid_argument("Grid: negative ghost width");
   std::ptrdiff_t s = 1;
   for (int a = 0; a < D; ++a) {
@@ -22,6 +22,23 @@ Grid<D>::Grid(const Vec<D>& lo, const Vec<D>& hi, const Index<D>& cells, int gho
     if (__builtin_mul_overflow(s, static_cast<std::ptrdiff_t>(padded), &s))
       throw std::invalid_argument("Grid: the number of cells overflows the storage index");
   }
+}
+
+template <int D>
+Grid<D> Grid<D>::block(const Vec<D>& lo, const Vec<D>& hi, const Index<D>& global_cells,
+                       const Index<D>& first, const Index<D>& cells, int ghost) {
+  Grid g(lo, hi, global_cells, ghost);  // the global spacing, and the checks of the global counts
+  for (int a = 0; a < D; ++a)
+    if (first[a] < 0 || cells[a] < 1 || first[a] > global_cells[a] - cells[a])
+      throw std::invalid_argument("Grid::block: the block is not inside the global grid");
+  g.n_ = cells;
+  g.first_ = first;
+  std::ptrdiff_t s = 1;
+  for (int a = 0; a < D; ++a) {
+    g.stride_[a] = s;
+    s *= static_cast<std::ptrdiff_t>(cells[a] + 2 * ghost);
+  }
+  return g;
 }
 
 template <int D>

@@ -6,11 +6,14 @@
 
 #include <functional>
 #include <istream>
+#include <memory>
 #include <optional>
+#include <stdexcept>
 #include <ostream>
 #include <string>
 #include <vector>
 
+#include "core/communicator.hpp"
 #include "core/grid.hpp"
 #include "core/samples.hpp"
 
@@ -27,6 +30,14 @@ struct SolverOptions {
   // Called after every step (adaptive integrators: after each advance_to) with the new time, for histories
   // that must not change the steps taken.
   std::function<void(double t)> on_step;
+  // The ranks that share this run (core/communicator.hpp); empty or one rank: a single process. Solvers that
+  // cannot be distributed refuse more than one rank (DistributedUnsupported).
+  std::shared_ptr<const Communicator> communicator;
+};
+
+// Thrown by a solver asked to run on more than one rank that it cannot share: the message says so in one line.
+struct DistributedUnsupported : std::runtime_error {
+  using std::runtime_error::runtime_error;
 };
 
 // A named number for summary.json and the report (the CFL number used, a stability limit, pairs per second

@@ -7,6 +7,8 @@
 #include <span>
 #include <vector>
 
+#include "core/exact_sum.hpp"
+
 namespace masslab::core {
 
 class NeumaierSum {
@@ -22,14 +24,10 @@ class NeumaierSum {
   double sum_ = 0.0, compensation_ = 0.0;
 };
 
-// The same sum whatever the order of xs: the terms are sorted first, so a field and any permutation of it
-// (a profile along x or along y) give bit-identical totals. O(n log n); for norms and masses at output times.
-inline double order_independent_sum(std::vector<double> xs) {
-  std::sort(xs.begin(), xs.end());
-  NeumaierSum s;
-  for (double x : xs) s.add(x);
-  return s.value();
-}
+// The same sum whatever the order of xs, and however they are split into partial sums (threads, MPI ranks): the
+// exact sum rounded once (core/exact_sum.hpp), so a field and any permutation of it (a profile along x or along
+// y) give bit-identical totals. O(n), about 2 ns a term.
+inline double order_independent_sum(std::span<const double> xs) { return exact_sum(xs); }
 
 // A compensated state update (Kahan 1965; TwoSum, Knuth TAOCP 2, 4.2.2): returns fl(y + (inc + e)) and leaves in
 // e what that rounding dropped, exactly, so the next update adds it back. A cell whose increments fall below

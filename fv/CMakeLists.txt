@@ -3,6 +3,7 @@ add_library(masslab_fv
   scheme.cpp
   face_velocities.cpp
   ghost_fill.cpp
+  halo_exchange.cpp
   flux_divergence.cpp
   fused_runge_kutta.cpp
   fv_settings.cpp

@@ -34,8 +34,8 @@ void for_each_index(const Index<D>& lo, const Index<D>& hi, F&& f) {
   }
 }
 
-// The same, over OpenMP threads when there are many indices (f must be safe to call concurrently and write only
-// its own index's entries; the results do not depend on the thread count).
+// The same, over OpenMP threads when there are many indices (f must be safe to call concurrently and write
+// only its own index's entries; the results do not depend on the thread count).
 template <int D, class F>
 void for_each_index_parallel(const Index<D>& lo, const Index<D>& hi, F&& f) {
   long total = 1;
@@ -86,9 +86,7 @@ void FaceVelocities<D>::compute(int a, double t, std::vector<double>& out) const
   for (int b = 0; b < D; ++b) hi[b] = grid_.cells(b) + (b == a);
   out.assign(offset(a, hi) + 1, 0.0);  // over-allocates a little; indices stay below
   const Vec<D>& dx = grid_.dx();
-  auto node = [&](int b, int k) {
-    return grid_.lo()[b] + k * dx[b];
-  };  // one formula: shared edges agree bitwise
+  auto node = [&](int b, int k) { return grid_.node(b, k); };  // one formula: shared edges agree bitwise
   const core::GaussLegendre rule(4);
   // Faces in parallel: a time-dependent expression field recomputes them every stage.
   for_each_index_parallel<D>(lo, hi, [&](const Index<D>& f) {
@@ -133,7 +131,8 @@ void FaceVelocities<D>::compute(int a, double t, std::vector<double>& out) const
       }
     }
     Vec<D> x;
-    for (int b = 0; b < D; ++b) x[b] = b == a ? node(b, f[b]) : grid_.lo()[b] + (f[b] + 0.5) * dx[b];
+    for (int b = 0; b < D; ++b)
+      x[b] = b == a ? node(b, f[b]) : grid_.lo()[b] + (grid_.first()[b] + f[b] + 0.5) * dx[b];
     out[offset(a, f)] = velocity_.component ? velocity_.component(a, x, t) : velocity_.u(x, t)[a];
   });
   // Walls: no flux through the boundary face.
@@ -170,17 +169,23 @@ void FaceVelocities<D>::update(double t) {
 }
 
 template <int D>
-double FaceVelocities<D>::signal_rate(double t) {
+std::array<double, D> FaceVelocities<D>::max_speeds(double t) {
   update(t);
-  double rate = 0.0;
+  std::array<double, D> m{};
   for (int a = 0; a < D; ++a) {
-    double m = 0.0;
     if (uniform_axis_[a])
-      m = std::abs(uniform_u_[a]);
+      m[a] = std::abs(uniform_u_[a]);
     else
-      for (double u : face_u_[a]) m = std::max(m, std::abs(u));
-    rate += m / grid_.dx()[a];
+      for (double u : face_u_[a]) m[a] = std::max(m[a], std::abs(u));
   }
+  return m;
+}
+
+template <int D>
+double FaceVelocities<D>::signal_rate(double t) {
+  const std::array<double, D> m = max_speeds(t);
+  double rate = 0.0;
+  for (int a = 0; a < D; ++a) rate += m[a] / grid_.dx()[a];
   return rate;
 }
 

@@ -27,8 +27,12 @@ class FaceVelocities {
   void update(double t);
   // sum over axes of max |u . n| / dx at time t.
   double signal_rate(double t);
+  // The largest |u . n| over the faces of each axis at time t: signal_rate is sum_a max_a / dx_a.
+  std::array<double, D> max_speeds(double t);
 
   bool active(int axis) const { return active_[axis]; }  // some face velocity of the axis is nonzero
+  // A distributed block: the axis is active where it is on any rank (set after each update).
+  void set_active(int axis, bool active) { active_[axis] = active; }
   bool uniform(int axis) const { return uniform_axis_[axis]; }
   double uniform_value(int axis) const { return uniform_u_[axis]; }
   // The velocities of the row of faces of `axis` starting at face f (x contiguous); only where

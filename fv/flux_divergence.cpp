@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 
 #include "core/parallel_for.hpp"
 #include "core/summation.hpp"
@@ -49,14 +50,26 @@ std::vector<int> split(int n, long count) {
 template <int D>
 FluxDivergence<D>::FluxDivergence(const core::Grid<D>& grid, const core::Box<D>& box,
                                   const core::VelocityField<D>& velocity, const SchemeInfo& scheme,
-                                  InflowData inflow, bool sparse)
+                                  InflowData inflow, bool sparse, const core::Decomposition<D>* decomposition)
     : grid_(grid.with_ghost(kGhostLayers)),
       box_(box),
       scheme_(scheme),
       sparse_(sparse && x_segments<D>(grid.cells(0)) == 1),  // one mask flag per row: not for segments
       layout_(grid_),
       faces_(grid_, box_, velocity),
-      ghosts_(grid_, box_, faces_, layout_, scheme.extrapolation_degree, std::move(inflow)) {
+      ghosts_(grid_, box_, faces_, layout_, scheme.extrapolation_degree, std::move(inflow)),
+      decomposition_(decomposition && decomposition->distributed() ? decomposition : nullptr),
+      reduced_time_(std::numeric_limits<double>::quiet_NaN()) {
+  for (int a = 0; a < D; ++a)
+    for (int side = 0; side < 2; ++side) {
+      const bool exchanged = decomposition_ && decomposition_->exchanged(a, side);
+      if (exchanged) ghosts_.set_exchanged(a, side);
+      (side ? open_hi_ : open_lo_)[a] = !box_.periodic(a) && !exchanged;
+    }
+  if (decomposition_) {
+    halo_ = std::make_unique<HaloExchange<D>>(*decomposition_, grid_, layout_);
+    update_faces(0.0);
+  }
   x_inflow_ = ghosts_.needs_inflow(0);
   // Blocks of at most kChunk rows along y and z; a small grid is split further (down to kMinChunk rows) until
   // there are kTargetUnits blocks. The split depends on the grid only, never on the thread count, so that the
@@ -129,8 +142,7 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
   const bool whole_row = n == nx;
   const bool ax = faces_.active(0), ay = D >= 2 && faces_.active(std::min(1, D - 1)),
              az = D >= 3 && faces_.active(std::min(2, D - 1));
-  const std::array<bool, 3> open{!box_.periodic(0), D >= 2 && !box_.periodic(std::min(1, D - 1)),
-                                 D >= 3 && !box_.periodic(std::min(2, D - 1))};
+  const std::array<bool, 3>&open_lo = open_lo_, &open_hi = open_hi_;
   std::array<double, 3> inv_dx{};
   for (int a = 0; a < D; ++a) inv_dx[a] = 1.0 / grid_.dx()[a];
 
@@ -176,31 +188,31 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
     for (int y = y0; y < y1; ++y) {
       double* F = Fz_lo + (y - y0) * nx;
       z_lo_nonzero[y - y0] = faces(std::min(2, D - 1), cell(x0, y, z0), n, F);
-      if (open[2] && z0 == 0 && z_lo_nonzero[y - y0]) tally.outflow[2] -= row_sum(F, n);
+      if (open_lo[2] && z0 == 0 && z_lo_nonzero[y - y0]) tally.outflow[2] -= row_sum(F, n);
     }
   for (int z = z0; z < z1; ++z) {
     bool y_lo_nonzero = ay && faces(std::min(1, D - 1), cell(x0, y0, z), n, Fy_lo);
-    if (open[1] && y0 == 0 && y_lo_nonzero) tally.outflow[1] -= row_sum(Fy_lo, n);
+    if (open_lo[1] && y0 == 0 && y_lo_nonzero) tally.outflow[1] -= row_sum(Fy_lo, n);
     for (int y = y0; y < y1; ++y) {
       const long r = y + static_cast<long>(ny) * z;
       // x ghosts: filled here while the row is in cache; a segmented row's before the sweep (sweep()).
       if (ax && !x_inflow_ && whole_row) ghosts_.fill_x_row(r, 0.0, q, row_nonzero);  // no inflow: t unused
       const bool x_nonzero = ax && faces(0, cell(x0, y, z), n + 1, Fx);
-      if (open[0] && x_nonzero) {
+      if ((open_lo[0] || open_hi[0]) && x_nonzero) {
         if (whole_row)
-          tally.outflow[0] += Fx[n] - Fx[0];
-        else if (x0 == 0)
+          tally.outflow[0] += (open_hi[0] ? Fx[n] : 0.0) - (open_lo[0] ? Fx[0] : 0.0);
+        else if (x0 == 0 && open_lo[0])
           tally.outflow[0] -= Fx[0];
-        else if (x1 == nx)
+        else if (x1 == nx && open_hi[0])
           tally.outflow[0] += Fx[n];
       }
       const bool y_hi_nonzero = ay && faces(std::min(1, D - 1), cell(x0, y + 1, z), n, Fy_hi);
-      if (open[1] && y + 1 == ny && y_hi_nonzero) tally.outflow[1] += row_sum(Fy_hi, n);
+      if (open_hi[1] && y + 1 == ny && y_hi_nonzero) tally.outflow[1] += row_sum(Fy_hi, n);
       double* fz_lo = az ? Fz_lo + (y - y0) * nx : nullptr;
       double* fz_hi = az ? Fz_hi + (y - y0) * nx : nullptr;
       if (az) {
         z_hi_nonzero[y - y0] = faces(std::min(2, D - 1), cell(x0, y, z + 1), n, fz_hi);
-        if (open[2] && z + 1 == nz && z_hi_nonzero[y - y0]) tally.outflow[2] += row_sum(fz_hi, n);
+        if (open_hi[2] && z + 1 == nz && z_hi_nonzero[y - y0]) tally.outflow[2] += row_sum(fz_hi, n);
       }
       // The axes in order x, y, z, each added to the row once: the same sum as a sweep axis by axis.
       std::array<const double*, 3> hi{}, lo{};
@@ -242,7 +254,8 @@ double FluxDivergence<D>::sweep(double t, double* q, unsigned char* row_nonzero,
     const auto address = reinterpret_cast<std::uintptr_t>(scratch_.data());
     scratch_base_ = scratch_.data() + (kLine - (address / sizeof(double)) % kLine) % kLine;
   }
-  faces_.update(t);
+  update_faces(t);
+  if (halo_) halo_->exchange(q, row_nonzero);
   // x ghosts are read only by the x faces of their own row: sweep_unit fills them just before, while the row
   // is in cache, except where inflow data (serial) may be needed. Inflow ghosts (serial) first; the periodic,
   // wall and outflow ghost rows of y and z are filled inside the sweep's parallel region, so a stage forks
@@ -288,6 +301,29 @@ double FluxDivergence<D>::sweep(double t, double* q, unsigned char* row_nonzero,
     outflow.add(axis.value() * grid_.face_area(a));
   }
   return outflow.value();
+}
+
+template <int D>
+void FluxDivergence<D>::update_faces(double t) {
+  faces_.update(t);
+  if (!decomposition_ || t == reduced_time_) return;
+  // Every rank sweeps the same axes, as one process would.
+  std::array<double, D> active{};
+  for (int a = 0; a < D; ++a) active[a] = faces_.active(a) ? 1.0 : 0.0;
+  decomposition_->comm->max(active);
+  for (int a = 0; a < D; ++a) faces_.set_active(a, active[a] > 0);
+  reduced_time_ = t;
+}
+
+template <int D>
+double FluxDivergence<D>::signal_rate(double t) {
+  if (!decomposition_) return faces_.signal_rate(t);
+  update_faces(t);
+  std::array<double, D> m = faces_.max_speeds(t);
+  decomposition_->comm->max(m);
+  double rate = 0.0;  // as FaceVelocities::signal_rate adds them
+  for (int a = 0; a < D; ++a) rate += m[a] / grid_.dx()[a];
+  return rate;
 }
 
 template <int D>

@@ -12,15 +12,18 @@
 
 #include <array>
 #include <functional>
+#include <memory>
 #include <span>
 #include <vector>
 
 #include "core/box.hpp"
+#include "core/decomposition.hpp"
 #include "core/function_ref.hpp"
 #include "core/grid.hpp"
 #include "core/velocity.hpp"
 #include "fv/face_velocities.hpp"
 #include "fv/ghost_fill.hpp"
+#include "fv/halo_exchange.hpp"
 #include "fv/row_layout.hpp"
 #include "fv/scheme.hpp"
 
@@ -37,8 +40,12 @@ class FluxDivergence {
   // Cell average of the inflow density over the cell [lo, hi] at time t.
   using InflowData = CellInflow<D>;
 
+  // A distributed run passes its decomposition (outliving this), grid being its block: ghosts shared with
+  // other ranks come from a halo exchange before each sweep, and the time step and the active axes are
+  // reduced over the ranks.
   FluxDivergence(const core::Grid<D>& grid, const core::Box<D>& box, const core::VelocityField<D>& velocity,
-                 const SchemeInfo& scheme, InflowData inflow, bool sparse = false);
+                 const SchemeInfo& scheme, InflowData inflow, bool sparse = false,
+                 const core::Decomposition<D>* decomposition = nullptr);
   FluxDivergence(const FluxDivergence&) = delete;  // holds a pointer into its own scratch block, and its
                                                    // parts references to each other
   FluxDivergence& operator=(const FluxDivergence&) = delete;
@@ -62,8 +69,8 @@ class FluxDivergence {
   // interior rows (row_flag(r)), the ghost rows are kept here. Returns the net outflow rate.
   double sweep(double t, double* q, unsigned char* row_nonzero, RowSink emit);
 
-  // sum over axes of max |u . n| / dx at time t: the CFL number is dt times this.
-  double signal_rate(double t) { return faces_.signal_rate(t); }
+  // sum over axes of max |u . n| / dx at time t (over all ranks): the CFL number is dt times this.
+  double signal_rate(double t);
   bool axis_active(int axis) const { return faces_.active(axis); }
   bool sparse() const { return sparse_; }
   const core::Grid<D>& grid() const { return grid_; }  // with the ghost layer: the storage layout of sweep()
@@ -72,8 +79,10 @@ class FluxDivergence {
   std::size_t row_flag(long r) const { return layout_.flag(r); }
   std::size_t flag_count() const { return layout_.flag_count(); }
   const SweepCounters& counters() const { return counters_; }
+  const HaloExchange<D>* halo() const { return halo_.get(); }
 
  private:
+  void update_faces(double t);  // the face velocities at t, with the active axes of all ranks
   struct UnitTally {  // per block of rows, summed in block order: the same totals for any thread count
     std::array<double, 3> outflow{};
     std::array<long, 3> computed{}, skipped{};
@@ -87,6 +96,10 @@ class FluxDivergence {
   RowLayout<D> layout_;
   FaceVelocities<D> faces_;
   GhostFill<D> ghosts_;    // reads grid_, box_, faces_ and layout_
+  const core::Decomposition<D>* decomposition_ = nullptr;
+  std::unique_ptr<HaloExchange<D>> halo_;  // distributed runs
+  double reduced_time_;                   // the time of the last reduction of the active axes
+  std::array<bool, 3> open_lo_{}, open_hi_{};  // sides on the box's open boundary (outflow tallies)
   bool x_inflow_ = false;  // an x side may take inflow data (filled before the sweep, serially)
   bool threaded_ = false;  // the sweep forks threads: enough work per stage (kThreadedWork)
   long units_ = 1;

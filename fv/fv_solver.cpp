@@ -4,6 +4,7 @@
 #include "core/grid_solver_state.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <fmt/format.h>
@@ -52,6 +53,19 @@ FvSolver<D>::FvSolver(const core::Case<D>& c, FvRunOptions options)
     source_.fail("fv.scheme", e.what());
   }
   const bool adaptive = fv_.integrator == "arkode";
+  if (options_.communicator && options_.communicator->size() > 1) {
+    if (D == 1) throw core::DistributedUnsupported("1D finite volumes run on one rank (MPI splits 2D and 3D grids)");
+    if (adaptive)
+      throw core::DistributedUnsupported("fv.integrator = \"arkode\" runs on one rank for now; the native "
+                                         "integrators (euler, ssprk2, ssprk3, rk4) run on several");
+    try {
+      decomposition_ = core::decompose<D>(*options_.communicator, grid_, c.box,
+                                          std::max(scheme->min_cells(), kGhostLayers));
+    } catch (const std::invalid_argument& e) {
+      source_.fail("fv.cells", e.what());
+    }
+    grid_ = decomposition_->block;
+  }
   if (!adaptive) {
     try {
       const auto& tableau = core::butcher_tableau(fv_.integrator);
@@ -78,7 +92,8 @@ FvSolver<D>::FvSolver(const core::Case<D>& c, FvRunOptions options)
       return core::cell_average<D>([&](const Vec<D>& x) { return exact(x, t); }, lo, hi, rule);
     };
   }
-  rhs_ = std::make_unique<FluxDivergence<D>>(grid_, c.box, c.velocity, *scheme, std::move(inflow), fv_.sparse);
+  rhs_ = std::make_unique<FluxDivergence<D>>(grid_, c.box, c.velocity, *scheme, std::move(inflow), fv_.sparse,
+                                             decomposition());
   // The stencil must fit on every axis that carries flux; an axis with no velocity (a 2D case on a 3D grid with
   // one cell in z) may be a single cell. A general time-dependent field may switch an axis on later: all axes.
   const bool activity_known = c.velocity.steady || c.velocity.time_factor || c.velocity.uniform;
@@ -165,23 +180,51 @@ std::optional<double> FvSolver<D>::cfl_time_step() const {
 
 template <int D>
 void FvSolver<D>::check_finite() const {
-  if (fused_ && fused_->finite()) return;
-  double s = 0.0;
   const auto rho = density();
-  for (double v : rho) s += v;
-  if (std::isfinite(s)) return;
+  bool ok = fused_ && fused_->finite();
+  if (!ok) {
+    double s = 0.0;
+    for (double v : rho) s += v;
+    ok = std::isfinite(s);
+  }
+  const core::Communicator* comm = decomposition_ ? decomposition_->comm.get() : nullptr;
+  if (comm) ok = !comm->any(!ok);
+  if (ok) return;
+  // The first non-finite cell of the lowest rank that has one, as a global cell number and position on every
+  // rank (the message is the same wherever it is printed).
   std::size_t k = 0;
   while (k < rho.size() && std::isfinite(rho[k])) ++k;
-  const auto pos = samples().positions.at(std::min(k, rho.size() - 1));
-  std::string where = "cell " + std::to_string(k) + " at x = (";
-  for (int a = 0; a < D; ++a) where += fmt::format("{}{:.6g}", a ? ", " : "", pos[a]);
+  const bool here = k < rho.size();
+  std::array<double, D + 1> found;
+  found.fill(-std::numeric_limits<double>::infinity());
+  if (!comm || comm->first_rank_where(here) == comm->rank()) {
+    Index<D> i{};
+    std::size_t rest = std::min(k, rho.size() - 1);
+    for (int a = 0; a < D; ++a) {
+      i[a] = static_cast<int>(rest % grid_.cells(a));
+      rest /= grid_.cells(a);
+    }
+    double global = 0, stride = 1;
+    for (int a = 0; a < D; ++a) {
+      global += (grid_.first()[a] + i[a]) * stride;
+      stride *= grid_.global_cells()[a];
+    }
+    const auto pos = grid_.center(i);
+    found[0] = global;
+    for (int a = 0; a < D; ++a) found[a + 1] = pos[a];
+  }
+  if (comm) comm->max(found);
+  std::string where = fmt::format("cell {} at x = (", static_cast<long>(found[0]));
+  for (int a = 0; a < D; ++a) where += fmt::format("{}{:.6g}", a ? ", " : "", found[a + 1]);
   throw core::NumericalError(steps_, t_, where + ")", "non-finite density");
 }
 
 template <int D>
 double FvSolver<D>::mass() const {
-  // Order-independent, so that the same profile along x, y or z has bit-identical mass.
-  return core::order_independent_sum(std::vector<double>(density().begin(), density().end())) * grid_.volume();
+  // Exact, so that the same profile along x, y or z, and any rank count, give bit-identical mass.
+  core::ExactSum s;
+  s.add(density());
+  return (decomposition_ ? decomposition_->comm->exact_sum(s) : s.value()) * grid_.volume();
 }
 
 template <int D>
@@ -196,6 +239,8 @@ core::Samples<D> FvSolver<D>::samples() const {
 
 template <int D>
 std::vector<double> FvSolver<D>::cell_averages(const core::Grid<D>& grid) const {
+  if (decomposition_ && !(grid == grid_))
+    throw core::DistributedUnsupported("a distributed finite-volume run gives its averages on its own blocks only");
   return core::remap_cell_averages<D>(grid_, density(), grid);
 }
 
@@ -249,6 +294,7 @@ std::unique_ptr<core::Solver<D>> FvMethod::make(const core::Case<D>& c, const co
   options.fixed_dt = o.fixed_dt;
   options.progress = o.progress;
   options.on_step = o.on_step;
+  options.communicator = o.communicator;
   return std::make_unique<FvSolver<D>>(c, std::move(options));
 }
 

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/case.hpp"
+#include "core/decomposition.hpp"
 #include "core/grid.hpp"
 #include "core/samples.hpp"
 #include "core/segment_plan.hpp"
@@ -31,6 +32,8 @@ struct FvRunOptions {
   std::function<void(double t, long steps)> progress;  // called about every progress_every steps
   std::function<void(double t)> on_step;               // called after every step
   long progress_every = 1000;
+  // More than one rank: the grid is split into blocks (core/decomposition.hpp), this solver advancing one.
+  std::shared_ptr<const core::Communicator> communicator;
 };
 
 template <int D>
@@ -47,8 +50,8 @@ class FvSolver final : public core::Solver<D> {
   long stage_evaluations() const override;
   // Cell-stage updates so far: cells times right-hand-side evaluations.
   double cell_stage_updates() const { return static_cast<double>(grid_.interior_size()) * stage_evaluations(); }
-  double mass() const override;  // order-independent sum of rho_bar_i V_i
-  double history_mass() const override { return core::neumaier_sum(density(), grid_.volume()); }
+  // The exact sum of rho_bar_i V_i over all ranks, rounded once: the same bits for any order and rank count.
+  double mass() const override;
   // Mass that has left through the domain boundary so far (net, time-integrated with the same Runge-Kutta
   // weights as the cells): mass() + outflow() is conserved to round-off on open domains too.
   double outflow() const override { return fused_ ? fused_->outflow() : y_.back(); }
@@ -58,8 +61,11 @@ class FvSolver final : public core::Solver<D> {
   double stability_limit() const { return stability_limit_; }
   const SweepCounters& counters() const { return rhs_->counters(); }
 
+  // This rank's cells: the whole grid on one process, its block (Grid::is_block) on several.
   const core::Grid<D>& grid() const override { return grid_; }
   std::span<const double> density() const;
+  // The decomposition of a distributed run, or nullptr.
+  const core::Decomposition<D>* decomposition() const { return decomposition_ ? &*decomposition_ : nullptr; }
   core::Samples<D> samples() const override;
   core::SampleKind sample_kind() const override { return core::SampleKind::kCellAverages; }
   // The cell averages remapped conservatively onto the cells of any grid on the box (own grid: an exact copy).
@@ -80,6 +86,7 @@ class FvSolver final : public core::Solver<D> {
   core::CaseSource source_;  // where each setting was written, for errors after construction
   FvSettings fv_;
   core::Grid<D> grid_;
+  std::optional<core::Decomposition<D>> decomposition_;
   FvRunOptions options_;
   std::unique_ptr<FluxDivergence<D>> rhs_;
   // Native tableaux step fused with the sweep; ARKODE steps the flat vector y_ through TimeIntegrator.

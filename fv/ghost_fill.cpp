@@ -81,6 +81,7 @@ void GhostFill<D>::fill_x_row(long r, double t, double* q, unsigned char* row_no
   const int n = grid_.cells(0);
   double* p = q + grid_.offset(first);
   if (box_.periodic(0)) {  // the common case, inline; zero rows keep stale ghosts that nothing reads (below)
+    if (exchanged_[0][0]) return;  // split across ranks: both sides come from the halo exchange
     if (row_nonzero && !row_nonzero[rows_.row_index(first)]) return;
     for (int k = 1; k <= kGhostLayers; ++k) {
       p[-k] = p[n - k];
@@ -96,7 +97,7 @@ void GhostFill<D>::fill_x_row(long r, double t, double* q, unsigned char* row_no
   if (row_nonzero && !row_nonzero[flag] && !inflow) return;
   bool ghosts_nonzero = false;
   for (int side = 0; side < 2; ++side)
-    for (int k = 1; k <= kGhostLayers; ++k) {
+    for (int k = 1; k <= kGhostLayers && !exchanged_[0][side]; ++k) {
       Index<D> cell = first;
       cell[0] = side == 0 ? -k : n - 1 + k;
       const double v = ghost_value(kind[side], side, k, p, 1, n, cell, t);
@@ -109,6 +110,7 @@ void GhostFill<D>::fill_x_row(long r, double t, double* q, unsigned char* row_no
 template <int D>
 void GhostFill<D>::fill_row(int a, int side, int k, int other, double t, double* q,
                             unsigned char* row_nonzero) {
+  if (exchanged_[a][side]) return;
   const int nx = grid_.cells(0), n = grid_.cells(a);
   const std::ptrdiff_t s = grid_.stride(a);
   Index<D> i{};

@@ -6,6 +6,7 @@
 // are zeros too.
 #pragma once
 
+#include <array>
 #include <functional>
 #include <vector>
 
@@ -37,6 +38,9 @@ class GhostFill {
   void fill_row(int axis, int side, int k, int other, double t, double* q, unsigned char* row_nonzero);
   // True where a side of `axis` may take inflow data: those ghosts are filled serially, before a sweep.
   bool needs_inflow(int axis) const;
+  // A distributed block: the ghosts of `side` of `axis` come from a neighbouring rank (fv/halo_exchange.hpp)
+  // and are left alone here.
+  void set_exchanged(int axis, int side) { exchanged_[axis][side] = true; }
 
  private:
   // The box's boundary kind on `side` of `axis`, with inflow_outflow resolved by the boundary face of `cell`.
@@ -50,6 +54,7 @@ class GhostFill {
   const FaceVelocities<D>& faces_;
   const RowLayout<D>& rows_;
   CellInflow<D> inflow_;
+  std::array<std::array<bool, 2>, D> exchanged_{};
   std::vector<std::vector<double>> outflow_weights_;  // [ghost layer - 1][interior cell from the boundary]
 };
 

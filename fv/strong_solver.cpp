@@ -643,6 +643,8 @@ std::string StrongSolver<D>::cfl_regime() const {
 
 template <int D>
 std::unique_ptr<core::Solver<D>> make_strong_solver(const core::Case<D>& c, const core::SolverOptions& o) {
+  if (o.communicator && o.communicator->size() > 1)
+    throw core::DistributedUnsupported("The strong form runs on one rank for now (only the finite volumes run on several)");
   return std::make_unique<StrongSolver<D>>(c, o);
 }
 

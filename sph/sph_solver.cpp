@@ -230,6 +230,8 @@ void SphSolver<D>::load_state(std::istream& in) {
 
 template <int D>
 std::unique_ptr<core::Solver<D>> SphMethod::make(const core::Case<D>& c, const core::SolverOptions& o) {
+  if (o.communicator && o.communicator->size() > 1)
+    throw core::DistributedUnsupported("SPH runs on one rank for now (only the finite volumes run on several)");
   SphRunOptions options;
   options.resolution = o.resolution;
   options.progress = o.progress;

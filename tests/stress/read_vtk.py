@@ -57,7 +57,9 @@ def print_common(data):
 
 
 def print_image(path):
-    img = read_with(vtk.vtkXMLImageDataReader(), path)
+    # A .pvti (one piece per MPI rank) is read whole, as ParaView reads it: the same lines as its one-file .vti.
+    reader = vtk.vtkXMLPImageDataReader() if path.endswith(".pvti") else vtk.vtkXMLImageDataReader()
+    img = read_with(reader, path)
     print("type ImageData")
     print("dimensions " + " ".join(str(d) for d in img.GetDimensions()))
     print("extent " + " ".join(str(e) for e in img.GetExtent()))
@@ -111,7 +113,8 @@ def print_collection(path):
         sys.exit(4)
     print("type Collection")
     print(f"datasets {collection.GetNumberOfNestedElements()}")
-    readers = {".vti": vtk.vtkXMLImageDataReader, ".vtp": vtk.vtkXMLPolyDataReader}
+    readers = {".vti": vtk.vtkXMLImageDataReader, ".pvti": vtk.vtkXMLPImageDataReader,
+               ".vtp": vtk.vtkXMLPolyDataReader}
     for i in range(collection.GetNumberOfNestedElements()):
         entry = collection.GetNestedElement(i)
         file = entry.GetAttribute("file")
@@ -125,14 +128,14 @@ def print_collection(path):
 
 def main():
     if len(sys.argv) != 2:
-        print("usage: read_vtk.py FILE.vti|FILE.vtp|FILE.pvd", file=sys.stderr)
+        print("usage: read_vtk.py FILE.vti|FILE.pvti|FILE.vtp|FILE.pvd", file=sys.stderr)
         return 2
     path = sys.argv[1]
     if not os.path.isfile(path):
         print(f"read_vtk.py: no such file {path}", file=sys.stderr)
         return 2
     ext = os.path.splitext(path)[1]
-    {".vti": print_image, ".vtp": print_poly, ".pvd": print_collection}[ext](path)
+    {".vti": print_image, ".pvti": print_image, ".vtp": print_poly, ".pvd": print_collection}[ext](path)
     return 0
 
 

@@ -1,0 +1,133 @@
+// The exact sum of doubles, rounded once: a fixed-point accumulator covering the whole double range (Kulisch
+// and Miranker 1986, "The arithmetic of the digital computer"; the "long accumulator" of Demmel and Hida 2003,
+// SIAM J. Sci. Comput. 25:1214). Each term is added exactly, so the result is the same bits for any order of
+// the terms and any way of splitting them into partial sums that are merged afterwards: a field and its
+// permutation, any thread count, any number of MPI ranks (core/communicator.hpp reduces the words exactly).
+// The value is the exact sum rounded to nearest (ties to even) by the 128-bit integer conversion, with a
+// sticky bit for the words below; only a subnormal result can be rounded twice. Non-finite terms are counted
+// apart: any NaN, or +inf with -inf, gives NaN; otherwise an infinity wins.
+#pragma once
+
+#include <array>
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <span>
+
+namespace masslab::core {
+
+__extension__ typedef unsigned __int128 ExactSumWide;  // GCC and Clang; __extension__ keeps -Wpedantic quiet
+
+class ExactSum {
+ public:
+  // 32-bit digits in 64-bit words: the lowest bit of word 0 is 2^-1074, a finite double's 53 bits land on at most
+  // three words, and the top words leave room for 2^64 times the largest double.
+  static constexpr int kDigits = 68;
+  // The digits, then the counts of NaN, +inf and -inf terms: what a reduction adds word by word (normalised).
+  static constexpr int kWords = kDigits + 3;
+  using Words = std::array<std::int64_t, kWords>;
+
+  void add(double x) {
+    const std::uint64_t bits = std::bit_cast<std::uint64_t>(x);
+    const int biased = static_cast<int>((bits >> 52) & 0x7ff);
+    const bool negative = bits >> 63;
+    if (biased == 0x7ff) {
+      ++w_[kDigits + ((bits & kFraction) ? 0 : negative ? 2 : 1)];
+      return;
+    }
+    const std::uint64_t m = biased ? (bits & kFraction) | (kFraction + 1) : bits & kFraction;
+    if (m == 0) return;
+    const int p = biased ? biased - 1 : 0;  // the bit of 2^-1074 * m's lowest bit
+    const ExactSumWide v = static_cast<ExactSumWide>(m) << (p & 31);
+    const int k = p >> 5;
+    const auto d0 = static_cast<std::int64_t>(static_cast<std::uint64_t>(v) & kDigitMask);
+    const auto d1 = static_cast<std::int64_t>(static_cast<std::uint64_t>(v >> 32) & kDigitMask);
+    const auto d2 = static_cast<std::int64_t>(static_cast<std::uint64_t>(v >> 64));
+    if (negative) {
+      w_[k] -= d0, w_[k + 1] -= d1, w_[k + 2] -= d2;
+    } else {
+      w_[k] += d0, w_[k + 1] += d1, w_[k + 2] += d2;
+    }
+    if (++pending_ == kNormaliseEvery) normalise();
+  }
+  void add(std::span<const double> xs) {
+    for (double x : xs) add(x);
+  }
+  // Adds another sum exactly.
+  void add(const ExactSum& o) {
+    ExactSum b = o;
+    b.normalise();
+    normalise();
+    for (int k = 0; k < kWords; ++k) w_[k] += b.w_[k];
+    normalise();
+  }
+
+  // The words in their unique normal form (digits in [0, 2^32), the top one signed): the sum of the normal
+  // forms of up to 2^31 partial sums, word by word in 64-bit integers, is exact (MPI_SUM on MPI_INT64_T).
+  Words words() const {
+    ExactSum c = *this;
+    c.normalise();
+    return c.w_;
+  }
+  static ExactSum from_words(const Words& w) {
+    ExactSum s;
+    s.w_ = w;
+    s.normalise();
+    return s;
+  }
+
+  double value() const {
+    if (w_[kDigits] > 0 || (w_[kDigits + 1] > 0 && w_[kDigits + 2] > 0))
+      return std::numeric_limits<double>::quiet_NaN();
+    if (w_[kDigits + 1] > 0) return std::numeric_limits<double>::infinity();
+    if (w_[kDigits + 2] > 0) return -std::numeric_limits<double>::infinity();
+    ExactSum c = *this;
+    c.normalise();
+    const bool negative = c.w_[kDigits - 1] < 0;
+    if (negative) {  // the magnitude, in normal form
+      for (int k = 0; k < kDigits; ++k) c.w_[k] = -c.w_[k];
+      c.normalise();
+    }
+    const auto& d = c.w_;
+    int h = kDigits - 1;
+    while (h >= 0 && d[h] == 0) --h;
+    if (h < 0) return 0.0;
+    ExactSumWide m = 0;
+    const int low = h >= 2 ? h - 2 : 0;
+    for (int k = h; k >= low; --k) m = (m << 32) | static_cast<std::uint64_t>(d[k]);
+    for (int k = low - 1; k >= 0; --k)
+      if (d[k] != 0) {
+        m |= 1;  // sticky: m has at least 65 significant bits, so this only breaks ties
+        break;
+      }
+    const double r = std::ldexp(static_cast<double>(m), 32 * low - 1074);
+    return negative ? -r : r;
+  }
+
+ private:
+  static constexpr std::uint64_t kFraction = (std::uint64_t{1} << 52) - 1;
+  static constexpr std::uint64_t kDigitMask = 0xffffffffu;
+  static constexpr int kNormaliseEvery = 1 << 30;  // each add moves a word by less than 2^32
+
+  void normalise() {
+    for (int k = 0; k + 1 < kDigits; ++k) {
+      const std::int64_t carry = w_[k] >> 32;  // floor division: the digit left is in [0, 2^32)
+      w_[k] -= carry * (std::int64_t{1} << 32);
+      w_[k + 1] += carry;
+    }
+    pending_ = 0;
+  }
+
+  Words w_{};
+  int pending_ = 0;
+};
+
+// The exact sum of xs rounded once: the same bits for any order of the terms.
+inline double exact_sum(std::span<const double> xs) {
+  ExactSum s;
+  s.add(xs);
+  return s.value();
+}
+
+}  // namespace masslab::core

@@ -1,0 +1,61 @@
+// core::ExactSum: exact accumulation rounded once, independent of the order and of how the terms are split.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "core/exact_sum.hpp"
+#include "core/summation.hpp"
+
+using masslab::core::exact_sum;
+using masslab::core::ExactSum;
+
+TEST_CASE("ExactSum keeps every bit of every term and rounds once to nearest even", "[unit][summation]") {
+  CHECK(exact_sum(std::vector<double>{1.0, 1e100, 1.0, -1e100}) == 2.0);
+  CHECK(exact_sum(std::vector<double>{1.0, std::ldexp(1.0, -60), -1.0}) == std::ldexp(1.0, -60));
+  // A tie rounds to even; anything below the tie breaks it.
+  CHECK(exact_sum(std::vector<double>{1.0, std::ldexp(1.0, -53)}) == 1.0);
+  CHECK(exact_sum(std::vector<double>{1.0, std::ldexp(1.0, -53), std::ldexp(1.0, -200)}) ==
+        1.0 + std::ldexp(1.0, -52));
+  CHECK(exact_sum(std::vector<double>{-1.0, -std::ldexp(1.0, -53), -std::ldexp(1.0, -200)}) ==
+        -(1.0 + std::ldexp(1.0, -52)));
+  const double tiny = std::numeric_limits<double>::denorm_min();
+  CHECK(exact_sum(std::vector<double>{tiny, tiny, tiny}) == 3 * tiny);
+  const double big = std::numeric_limits<double>::max();
+  CHECK(exact_sum(std::vector<double>{big, big, -big}) == big);  // no overflow on the way
+  CHECK(exact_sum(std::vector<double>{0.1, -0.1, -0.0}) == 0.0);
+  CHECK(std::isnan(exact_sum(std::vector<double>{1.0, std::nan("")})));
+  const double inf = std::numeric_limits<double>::infinity();
+  CHECK(exact_sum(std::vector<double>{1.0, inf}) == inf);
+  CHECK(exact_sum(std::vector<double>{-inf, 1.0}) == -inf);
+  CHECK(std::isnan(exact_sum(std::vector<double>{inf, -inf})));
+}
+
+TEST_CASE("ExactSum gives the same bits for any order and any split into merged partial sums", "[unit][summation]") {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> mantissa(-1.0, 1.0);
+  std::uniform_int_distribution<int> exponent(-80, 80);
+  std::vector<double> xs(20000);
+  for (double& x : xs) x = std::ldexp(mantissa(rng), exponent(rng));
+  const double reference = exact_sum(xs);
+  // Within one rounding of a compensated sum of the sorted terms, itself accurate to about one rounding.
+  std::vector<double> sorted = xs;
+  std::sort(sorted.begin(), sorted.end());
+  const double neumaier = masslab::core::neumaier_sum(sorted);
+  CHECK(std::abs(reference - neumaier) <= 2 * std::numeric_limits<double>::epsilon() * std::abs(reference));
+  for (int round = 0; round < 5; ++round) {
+    std::shuffle(xs.begin(), xs.end(), rng);
+    CHECK(exact_sum(xs) == reference);
+    // Partial sums of uneven pieces, merged in another order and through the words (the MPI reduction).
+    ExactSum a, b, c;
+    const std::size_t cut1 = 1 + rng() % 5000, cut2 = cut1 + rng() % 10000;
+    for (std::size_t i = 0; i < xs.size(); ++i) (i < cut1 ? a : i < cut2 ? b : c).add(xs[i]);
+    ExactSum merged = ExactSum::from_words(c.words());
+    merged.add(a);
+    merged.add(ExactSum::from_words(b.words()));
+    CHECK(merged.value() == reference);
+  }
+}
