@@ -15,12 +15,14 @@ std::pair<int, int> Decomposition<D>::split(int n, int p, int c) {
 }
 
 template <int D>
-Decomposition<D> decompose(const Communicator& world, const Grid<D>& global, const Box<D>& box, int min_cells) {
+Decomposition<D> decompose(const Communicator& world, const Grid<D>& global, const Box<D>& box, int min_cells,
+                           const std::vector<int>& fixed) {
   std::vector<int> dims(D, 0);
   std::vector<bool> periodic(D);
   for (int a = 0; a < D; ++a) {
     periodic[a] = box.periodic(a);
     if (global.cells(a) < 2 * min_cells) dims[a] = 1;  // too short to split: one block
+    if (a < static_cast<int>(fixed.size()) && fixed[a] > 0) dims[a] = fixed[a];
   }
   if (world.size() > 1) {
     long splittable = 1;
@@ -55,8 +57,11 @@ Decomposition<D> decompose(const Communicator& world, const Grid<D>& global, con
 template struct Decomposition<1>;
 template struct Decomposition<2>;
 template struct Decomposition<3>;
-template Decomposition<1> decompose<1>(const Communicator&, const Grid<1>&, const Box<1>&, int);
-template Decomposition<2> decompose<2>(const Communicator&, const Grid<2>&, const Box<2>&, int);
-template Decomposition<3> decompose<3>(const Communicator&, const Grid<3>&, const Box<3>&, int);
+template Decomposition<1> decompose<1>(const Communicator&, const Grid<1>&, const Box<1>&, int,
+                                       const std::vector<int>&);
+template Decomposition<2> decompose<2>(const Communicator&, const Grid<2>&, const Box<2>&, int,
+                                       const std::vector<int>&);
+template Decomposition<3> decompose<3>(const Communicator&, const Grid<3>&, const Box<3>&, int,
+                                       const std::vector<int>&);
 
 }  // namespace masslab::core

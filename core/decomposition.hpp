@@ -7,6 +7,7 @@
 
 #include <array>
 #include <memory>
+#include <vector>
 
 #include "core/box.hpp"
 #include "core/communicator.hpp"
@@ -30,9 +31,11 @@ struct Decomposition {
 
 // Splits `global` (no ghosts) over the ranks of `world`. Axes with fewer than 2 min_cells cells stay whole; an
 // axis that is split gets blocks of at least min_cells cells (the stencil reaches only into its neighbour).
-// Throws std::invalid_argument naming the axis and counts when the ranks cannot be placed so.
+// `dims` (empty: all chosen) fixes the ranks along an axis where nonzero. Throws std::invalid_argument naming
+// the axis and counts when the ranks cannot be placed so.
 template <int D>
-Decomposition<D> decompose(const Communicator& world, const Grid<D>& global, const Box<D>& box, int min_cells);
+Decomposition<D> decompose(const Communicator& world, const Grid<D>& global, const Box<D>& box, int min_cells,
+                           const std::vector<int>& dims = {});
 
 extern template struct Decomposition<1>;
 extern template struct Decomposition<2>;

@@ -15,6 +15,7 @@ endfunction()
 add_subdirectory(unit)
 add_subdirectory(verification)
 add_subdirectory(stress)
+add_subdirectory(mpi)
 
 # Packaging: cmake --install, then find_package(masslab) from a separate project.
 add_test(NAME "Installed masslab is usable through find_package" COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/run_install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})

@@ -1,0 +1,180 @@
+// masslab under mpirun (DESIGN.md section 11, MPI): the path a user takes, `mpirun -np N masslab run CASE`,
+// against the one-process run of the same case. On 1, 2, 3 and 4 ranks gaussian_3d and deformation_3d must give
+// the same summary numbers, mass history and fields to the last bit (the fields read back from the .pvti by
+// VTK's own reader, tests/stress/read_vtk.py); on 4 ranks every scheme keeps the mass within 100 * steps * eps and
+// gives the serial mass bits; what cannot be distributed refuses in one line with exit 2.
+#include <catch2/catch.hpp>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cfloat>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+
+#include "tests/case_path.hpp"
+#include "fv/scheme.hpp"
+
+#include <fmt/format.h>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int code = -1;
+  std::string out, err;
+};
+
+Result shell(const std::string& cmd, const fs::path& err_file) {
+  FILE* p = ::popen(fmt::format("{} 2>'{}'", cmd, err_file.string()).c_str(), "r");
+  REQUIRE(p);
+  std::string out;
+  char buf[512];
+  while (std::fgets(buf, sizeof buf, p)) out += buf;
+  const int status = ::pclose(p);
+  std::ifstream in(err_file);
+  std::stringstream err;
+  err << in.rdbuf();
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out, err.str()};
+}
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("masslab_mpi_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+// masslab ARGS on `ranks` ranks (0: without mpirun), output to dir.
+Result run_masslab(int ranks, const std::string& args, const fs::path& dir) {
+  const std::string exe = fmt::format("'{}'", MASSLAB_EXECUTABLE);
+  const std::string launch =
+      ranks == 0 ? exe
+                 : fmt::format("env OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 "
+                               "OMPI_MCA_rmaps_base_oversubscribe=1 OMP_NUM_THREADS=1 '{}' -np {} {}",
+                               MASSLAB_MPIEXEC, ranks, exe);
+  return shell(fmt::format("{} {} --out '{}'", launch, args, dir.string()),
+               dir.parent_path() / fmt::format("{}.err", dir.filename().string()));
+}
+
+std::string read(const fs::path& f) {
+  std::ifstream in(f, std::ios::binary);
+  REQUIRE(in);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// summary.json without what differs by nature between runs: times, rates and the rank count.
+std::string summary_numbers(const fs::path& dir) {
+  std::istringstream in(read(dir / "summary.json"));
+  std::string line, kept;
+  const std::regex timing(R"re("(wall_s|ranks|[a-z_]*per_s[a-z_]*)")re");
+  while (std::getline(in, line))
+    if (!std::regex_search(line, timing)) kept += line + "\n";
+  return kept;
+}
+
+double summary_number(const fs::path& dir, const std::string& key) {
+  std::smatch m;
+  const std::string s = read(dir / "summary.json");
+  REQUIRE(std::regex_search(s, m, std::regex(fmt::format("\"{}\": ([-+0-9.eE]+)", key))));
+  return std::stod(m[1]);
+}
+
+// What VTK's XML reader makes of a .vti or .pvti, one item a line, values with their bits.
+std::string vtk_read(const fs::path& file) {
+  const auto r = shell(fmt::format("/usr/bin/python3 '{}/tests/stress/read_vtk.py' '{}'", MASSLAB_SOURCE_DIR, file.string()),
+                       fmt::format("{}.read_err", file.string()));
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  return r.out;
+}
+
+}  // namespace
+
+TEST_CASE("gaussian_3d and deformation_3d on 1, 2, 3 and 4 ranks give the one-process answer to the last bit",
+          "[mpi][verification]") {
+  for (const std::string& name : {std::string("gaussian_3d"), std::string("deformation_3d")}) {
+    // deformation_3d at 32^3 (its case says 48^3) to keep the test short; the path is the same.
+    const std::string args = fmt::format("run '{}' --set output.pictures=false{}", masslab::tests::case_path(name),
+                                         name == "deformation_3d" ? " --set fv.cells=[32,32,32]" : "");
+    const fs::path base = fresh_dir(name);
+    const auto serial = run_masslab(0, args, base / "serial");
+    INFO(serial.err);
+    REQUIRE(serial.code == 0);
+    const std::string field = name == "gaussian_3d" ? "fv_t1.000000" : "fv_t3.000000";
+    const std::string serial_field = vtk_read(base / "serial" / fmt::format("{}.vti", field));
+    for (int ranks : {1, 2, 3, 4}) {
+      CAPTURE(name, ranks);
+      const fs::path dir = base / fmt::format("ranks{}", ranks);
+      const auto r = run_masslab(ranks, args, dir);
+      INFO(r.err);
+      REQUIRE(r.code == 0);
+      CHECK(summary_numbers(dir) == summary_numbers(base / "serial"));
+      CHECK(read(dir / "mass.csv") == read(base / "serial" / "mass.csv"));
+      CHECK(read(dir / "slice_fv_rho.csv") == read(base / "serial" / "slice_fv_rho.csv"));
+      if (ranks == 1) {
+        CHECK(read(dir / fmt::format("{}.vti", field)) == read(base / "serial" / fmt::format("{}.vti", field)));
+      } else {
+        for (int p = 0; p < ranks; ++p) CHECK(fs::exists(dir / fmt::format("{}_p{}.vti", field, p)));
+        CHECK(vtk_read(dir / fmt::format("{}.pvti", field)) == serial_field);
+        CHECK(r.out.find(fmt::format("{} ranks", ranks)) != std::string::npos);
+      }
+    }
+    fs::remove_all(base);
+  }
+}
+
+TEST_CASE("Every scheme keeps the mass on 4 ranks within 100 steps eps, with the one-process bits",
+          "[mpi][verification]") {
+  const fs::path base = fresh_dir("schemes");
+  for (const auto& scheme : masslab::fv::scheme_names()) {
+    CAPTURE(scheme);
+    // gaussian_3d at 24^3 (periodic): a quarter period is enough for the limiters to act on the bell's top.
+    const std::string args = fmt::format(
+        "run '{}' --set output.pictures=false --set fv.cells=[24,24,24] --set t_end=0.25 "
+        "--set output.snapshots=[0.25] --set fv.scheme={}",
+        masslab::tests::case_path("gaussian_3d"), scheme);
+    const fs::path serial_dir = base / fmt::format("{}_serial", scheme), dir = base / fmt::format("{}_4", scheme);
+    const auto serial = run_masslab(0, args, serial_dir);
+    const auto r = run_masslab(4, args, dir);
+    INFO(serial.err << r.err);
+    REQUIRE(serial.code == 0);
+    REQUIRE(r.code == 0);
+    const double steps = summary_number(dir, "steps");
+    const double drift = summary_number(dir, "max_abs_mass_drift");
+    CHECK(steps > 10);
+    CHECK(drift <= 100 * steps * DBL_EPSILON);
+    CHECK(read(dir / "mass.csv") == read(serial_dir / "mass.csv"));
+  }
+  fs::remove_all(base);
+}
+
+TEST_CASE("What cannot run on several ranks says so in one line and exits 2", "[mpi][stress]") {
+  const fs::path base = fresh_dir("refused");
+  const std::string gauss = masslab::tests::case_path("gaussian_3d");
+  for (const std::string format : {"run '{}' --solver sph", "run '{}' --solver strong", "compare '{}'",
+                                   "run '{}' --set fv.integrator=arkode", "run '{}' --checkpoint-every 10"}) {
+    const std::string args = fmt::format(fmt::runtime(format), gauss);
+    CAPTURE(args);
+    const auto r = run_masslab(2, args, base / "out");
+    CHECK(r.code == 2);
+    // One line from masslab (rank 0's; the others print nothing), then mpirun's own note of the exit code.
+    CHECK(r.err.find("masslab: error: ") == 0);
+    std::size_t lines = 0;
+    for (std::size_t at = r.err.find("masslab:"); at != std::string::npos; at = r.err.find("masslab:", at + 1)) ++lines;
+    CHECK(lines == 1);
+  }
+  // Too many ranks for the cells: the case key and value are named.
+  const auto r = run_masslab(4, fmt::format("run '{}' --set fv.cells=[8,8,8]", gauss), base / "out");
+  CHECK(r.code == 2);
+  CHECK(r.err.find("fv.cells") != std::string::npos);
+  fs::remove_all(base);
+}
