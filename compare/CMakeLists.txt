@@ -12,6 +12,7 @@ add_library(masslab_compare
   bench_loaded.cpp
   bench_scaling.cpp
   bench_triad.cpp
+  bench_halo_model.cpp
   openmp_start.cpp
   work_precision.cpp
   vtk_writer.cpp

@@ -15,10 +15,14 @@
 namespace masslab::compare {
 
 template <int D>
-FvThroughput fv_throughput(const core::Case<D>& c, long steps, int repeats) {
+FvThroughput fv_throughput(const core::Case<D>& c, long steps, int repeats,
+                           std::shared_ptr<const core::Communicator> comm) {
   // steps * repeats in double: a long product could overflow, and a zero count would divide by zero below.
   if (steps < 1 || repeats < 1) throw std::invalid_argument("fv_throughput: steps and repeats must be >= 1");
-  fv::FvSolver<D> solver(c);
+  fv::FvRunOptions options;
+  if (comm && comm->size() > 1) options.communicator = comm;
+  else comm = nullptr;
+  fv::FvSolver<D> solver(c, options);
   const double dt = *solver.cfl_time_step();
   const double dt_step =
       std::isfinite(dt) ? dt : c.t_end / (static_cast<double>(steps) * static_cast<double>(repeats) + 1.0);
@@ -28,24 +32,33 @@ FvThroughput fv_throughput(const core::Case<D>& c, long steps, int repeats) {
   FvThroughput t;
   t.wall_s = std::numeric_limits<double>::infinity();
   for (int k = 0; k < repeats; ++k) {
+    if (comm) (void)comm->max(0.0);  // the ranks start together
     const auto start = std::chrono::steady_clock::now();
     solver.advance_to(dt_step * (1.0 + static_cast<double>(k + 1) * static_cast<double>(steps)));
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (comm) wall = comm->max(wall);  // a step lasts as long as its slowest rank
     t.wall_s = std::min(t.wall_s, wall);
   }
   t.scheme = solver.fv_settings().scheme;
   t.integrator = solver.fv_settings().integrator;
-  for (int a = 0; a < D; ++a) t.grid += fmt::format("{}{}", a ? "x" : "", solver.grid().cells(a));
+  for (int a = 0; a < D; ++a) t.grid += fmt::format("{}{}", a ? "x" : "", solver.grid().global_cells()[a]);
   t.threads = omp_get_max_threads();
   t.steps = steps;
   t.repeats = repeats;
-  t.cells = static_cast<double>(solver.grid().interior_size());
+  t.cells = static_cast<double>(comm ? comm->sum(static_cast<long>(solver.grid().interior_size()))
+                                     : static_cast<long>(solver.grid().interior_size()));
+  if (comm) t.ranks = comm->size();
   const long evals = (solver.stage_evaluations() - evals0) / repeats;
   t.cell_stage_updates_per_s = t.cells * evals / t.wall_s;
   for (int a = 0; a < D; ++a) {
     t.face_rows[a] = (solver.counters().face_rows[a] - counters0.face_rows[a]) / repeats;
     t.skipped_rows[a] = (solver.counters().skipped_rows[a] - counters0.skipped_rows[a]) / repeats;
+    if (comm) t.face_rows[a] = comm->sum(t.face_rows[a]), t.skipped_rows[a] = comm->sum(t.skipped_rows[a]);
     if (t.face_rows[a] > 0) ++t.active_axes;
+  }
+  if (const auto* halo = solver.halo()) {
+    t.halo_messages = static_cast<int>(comm->max(halo->messages()));
+    t.halo_bytes = comm->max(static_cast<double>(halo->bytes()));
   }
   // Traffic per cell and stage, in doubles, of the fused sweep (FusedRungeKutta): the stage input is read once
   // (neighbour rows and planes come from cache) and the stage output written once; a two-register form reads y
@@ -78,6 +91,11 @@ std::string throughput_json(const std::string& case_name, const FvThroughput& t,
   w.field("solver", "fv").field("scheme", t.scheme).field("integrator", t.integrator).field("grid", t.grid);
   w.field("threads", t.threads).field("steps", t.steps).field("repeats", t.repeats).field("cells", t.cells).field("wall_s", t.wall_s);
   w.field("cell_stage_updates_per_s", t.cell_stage_updates_per_s);
+  if (t.ranks > 1) {
+    w.field("ranks", t.ranks).field("cell_stage_updates_per_s_per_rank", t.cell_stage_updates_per_s / t.ranks);
+    w.field("halo_messages_per_stage_busiest_rank", t.halo_messages);
+    w.field("halo_bytes_per_stage_busiest_rank", t.halo_bytes);
+  }
   w.field("bytes_per_cell_stage_estimate", t.bytes_per_cell_stage);
   const double gb_s = t.cell_stage_updates_per_s * t.bytes_per_cell_stage * 1e-9;
   w.field("memory_traffic_GB_per_s_estimate", gb_s);
@@ -95,7 +113,7 @@ std::string throughput_json(const std::string& case_name, const FvThroughput& t,
 }
 
 #define MASSLAB_INSTANTIATE(D)                                                                              \
-  template FvThroughput fv_throughput<D>(const core::Case<D>&, long, int);
+  template FvThroughput fv_throughput<D>(const core::Case<D>&, long, int, std::shared_ptr<const core::Communicator>);
 MASSLAB_INSTANTIATE(1)
 MASSLAB_INSTANTIATE(2)
 MASSLAB_INSTANTIATE(3)

@@ -23,13 +23,21 @@ struct FvThroughput {
   double bytes_per_cell_stage = 0;  // estimated memory traffic (see bench.cpp)
   std::array<long, 3> face_rows{}, skipped_rows{};
   int active_axes = 0;
+  // A distributed run: ranks, and what one halo exchange (one stage) sends from the busiest rank, measured on the
+  // decomposition used.
+  int ranks = 1;
+  int halo_messages = 0;
+  double halo_bytes = 0;
 };
 
 // Runs `steps` time steps of the case's FV settings (after one warm-up step) and times them, `repeats` times;
 // the fastest repeat counts (the least disturbed by other processes). Throws std::invalid_argument for steps or
 // repeats below 1.
+// comm (more than one rank): every rank runs its block, the wall time is the slowest rank's, the cells and
+// counters are totals.
 template <int D>
-FvThroughput fv_throughput(const core::Case<D>& c, long steps, int repeats = 3);
+FvThroughput fv_throughput(const core::Case<D>& c, long steps, int repeats = 3,
+                           std::shared_ptr<const core::Communicator> comm = nullptr);
 
 // summary.json of `bench --throughput`: the kernel's numbers and, when given, the triad measured in the same run
 // with the kernel's estimated traffic as a fraction of it.

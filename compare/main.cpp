@@ -21,6 +21,7 @@
 #include <iterator>
 
 #include "compare/bench.hpp"
+#include "compare/bench_halo_model.hpp"
 #include "compare/bench_loaded.hpp"
 #include "compare/bench_scaling.hpp"
 #include "compare/bench_triad.hpp"
@@ -465,6 +466,10 @@ int cmd_bench(const Common& o, const BenchOptions& b) {
             b.out.empty() ? std::filesystem::path(c.output.dir) / "bench" : std::filesystem::path(b.out);
         check_output_dir(dir, b.out, c);
         check_levels(b.levels, std::decay_t<decltype(c)>::kDim);
+        if (o.distributed() && (!b.throughput || b.loaded || o.solver != "fv"))
+          throw ml::core::DistributedUnsupported(
+              "under mpirun, bench measures `--throughput` of the finite volumes only (per rank and in total, with "
+              "the halo model); the other modes run on one rank");
         if (b.loaded) {
           if (!b.throughput) throw ml::core::InputError("command line", "--loaded", "", "needs --throughput");
           const ml::compare::LoadedOptions lo{b.threads.value_or(2), b.rounds, b.budget_s, stop_requested};
@@ -513,13 +518,22 @@ int cmd_bench(const Common& o, const BenchOptions& b) {
         if (o.solver == "sph")
           throw ml::core::InputError("command line", "--solver", "sph", "bench for sph needs --throughput");
         if (b.throughput) {
-          const auto t = ml::compare::fv_throughput(c, b.steps, b.repeats);
-          const auto triad = ml::compare::triad_bandwidth(t.threads);
+          const auto t = ml::compare::fv_throughput(c, b.steps, b.repeats, o.world);
+          auto triad = ml::compare::triad_bandwidth(t.threads);
+          if (o.distributed()) {  // every rank's triad at the same time: their sum is what the ranks share
+            ml::core::ExactSum bandwidth;
+            bandwidth.add(triad.GB_per_s);
+            triad.GB_per_s = o.world->exact_sum(bandwidth);
+          }
           fmt::print(
-              "{}: fv {} {}, grid {}, {} thread{}: {:.3e} cell-stage updates/s ({} steps in {:.3f} s, "
+              "{}: fv {} {}, grid {}, {}{} thread{}: {:.3e} cell-stage updates/s ({} steps in {:.3f} s, "
               "fastest of {})\n",
-              c.name, t.scheme, t.integrator, t.grid, t.threads, t.threads == 1 ? "" : "s",
-              t.cell_stage_updates_per_s, t.steps, t.wall_s, t.repeats);
+              c.name, t.scheme, t.integrator, t.grid, t.ranks > 1 ? fmt::format("{} ranks x ", t.ranks) : "",
+              t.threads, t.threads == 1 ? "" : "s", t.cell_stage_updates_per_s, t.steps, t.wall_s, t.repeats);
+          if (t.ranks > 1)
+            fmt::print("  per rank {:.3e} cell-stage updates/s; halo exchange {} messages, {:.3f} MB a stage from the "
+                       "busiest rank\n",
+                       t.cell_stage_updates_per_s / t.ranks, t.halo_messages, t.halo_bytes * 1e-6);
           const double gb_s = t.cell_stage_updates_per_s * t.bytes_per_cell_stage * 1e-9;
           fmt::print(
               "  memory traffic estimate {:.0f} bytes per cell-stage, {:.1f} GB/s: {:.2f} of the triad's {:.1f} GB/s "
@@ -531,6 +545,23 @@ int cmd_bench(const Common& o, const BenchOptions& b) {
               fmt::print("  axis {}: {} face rows computed, {} skipped as exactly zero\n", "xyz"[a],
                          t.face_rows[a], t.skipped_rows[a]);
           ml::compare::write_file_atomic(dir / "summary.json", ml::compare::throughput_json(c.name, t, triad));
+          if constexpr (std::decay_t<decltype(c)>::kDim == 3) {
+            // Weak and strong scaling of the halo exchange, from this run's rate per rank.
+            ml::compare::HaloModelOptions hm;
+            hm.stages = ml::core::butcher_tableau(t.integrator).stages();
+            hm.rate_per_rank = t.cell_stage_updates_per_s / t.ranks;
+            for (int a = 0; a < 3; ++a) hm.periodic[a] = c.box.periodic(a);
+            std::vector<ml::compare::HaloModelRow> rows;
+            const std::array<int, 3> cells{c.default_cells[0], c.default_cells[1], c.default_cells[2]};
+            for (int p : {1, 2, 4, 8, 16, 64}) rows.push_back(ml::compare::halo_model(cells, p, hm));
+            fmt::print("{}", ml::compare::halo_model_text(rows, hm, fmt::format("halo model, grid {} (strong scaling):",
+                                                                                t.grid)));
+            rows.clear();
+            for (int k : {1, 2, 4, 8})  // k^3 ranks of 128^3 cells each
+              rows.push_back(ml::compare::halo_model({128 * k, 128 * k, 128 * k}, k * k * k, hm));
+            fmt::print("{}", ml::compare::halo_model_text(
+                                 rows, hm, "halo model, 128^3 a rank (weak scaling, to 1024^3 on 512 ranks):"));
+          }
           return 0;
         }
         if (b.levels.empty())

@@ -60,6 +60,7 @@ class FvSolver final : public core::Solver<D> {
   double cfl_used() const { return cfl_used_; }  // largest CFL number of any step taken
   double stability_limit() const { return stability_limit_; }
   const SweepCounters& counters() const { return rhs_->counters(); }
+  const HaloExchange<D>* halo() const { return rhs_->halo(); }  // distributed runs, else nullptr
 
   // This rank's cells: the whole grid on one process, its block (Grid::is_block) on several.
   const core::Grid<D>& grid() const override { return grid_; }

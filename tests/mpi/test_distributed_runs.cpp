@@ -178,3 +178,19 @@ TEST_CASE("What cannot run on several ranks says so in one line and exits 2", "[
   CHECK(r.err.find("fv.cells") != std::string::npos);
   fs::remove_all(base);
 }
+
+TEST_CASE("bench --throughput under mpirun reports per-rank figures and the measured halo", "[mpi][stress]") {
+  const fs::path base = fresh_dir("bench");
+  const auto r = run_masslab(2, fmt::format("bench '{}' --throughput --set fv.cells=[32,32,32] --steps 2 --repeats 1",
+                                            masslab::tests::case_path("gaussian_3d")),
+                             base / "out");
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  CHECK(r.out.find("2 ranks x 1 thread") != std::string::npos);
+  CHECK(r.out.find("halo model") != std::string::npos);
+  CHECK(summary_number(base / "out", "ranks") == 2);
+  CHECK(summary_number(base / "out", "cells") == 32 * 32 * 32);
+  // Two ranks on x: both x faces, 3 layers of 32 x 32 cells, 8 bytes each, per stage.
+  CHECK(summary_number(base / "out", "halo_bytes_per_stage_busiest_rank") == 2 * 3 * 32 * 32 * 8);
+  fs::remove_all(base);
+}

@@ -3,6 +3,7 @@ masslab_test_executable(masslab_unit_tests unit
   test_arkode.cpp
   test_core.cpp
   test_exact_sum.cpp
+  test_halo_model.cpp
   test_exact_solution.cpp
   test_traced_exact.cpp
   test_separable_averages.cpp
