@@ -45,11 +45,13 @@ find_package(muparser REQUIRED CONFIG)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 if(MASSLAB_MPI)
   # Open MPI from Debian (libsundials-dev pulls it in). Off or not found: one process, every test as before.
-  find_package(MPI COMPONENTS CXX)
+  find_package(MPI COMPONENTS C CXX)
 endif()
 set(MASSLAB_HAVE_MPI OFF)
 if(MPI_CXX_FOUND)
   set(MASSLAB_HAVE_MPI ON)
+  # ARKODE on a distributed state: SUNDIALS' MPIPlusX vector (in Debian's libsundials-dev).
+  find_package(SUNDIALS 6.4 REQUIRED CONFIG COMPONENTS arkode cvode nvecserial nvecmpiplusx)
 endif()
 
 set(MASSLAB_CASES_DIR "${PROJECT_SOURCE_DIR}/cases")

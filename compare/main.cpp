@@ -71,9 +71,10 @@ bool stop_requested() {
   return stop_signal != 0;
 }
 
-// The exit status of a stopped run: 128 + the signal (130 for SIGINT, 143 for SIGTERM).
+// The exit status of a stopped run: 128 + the signal (130 for SIGINT, 143 for SIGTERM). A rank of a distributed
+// run may stop because another was signalled: SIGINT's status then.
 int stopped_status() {
-  return 128 + static_cast<int>(stop_signal);
+  return 128 + (stop_signal != 0 ? static_cast<int>(stop_signal) : SIGINT);
 }
 
 struct Common {
@@ -309,7 +310,8 @@ int cmd_run(const Common& o, const std::string& out, const RestartOptions& ro) {
                                              mo.checkpoint.overrides);
         const auto report = ml::compare::measure(ml::compare::solver_entry(o.solver), c, mo);
         if (report.mass_series.empty()) {  // stopped during set-up: nothing was measured
-          ml::compare::write_file_atomic(dir / "summary.json", ml::compare::summary_json(c.name, {report}));
+          if (o.world->rank() == 0)
+            ml::compare::write_file_atomic(dir / "summary.json", ml::compare::summary_json(c.name, {report}));
           fmt::print(stderr, "masslab: interrupted during set-up: nothing measured, {} says so\n",
                      (dir / "summary.json").string());
           return stopped_status();
@@ -435,6 +437,7 @@ int cmd_converge(const Common& o, const std::vector<int>& levels, std::optional<
           tables.push_back(ml::compare::converge(*e, c, levels, dt_power, progress.callback(),
                                                  ml::compare::TableNorms::kNative, o.world));
         fmt::print("{}", ml::compare::format_tables(tables, format));
+        if (o.world->rank() != 0) return 0;  // a distributed study: the tables are rank 0's to write
         for (const std::string f : {"md", "csv", "json", "tex"})
           ml::compare::write_file_atomic(dir / ("convergence." + f), ml::compare::format_tables(tables, f));
         write_convergence_plot(c.name, tables, dir);
@@ -544,7 +547,8 @@ int cmd_bench(const Common& o, const BenchOptions& b) {
             if (t.face_rows[a] || t.skipped_rows[a])
               fmt::print("  axis {}: {} face rows computed, {} skipped as exactly zero\n", "xyz"[a],
                          t.face_rows[a], t.skipped_rows[a]);
-          ml::compare::write_file_atomic(dir / "summary.json", ml::compare::throughput_json(c.name, t, triad));
+          if (o.world->rank() == 0)
+            ml::compare::write_file_atomic(dir / "summary.json", ml::compare::throughput_json(c.name, t, triad));
           if constexpr (std::decay_t<decltype(c)>::kDim == 3) {
             // Weak and strong scaling of the halo exchange, from this run's rate per rank.
             ml::compare::HaloModelOptions hm;
@@ -795,6 +799,10 @@ int main(int argc, char** argv) {
     check_command_line(common, bench_options, threads, figure_h);
     if (threads) omp_set_num_threads(*threads);
     install_stop_handlers();
+    if (world->size() > 1 && (*stability || *kernels))
+      throw ml::core::DistributedUnsupported(fmt::format(
+          "{} runs on one rank (under mpirun: run, converge and bench --throughput of the finite volumes)",
+          *stability ? "stability" : "kernels"));
     if (*cases) return cmd_cases(cases_dir);
     bench_options.threads = threads;
     if (*bench) return cmd_bench(common, bench_options);

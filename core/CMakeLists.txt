@@ -31,7 +31,7 @@ target_link_libraries(masslab_core
 if(MASSLAB_HAVE_MPI)
   target_sources(masslab_core PRIVATE mpi_communicator.cpp)
   target_compile_definitions(masslab_core PRIVATE MASSLAB_HAVE_MPI)
-  target_link_libraries(masslab_core PRIVATE MPI::MPI_CXX)
+  target_link_libraries(masslab_core PRIVATE MPI::MPI_CXX SUNDIALS::nvecmpiplusx)
 endif()
 # The tuning flags (-march=native) are PUBLIC: Eigen's alignment, and so the layout of our types, depends on them,
 # so everything linking masslab must be compiled the same way.

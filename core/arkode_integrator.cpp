@@ -7,6 +7,10 @@
 #include <arkode/arkode_arkstep.h>
 #include <arkode/arkode_butcher.h>
 #include <nvector/nvector_serial.h>
+#ifdef MASSLAB_HAVE_MPI
+#include <mpi.h>
+#include <nvector/nvector_mpiplusx.h>
+#endif
 #include <sundials/sundials_context.h>
 #include <sundials/sundials_types.h>
 
@@ -64,6 +68,38 @@ TablePtr make_table(const ButcherTableau& t, bool with_embedding) {
   return table;
 }
 
+// sqrt(sum_i (x_i w_i)^2 / N) with the sum exact (ExactSum): N_VWrmsNorm of one process.
+sunrealtype exact_wrms_norm_serial(N_Vector x, N_Vector w) {
+  const sunindextype n = N_VGetLength_Serial(x);
+  const double* xd = N_VGetArrayPointer_Serial(x);
+  const double* wd = N_VGetArrayPointer_Serial(w);
+  ExactSum s;
+  for (sunindextype i = 0; i < n; ++i) {
+    const double p = xd[i] * wd[i];
+    s.add(p * p);
+  }
+  return std::sqrt(s.value() / static_cast<double>(n));
+}
+
+#ifdef MASSLAB_HAVE_MPI
+// The same over the ranks of an MPIPlusX vector: the local exact sums reduced word by word, N global.
+sunrealtype exact_wrms_norm_mpi(N_Vector x, N_Vector w) {
+  N_Vector lx = N_VGetLocalVector_MPIPlusX(x), lw = N_VGetLocalVector_MPIPlusX(w);
+  const sunindextype n = N_VGetLength_Serial(lx);
+  const double* xd = N_VGetArrayPointer_Serial(lx);
+  const double* wd = N_VGetArrayPointer_Serial(lw);
+  ExactSum s;
+  for (sunindextype i = 0; i < n; ++i) {
+    const double p = xd[i] * wd[i];
+    s.add(p * p);
+  }
+  ExactSum::Words words = s.words();
+  MPI_Allreduce(MPI_IN_PLACE, words.data(), ExactSum::kWords, MPI_INT64_T, MPI_SUM,
+                *static_cast<MPI_Comm*>(N_VGetCommunicator(x)));
+  return std::sqrt(ExactSum::from_words(words).value() / static_cast<double>(N_VGetLength(x)));
+}
+#endif
+
 }  // namespace
 
 struct ArkodeIntegrator::Sundials {
@@ -82,7 +118,9 @@ struct ArkodeIntegrator::Sundials {
   // Declaration order is destruction order reversed: memory, vector, table, then the context they all use.
   ContextPtr context;
   TablePtr table;
-  VectorPtr y;  // wraps the caller's array (no copy); its data pointer is set at each call
+  VectorPtr local;        // wraps the caller's array (no copy); its data pointer is set at each call
+  VectorPtr distributed;  // more than one rank: the MPIPlusX vector over `local`
+  N_Vector state() const { return distributed ? distributed.get() : local.get(); }  // what ARKODE steps
   MemoryPtr memory;
 
   void check(int flag, const char* function) {
@@ -110,7 +148,7 @@ struct ArkodeIntegrator::Sundials {
     if (values.size() != size)
       throw std::invalid_argument("ArkodeIntegrator: state has " + std::to_string(values.size()) +
                                   " values, integrator was built for " + std::to_string(size));
-    N_VSetArrayPointer(values.data(), y.get());
+    N_VSetArrayPointer(values.data(), local.get());
   }
   // True when (t, y) is exactly the state the last step() returned. ARKODE's own current state cannot be
   // asked: during ARKStepEvolve it uses the output vector (the caller's array) as its ycur.
@@ -121,7 +159,7 @@ struct ArkodeIntegrator::Sundials {
   struct Binding {
     Sundials& s;
     Binding(Sundials& owner, std::span<double> values) : s(owner) { s.bind(values); }
-    ~Binding() { N_VSetArrayPointer(nullptr, s.y.get()); }
+    ~Binding() { N_VSetArrayPointer(nullptr, s.local.get()); }
     Binding(const Binding&) = delete;
     Binding& operator=(const Binding&) = delete;
   };
@@ -159,7 +197,7 @@ struct ArkodeIntegrator::Sundials {
 };
 
 ArkodeIntegrator::ArkodeIntegrator(ButcherTableau tableau, RhsFunction rhs, std::size_t size, bool adaptive,
-                                   double rtol, double atol)
+                                   double rtol, double atol, std::shared_ptr<const Communicator> communicator)
     : tableau_(std::move(tableau)), adaptive_(adaptive), sun_(std::make_unique<Sundials>()) {
   if (size == 0) throw std::invalid_argument("ArkodeIntegrator: empty state");
   if (tableau_.stages() < 1)
@@ -178,14 +216,25 @@ ArkodeIntegrator::ArkodeIntegrator(ButcherTableau tableau, RhsFunction rhs, std:
   s.check(SUNContext_Create(nullptr, &context), "SUNContext_Create");
   s.context.reset(context);
   s.table = make_table(tableau_, adaptive_);
-  s.y.reset(N_VMake_Serial(static_cast<sunindextype>(size), nullptr, context));
-  if (!s.y) throw std::runtime_error("N_VMake_Serial failed");
+  s.local.reset(N_VMake_Serial(static_cast<sunindextype>(size), nullptr, context));
+  if (!s.local) throw std::runtime_error("N_VMake_Serial failed");
+  s.local->ops->nvwrmsnorm = exact_wrms_norm_serial;  // clones copy the operations
+  if (communicator && communicator->size() > 1) {
+#ifdef MASSLAB_HAVE_MPI
+    const auto* comm = static_cast<const MPI_Comm*>(communicator->native_handle());
+    s.distributed.reset(N_VMake_MPIPlusX(*comm, s.local.get(), context));
+    if (!s.distributed) throw std::runtime_error("N_VMake_MPIPlusX failed");
+    s.distributed->ops->nvwrmsnorm = exact_wrms_norm_mpi;
+#else
+    throw std::logic_error("ArkodeIntegrator: a distributed state needs a build with MPI");
+#endif
+  }
 
   // ARKStepCreate copies y0 into its own state, so a zero vector serves; every call resets (t, y) anyway.
   std::vector<double> zero(size, 0.0);
   {
     Sundials::Binding bound(s, zero);
-    s.memory.reset(ARKStepCreate(&Sundials::rhs_function, nullptr, 0.0, s.y.get(), context));
+    s.memory.reset(ARKStepCreate(&Sundials::rhs_function, nullptr, 0.0, s.state(), context));
   }
   if (!s.memory) throw std::runtime_error("ARKStepCreate failed");
   void* mem = s.memory.get();
@@ -205,14 +254,15 @@ ArkodeIntegrator::~ArkodeIntegrator() = default;
 std::unique_ptr<ArkodeIntegrator> ArkodeIntegrator::fixed_step(ButcherTableau tableau, RhsFunction rhs,
                                                                std::size_t size) {
   return std::unique_ptr<ArkodeIntegrator>(
-      new ArkodeIntegrator(std::move(tableau), std::move(rhs), size, false, 0, 0));
+      new ArkodeIntegrator(std::move(tableau), std::move(rhs), size, false, 0, 0, nullptr));
 }
 
 std::unique_ptr<ArkodeIntegrator> ArkodeIntegrator::adaptive_step(ButcherTableau tableau, RhsFunction rhs,
                                                                   std::size_t size, double rtol,
-                                                                  double atol) {
+                                                                  double atol,
+                                                                  std::shared_ptr<const Communicator> communicator) {
   return std::unique_ptr<ArkodeIntegrator>(
-      new ArkodeIntegrator(std::move(tableau), std::move(rhs), size, true, rtol, atol));
+      new ArkodeIntegrator(std::move(tableau), std::move(rhs), size, true, rtol, atol, std::move(communicator)));
 }
 
 std::string ArkodeIntegrator::name() const {
@@ -235,14 +285,14 @@ void ArkodeIntegrator::step(std::span<double> y, double t, double dt) {
   // ARKStepReset costs one extra f(t, y) in SUNDIALS 6.4.1 (the start-of-integration RHS is not reused as the
   // first stage), so reset only when (t, y) is not exactly where ARKODE stands; the step is the same either
   // way.
-  if (!s.continues(t, y)) s.check(ARKStepReset(mem, t, s.y.get()), "ARKStepReset");
+  if (!s.continues(t, y)) s.check(ARKStepReset(mem, t, s.state()), "ARKStepReset");
   s.state_current = false;
   s.check(ARKStepSetFixedStep(mem, dt), "ARKStepSetFixedStep");
   const double t1 = t + dt;
   // The stop time pins the end point: without it a step could end a rounding error away from t + dt.
   s.check(ARKStepSetStopTime(mem, t1), "ARKStepSetStopTime");
   sunrealtype reached = t;
-  s.check(ARKStepEvolve(mem, t1, s.y.get(), &reached, ARK_ONE_STEP), "ARKStepEvolve");
+  s.check(ARKStepEvolve(mem, t1, s.state(), &reached, ARK_ONE_STEP), "ARKStepEvolve");
   if (reached != t1)
     throw std::runtime_error(name() + ": ARKStepEvolve stopped at t = " + std::to_string(reached) +
                              " instead of t + dt = " + std::to_string(t1));
@@ -261,7 +311,7 @@ long ArkodeIntegrator::evolve(std::span<double> y, double t0, double t1) {
   void* mem = s.memory.get();
   s.begin_call();
   Sundials::Binding bound(s, y);
-  s.check(ARKStepReset(mem, t0, s.y.get()), "ARKStepReset");
+  s.check(ARKStepReset(mem, t0, s.state()), "ARKStepReset");
   // ARKStepReset would keep the last step size, often one clipped to reach the previous stop time; a fresh
   // estimate makes every call independent of the ones before and, measured (Dormand-Prince, rtol 1e-10),
   // takes fewer steps than carrying the old size over (117 against 135 on the second half of [0, 1]).
@@ -270,7 +320,7 @@ long ArkodeIntegrator::evolve(std::span<double> y, double t0, double t1) {
   long steps_before = 0, steps_after = 0;
   s.check(ARKStepGetNumSteps(mem, &steps_before), "ARKStepGetNumSteps");
   sunrealtype reached = t0;
-  const int flag = ARKStepEvolve(mem, t1, s.y.get(), &reached, ARK_NORMAL);
+  const int flag = ARKStepEvolve(mem, t1, s.state(), &reached, ARK_NORMAL);
   if (flag == ARK_TOO_MUCH_WORK) {
     throw std::runtime_error(
         name() + ": ARKStepEvolve failed with flag " + std::to_string(flag) + " (" + flag_name(flag) +

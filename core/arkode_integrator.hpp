@@ -8,11 +8,15 @@
 #include <string>
 
 #include "core/butcher_tableau.hpp"
+#include "core/communicator.hpp"
 #include "core/time_integrator.hpp"
 
 namespace masslab::core {
 
 // SUNDIALS headers stay in the .cpp: the adapter's state lives behind a pointer.
+// The error norm (N_VWrmsNorm) sums its squares exactly (core::ExactSum) and rounds once, so that the steps
+// chosen do not depend on the order of the unknowns or on how they are split over MPI ranks: a distributed run
+// takes the one-process steps.
 // ERKStep is not used: in SUNDIALS 6.4.1 it reuses the last stage wrongly for tables whose last node is 1
 // (DESIGN.md section 10); ARKStep with the Lagrange interpolant reproduces the hand-written step.
 class ArkodeIntegrator final : public TimeIntegrator {
@@ -20,9 +24,12 @@ class ArkodeIntegrator final : public TimeIntegrator {
   // step(y, t, dt) takes exactly one step of size dt with the tableau; evolve() is not offered.
   static std::unique_ptr<ArkodeIntegrator> fixed_step(ButcherTableau tableau, RhsFunction rhs,
                                                       std::size_t size);
-  // evolve(y, t0, t1) chooses its own steps (tableau.b_embedded must be non-empty); step() throws.
+  // evolve(y, t0, t1) chooses its own steps (tableau.b_embedded must be non-empty); step() throws. With a
+  // communicator of more than one rank, y is this rank's part of a distributed state (SUNDIALS' MPIPlusX
+  // vector over the local values), and every rank takes the same steps.
   static std::unique_ptr<ArkodeIntegrator> adaptive_step(ButcherTableau tableau, RhsFunction rhs,
-                                                         std::size_t size, double rtol, double atol);
+                                                         std::size_t size, double rtol, double atol,
+                                                         std::shared_ptr<const Communicator> communicator = nullptr);
 
   ~ArkodeIntegrator() override;
   ArkodeIntegrator(const ArkodeIntegrator&) = delete;
@@ -41,7 +48,7 @@ class ArkodeIntegrator final : public TimeIntegrator {
  private:
   struct Sundials;
   ArkodeIntegrator(ButcherTableau tableau, RhsFunction rhs, std::size_t size, bool adaptive, double rtol,
-                   double atol);
+                   double atol, std::shared_ptr<const Communicator> communicator);
 
   ButcherTableau tableau_;
   bool adaptive_;

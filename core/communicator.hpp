@@ -68,6 +68,8 @@ class Communicator {
   virtual int shift(int axis, int direction) const = 0;
   // All receives and sends posted at once (non-blocking), then waited for.
   virtual void exchange(std::span<const Transfer> transfers) const = 0;
+  // The MPI_Comm of an MPI communicator (for SUNDIALS' MPI vectors), nullptr for one process.
+  virtual const void* native_handle() const { return nullptr; }
 };
 
 // One process: the reductions are the identity, a Cartesian topology has one rank per axis (a periodic axis is

@@ -27,7 +27,7 @@ std::unique_ptr<TimeIntegrator> make_time_integrator(const std::string& name, Rh
           "arkode table '" + opt.arkode_table +
           "' has no embedded solution, so it cannot drive adaptive steps (embedded: " + embedded + ")");
     }
-    return ArkodeIntegrator::adaptive_step(*tableau, std::move(rhs), size, opt.rtol, opt.atol);
+    return ArkodeIntegrator::adaptive_step(*tableau, std::move(rhs), size, opt.rtol, opt.atol, opt.communicator);
   }
   throw std::invalid_argument("unknown time integrator '" + name +
                               "' (valid: euler, ssprk2, ssprk3, rk4, arkode)");

@@ -7,6 +7,7 @@
 #include <memory>
 #include <string>
 
+#include "core/communicator.hpp"
 #include "core/time_integrator.hpp"
 
 namespace masslab::core {
@@ -15,6 +16,9 @@ struct IntegratorOptions {
   double rtol = 1e-6;                             // adaptive ARKODE only
   double atol = 1e-10;                            // adaptive ARKODE only
   std::string arkode_table = "bogacki-shampine";  // must have an embedded solution
+  // ARKODE on a distributed state (more than one rank): each rank holds its part of y, and the error norm is
+  // reduced over the ranks (core/arkode_integrator.hpp).
+  std::shared_ptr<const Communicator> communicator;
 };
 
 // euler, ssprk2, ssprk3, rk4: native ExplicitRungeKutta (fixed step). arkode: adaptive ArkodeIntegrator with

@@ -100,6 +100,7 @@ class MpiCommunicator final : public Communicator {
     check(MPI_Cart_shift(comm_, axis, direction, &source, &dest), "MPI_Cart_shift");
     return dest == MPI_PROC_NULL ? kNoRank : dest;
   }
+  const void* native_handle() const override { return &comm_; }
   void exchange(std::span<const Transfer> transfers) const override {
     std::vector<MPI_Request> requests;
     requests.reserve(2 * transfers.size());

@@ -346,6 +346,13 @@ void FluxDivergence<D>::operator()(double t, std::span<const double> y, std::spa
         else
           std::fill(d, d + n, 0.0);
       });
+  if (decomposition_) {  // the total over the ranks, for the one entry rank 0 keeps (FvSolver, ARKODE)
+    core::ExactSum total;
+    total.add(rate);
+    const double all = decomposition_->comm->exact_sum(total);
+    if (dydt.size() > grid_.interior_size()) dydt[grid_.interior_size()] = all;
+    return;
+  }
   if (dydt.size() > grid_.interior_size()) dydt[grid_.interior_size()] = rate;
 }
 

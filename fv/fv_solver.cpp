@@ -55,9 +55,6 @@ FvSolver<D>::FvSolver(const core::Case<D>& c, FvRunOptions options)
   const bool adaptive = fv_.integrator == "arkode";
   if (options_.communicator && options_.communicator->size() > 1) {
     if (D == 1) throw core::DistributedUnsupported("1D finite volumes run on one rank (MPI splits 2D and 3D grids)");
-    if (adaptive)
-      throw core::DistributedUnsupported("fv.integrator = \"arkode\" runs on one rank for now; the native "
-                                         "integrators (euler, ssprk2, ssprk3, rk4) run on several");
     try {
       decomposition_ = core::decompose<D>(*options_.communicator, grid_, c.box,
                                           std::max(scheme->min_cells(), kGhostLayers));
@@ -103,16 +100,20 @@ FvSolver<D>::FvSolver(const core::Case<D>& c, FvRunOptions options)
                                             scheme->name, scheme->min_cells(), scheme->min_cells()));
 
   y_ = core::cell_averages<D>(grid_, c.rho0.value, c.quadrature);
-  y_.push_back(0.0);  // accumulated outflow
+  cells_ = y_.size();
+  // The accumulated outflow: one entry after the cells, of rank 0 only in a distributed ARKODE state (it holds
+  // the total there; the fused integrators keep each rank's own).
+  if (!adaptive || !decomposition_ || decomposition_->comm->rank() == 0) y_.push_back(0.0);
   if (!adaptive) {
     fused_ = std::make_unique<FusedRungeKutta<D>>(core::butcher_tableau(fv_.integrator), *rhs_);
-    fused_->load(std::span<const double>(y_).first(y_.size() - 1), 0.0);
+    fused_->load(std::span<const double>(y_).first(cells_), 0.0);
     return;
   }
   core::IntegratorOptions io;
   io.rtol = fv_.rtol;
   io.atol = fv_.atol;
   io.arkode_table = fv_.arkode_table;
+  if (decomposition_) io.communicator = decomposition_->comm;
   auto f = [rhs = rhs_.get()](double t, std::span<const double> y, std::span<double> dydt) { (*rhs)(t, y, dydt); };
   try {
     integrator_ = core::make_time_integrator(fv_.integrator, f, y_.size(), io);
@@ -132,11 +133,20 @@ long FvSolver<D>::stage_evaluations() const {
 template <int D>
 std::span<const double> FvSolver<D>::density() const {
   if (y_stale_) {
-    fused_->store(std::span<double>(y_).first(y_.size() - 1));
+    fused_->store(std::span<double>(y_).first(cells_));
     y_.back() = fused_->outflow();
     y_stale_ = false;
   }
-  return std::span<const double>(y_).first(y_.size() - 1);
+  return std::span<const double>(y_).first(cells_);
+}
+
+template <int D>
+double FvSolver<D>::outflow() const {
+  const double local = fused_ ? fused_->outflow() : (y_.size() > cells_ ? y_.back() : 0.0);
+  if (!decomposition_) return local;
+  core::ExactSum s;  // every rank's part (fused), or rank 0's total (ARKODE)
+  s.add(local);
+  return decomposition_->comm->exact_sum(s);
 }
 
 template <int D>
@@ -274,7 +284,7 @@ void FvSolver<D>::load_state(std::istream& in) {
   y_ = std::move(s.y);
   y_stale_ = false;
   if (fused_) {
-    fused_->load(std::span<const double>(y_).first(y_.size() - 1), y_.back());
+    fused_->load(std::span<const double>(y_).first(cells_), y_.back());
     if (!s.carry.empty()) fused_->set_carried_rounding(s.carry);
   } else if (!s.carry.empty()) {
     integrator_->set_carried_rounding(s.carry);

@@ -54,7 +54,7 @@ class FvSolver final : public core::Solver<D> {
   double mass() const override;
   // Mass that has left through the domain boundary so far (net, time-integrated with the same Runge-Kutta
   // weights as the cells): mass() + outflow() is conserved to round-off on open domains too.
-  double outflow() const override { return fused_ ? fused_->outflow() : y_.back(); }
+  double outflow() const override;  // over all ranks
   // The step the CFL number gives at the current time.
   std::optional<double> cfl_time_step() const override;
   double cfl_used() const { return cfl_used_; }  // largest CFL number of any step taken
@@ -94,6 +94,7 @@ class FvSolver final : public core::Solver<D> {
   std::unique_ptr<FusedRungeKutta<D>> fused_;
   std::unique_ptr<core::TimeIntegrator> integrator_;
   mutable std::vector<double> y_;  // cell averages, then the accumulated outflow (a copy of fused_'s, when stale)
+  std::size_t cells_ = 0;          // this rank's cells: y_'s first entries
   mutable bool y_stale_ = false;
   double t_ = 0.0, cfl_ = 0.4, cfl_used_ = 0.0, stability_limit_ = 0.0, linear_limit_ = 0.0, tvd_bound_ = 0.0;
   long steps_ = 0;

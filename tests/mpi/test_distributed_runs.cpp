@@ -157,11 +157,35 @@ TEST_CASE("Every scheme keeps the mass on 4 ranks within 100 steps eps, with the
   fs::remove_all(base);
 }
 
+TEST_CASE("ARKODE on a distributed state takes the one-process steps and gives its bits", "[mpi][verification]") {
+  // The error norm is an exact sum reduced over the ranks (core/arkode_integrator.cpp): the same steps on any
+  // rank count. Bogacki-Shampine, the FV default; a tolerance loose enough for a short test.
+  const fs::path base = fresh_dir("arkode");
+  const std::string args = fmt::format(
+      "run '{}' --set output.pictures=false --set fv.cells=[24,24,24] --set fv.integrator=arkode --set fv.rtol=1e-4",
+      masslab::tests::case_path("gaussian_3d"));
+  const auto serial = run_masslab(0, args, base / "serial");
+  INFO(serial.err);
+  REQUIRE(serial.code == 0);
+  for (int ranks : {2, 3}) {
+    CAPTURE(ranks);
+    const fs::path dir = base / fmt::format("ranks{}", ranks);
+    const auto r = run_masslab(ranks, args, dir);
+    INFO(r.err);
+    REQUIRE(r.code == 0);
+    CHECK(summary_numbers(dir) == summary_numbers(base / "serial"));
+    CHECK(read(dir / "mass.csv") == read(base / "serial" / "mass.csv"));
+    CHECK(vtk_read(dir / "fv_t1.000000.pvti") == vtk_read(base / "serial" / "fv_t1.000000.vti"));
+  }
+  CHECK(summary_number(base / "serial", "steps") > 5);
+  fs::remove_all(base);
+}
+
 TEST_CASE("What cannot run on several ranks says so in one line and exits 2", "[mpi][stress]") {
   const fs::path base = fresh_dir("refused");
   const std::string gauss = masslab::tests::case_path("gaussian_3d");
   for (const std::string format : {"run '{}' --solver sph", "run '{}' --solver strong", "compare '{}'",
-                                   "run '{}' --set fv.integrator=arkode", "run '{}' --checkpoint-every 10"}) {
+                                   "run '{}' --checkpoint-every 10"}) {
     const std::string args = fmt::format(fmt::runtime(format), gauss);
     CAPTURE(args);
     const auto r = run_masslab(2, args, base / "out");
