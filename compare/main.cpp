@@ -65,6 +65,10 @@ void install_stop_handlers() {
   sigemptyset(&action.sa_mask);
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);
+  // Open MPI's mpirun answers Ctrl-C by killing the ranks, but forwards SIGUSR1 and SIGUSR2 to every rank: under
+  // mpirun, `kill -USR1 <mpirun's pid>` stops a distributed run with its outputs.
+  sigaction(SIGUSR1, &action, nullptr);
+  sigaction(SIGUSR2, &action, nullptr);
 }
 
 bool stop_requested() {

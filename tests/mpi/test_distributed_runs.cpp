@@ -16,6 +16,7 @@
 #include <regex>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "tests/case_path.hpp"
 #include "fv/scheme.hpp"
@@ -99,7 +100,7 @@ std::string vtk_read(const fs::path& file) {
 
 }  // namespace
 
-TEST_CASE("gaussian_3d and deformation_3d on 1, 2, 3 and 4 ranks give the one-process answer to the last bit",
+TEST_CASE("gaussian_3d and deformation_3d on 1, 2, 3, 4 (and 8) ranks give the one-process answer to the last bit",
           "[mpi][verification]") {
   for (const std::string& name : {std::string("gaussian_3d"), std::string("deformation_3d")}) {
     // deformation_3d at 32^3 (its case says 48^3) to keep the test short; the path is the same.
@@ -111,7 +112,8 @@ TEST_CASE("gaussian_3d and deformation_3d on 1, 2, 3 and 4 ranks give the one-pr
     REQUIRE(serial.code == 0);
     const std::string field = name == "gaussian_3d" ? "fv_t1.000000" : "fv_t3.000000";
     const std::string serial_field = vtk_read(base / "serial" / fmt::format("{}.vti", field));
-    for (int ranks : {1, 2, 3, 4}) {
+    // 8 ranks split every axis of gaussian_3d (2 x 2 x 2 blocks of 16^3).
+    for (int ranks : name == "gaussian_3d" ? std::vector<int>{1, 2, 3, 4, 8} : std::vector<int>{1, 2, 3, 4}) {
       CAPTURE(name, ranks);
       const fs::path dir = base / fmt::format("ranks{}", ranks);
       const auto r = run_masslab(ranks, args, dir);

@@ -2,6 +2,9 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
+#include <span>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -58,4 +61,26 @@ TEST_CASE("ExactSum gives the same bits for any order and any split into merged 
     merged.add(ExactSum::from_words(b.words()));
     CHECK(merged.value() == reference);
   }
+}
+
+TEST_CASE("ExactSum's batched field sum agrees with term-by-term adds, at the largest mantissas too",
+          "[unit][summation]") {
+  // 5000 terms of the largest mantissa of one sign fill the per-exponent integers to their limit between carries.
+  std::vector<double> xs(5000, 2.0 - std::ldexp(1.0, -52));
+  xs.push_back(-std::numeric_limits<double>::denorm_min());
+  xs.push_back(std::numeric_limits<double>::infinity());
+  for (std::size_t drop : {std::size_t{2}, std::size_t{1}, std::size_t{0}}) {
+    const std::span<const double> terms(xs.data(), xs.size() - drop);
+    ExactSum batched, one_by_one;
+    batched.add(terms);
+    for (double x : terms) one_by_one.add(x);
+    CHECK(batched.words() == one_by_one.words());
+    CHECK(std::bit_cast<std::uint64_t>(batched.value()) == std::bit_cast<std::uint64_t>(one_by_one.value()));
+  }
+  std::vector<double> negative(3000, -(2.0 - std::ldexp(1.0, -52)));
+  ExactSum a, b;
+  a.add(negative);
+  for (double x : negative) b.add(x);
+  CHECK(a.value() == b.value());
+  CHECK(a.value() == -3000 * (2.0 - std::ldexp(1.0, -52)));
 }
