@@ -321,6 +321,9 @@ int cmd_run(const Common& o, const std::string& out, const RestartOptions& ro) {
           return stopped_status();
         }
         const auto files = ml::compare::write_run_outputs<D>(c, {report}, dir, nullptr, o.world.get());
+        // Every rank waits for rank 0's files: mpirun ends the whole job when one rank exits nonzero (a stopped run),
+        // which must not cut rank 0 off in the middle of its writing.
+        (void)o.world->max(0.0);
         fmt::print("{}: t = {:g}{}, {}{} threads\n", c.name, report.t_reached,
                    report.interrupted ? fmt::format(" of {:g} (interrupted)", c.t_end) : std::string(),
                    report.ranks > 1 ? fmt::format("{} ranks x ", report.ranks) : std::string(),

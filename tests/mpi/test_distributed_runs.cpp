@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cfloat>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -159,6 +160,62 @@ TEST_CASE("Every scheme keeps the mass on 4 ranks within 100 steps eps, with the
   fs::remove_all(base);
 }
 
+TEST_CASE("Sparse sweeps and two OpenMP threads in each rank keep the one-process bits", "[mpi][verification]") {
+  // blob_sparse_3d at 64^3: most rows exactly zero, the bell crossing the blocks' faces (u = (1, 0.5, 0.25)), on 3
+  // ranks of 2 threads each; and an open box (outflow on every side) on 4 ranks, whose outflow total agrees to
+  // round-off.
+  const fs::path base = fresh_dir("sparse");
+  const std::string sparse = fmt::format(
+      "run '{}' --set output.pictures=false --set fv.cells=[64,64,64] --set t_end=0.2 --set output.snapshots=[0.2]",
+      masslab::tests::case_path("blob_sparse_3d"));
+  const auto serial = run_masslab(0, sparse, base / "serial");
+  INFO(serial.err);
+  REQUIRE(serial.code == 0);
+  const fs::path dir = base / "ranks3";
+  const auto r = shell(fmt::format("env OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 "
+                                   "OMPI_MCA_rmaps_base_oversubscribe=1 OMP_NUM_THREADS=2 '{}' -np 3 '{}' {} --out '{}'",
+                                   MASSLAB_MPIEXEC, MASSLAB_EXECUTABLE, sparse, dir.string()),
+                       base / "ranks3.err");
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  CHECK(r.out.find("3 ranks x 2 threads") != std::string::npos);
+  CHECK(summary_numbers(dir) == summary_numbers(base / "serial"));
+  CHECK(read(dir / "mass.csv") == read(base / "serial" / "mass.csv"));
+  CHECK(vtk_read(dir / "fv_t0.200000.pvti") == vtk_read(base / "serial" / "fv_t0.200000.vti"));
+
+  const std::string open = fmt::format(
+      "run '{}' --set output.pictures=false --set fv.cells=[24,24,24] --set domain.boundary=\"outflow\" "
+      "--set t_end=0.5 --set output.snapshots=[0.5]",
+      masslab::tests::case_path("gaussian_3d"));
+  const auto open_serial = run_masslab(0, open, base / "open_serial");
+  const auto open4 = run_masslab(4, open, base / "open4");
+  INFO(open_serial.err << open4.err);
+  REQUIRE(open_serial.code == 0);
+  REQUIRE(open4.code == 0);
+  CHECK(read(base / "open4" / "slice_fv_rho.csv") == read(base / "open_serial" / "slice_fv_rho.csv"));
+  const double outflow = summary_number(base / "open_serial", "outflow");
+  CHECK(outflow > 1e-6);  // the bell has started to leave
+  CHECK(std::abs(summary_number(base / "open4", "outflow") - outflow) <= 1e-14 * outflow);
+  CHECK(std::abs(summary_number(base / "open4", "mass_balance")) <= 1e-13);
+  fs::remove_all(base);
+}
+
+TEST_CASE("converge under mpirun gives the one-process table", "[mpi][verification]") {
+  const fs::path base = fresh_dir("converge");
+  const std::string args = fmt::format("converge '{}' --levels 16,20,24 --format csv", masslab::tests::case_path("gaussian_3d"));
+  const auto serial = run_masslab(0, args, base / "serial");
+  const auto r = run_masslab(2, args, base / "ranks2");
+  INFO(serial.err << r.err);
+  REQUIRE(serial.code == 0);
+  REQUIRE(r.code == 0);
+  // Every column but the wall time.
+  auto columns = [](const std::string& csv) {
+    return std::regex_replace(csv, std::regex(",[^,\n]*\n"), "\n");
+  };
+  CHECK(columns(read(base / "ranks2" / "convergence.csv")) == columns(read(base / "serial" / "convergence.csv")));
+  fs::remove_all(base);
+}
+
 TEST_CASE("ARKODE on a distributed state takes the one-process steps and gives its bits", "[mpi][verification]") {
   // The error norm is an exact sum reduced over the ranks (core/arkode_integrator.cpp): the same steps on any
   // rank count. Bogacki-Shampine, the FV default; a tolerance loose enough for a short test.
@@ -219,4 +276,35 @@ TEST_CASE("bench --throughput under mpirun reports per-rank figures and the meas
   // Two ranks on x: both x faces, 3 layers of 32 x 32 cells, 8 bytes each, per stage.
   CHECK(summary_number(base / "out", "halo_bytes_per_stage_busiest_rank") == 2 * 3 * 32 * 32 * 8);
   fs::remove_all(base);
+}
+
+TEST_CASE("SIGINT to the ranks stops every rank at the same step and keeps the outputs", "[mpi][stress]") {
+  // Each rank may see the signal at another step; they agree on one (measure: the stop request is reduced after
+  // each step) and write the state reached, rank 0 its files before any rank exits. Sent at the first progress
+  // line (1000 steps: the ranks are stepping). gaussian_3d, whose exact solution at the time reached is closed
+  // form (deformation_3d's would trace a characteristic per quadrature point). (Ctrl-C on mpirun itself: Open MPI
+  // passes it on to the ranks, measured by hand.)
+  const fs::path base = fresh_dir("sigint");
+  const fs::path out = base / "out";
+  {
+    std::ofstream script(base / "run.sh");
+    script << fmt::format(
+        "export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 "
+        "OMP_NUM_THREADS=1\n"
+        "'{0}' -np 2 '{1}' run '{2}' --set fv.cells=[48,48,48] --set t_end=3 --set output.snapshots=[3.0] "
+        "--set output.pictures=false --progress --out '{3}' "
+        "</dev/null >'{4}/stdout.txt' 2>'{4}/stderr.txt' &\n"
+        "pid=$!\ni=0\nwhile [ ! -s '{4}/stderr.txt' ] && [ $i -lt 600 ]; do sleep 0.1; i=$((i+1)); done\n"
+        "pkill -INT -f '^{1} run .*{3}'\nwait $pid\n",
+        MASSLAB_MPIEXEC, MASSLAB_EXECUTABLE, masslab::tests::case_path("gaussian_3d"), out.string(),
+        base.string());
+  }
+  (void)shell(fmt::format("sh '{}'", (base / "run.sh").string()), base / "sh.err");
+  INFO(read(base / "stderr.txt"));
+  const std::string summary = read(out / "summary.json");
+  CHECK(summary.find("\"interrupted\": true") != std::string::npos);
+  CHECK(read(base / "stderr.txt").find("masslab: interrupted") != std::string::npos);
+  fs::remove_all(base);
+
+
 }
