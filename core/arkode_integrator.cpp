@@ -68,8 +68,8 @@ TablePtr make_table(const ButcherTableau& t, bool with_embedding) {
   return table;
 }
 
-// sqrt(sum_i (x_i w_i)^2 / N) with the sum exact (ExactSum): N_VWrmsNorm of one process.
-sunrealtype exact_wrms_norm_serial(N_Vector x, N_Vector w) {
+// sum_i (x_i w_i)^2 over two serial vectors, exact.
+ExactSum weighted_squares(N_Vector x, N_Vector w) {
   const sunindextype n = N_VGetLength_Serial(x);
   const double* xd = N_VGetArrayPointer_Serial(x);
   const double* wd = N_VGetArrayPointer_Serial(w);
@@ -78,22 +78,18 @@ sunrealtype exact_wrms_norm_serial(N_Vector x, N_Vector w) {
     const double p = xd[i] * wd[i];
     s.add(p * p);
   }
-  return std::sqrt(s.value() / static_cast<double>(n));
+  return s;
+}
+
+// sqrt(sum_i (x_i w_i)^2 / N) with the sum exact: N_VWrmsNorm of one process.
+sunrealtype exact_wrms_norm_serial(N_Vector x, N_Vector w) {
+  return std::sqrt(weighted_squares(x, w).value() / static_cast<double>(N_VGetLength_Serial(x)));
 }
 
 #ifdef MASSLAB_HAVE_MPI
 // The same over the ranks of an MPIPlusX vector: the local exact sums reduced word by word, N global.
 sunrealtype exact_wrms_norm_mpi(N_Vector x, N_Vector w) {
-  N_Vector lx = N_VGetLocalVector_MPIPlusX(x), lw = N_VGetLocalVector_MPIPlusX(w);
-  const sunindextype n = N_VGetLength_Serial(lx);
-  const double* xd = N_VGetArrayPointer_Serial(lx);
-  const double* wd = N_VGetArrayPointer_Serial(lw);
-  ExactSum s;
-  for (sunindextype i = 0; i < n; ++i) {
-    const double p = xd[i] * wd[i];
-    s.add(p * p);
-  }
-  ExactSum::Words words = s.words();
+  ExactSum::Words words = weighted_squares(N_VGetLocalVector_MPIPlusX(x), N_VGetLocalVector_MPIPlusX(w)).words();
   MPI_Allreduce(MPI_IN_PLACE, words.data(), ExactSum::kWords, MPI_INT64_T, MPI_SUM,
                 *static_cast<MPI_Comm*>(N_VGetCommunicator(x)));
   return std::sqrt(ExactSum::from_words(words).value() / static_cast<double>(N_VGetLength(x)));

@@ -99,6 +99,21 @@ std::string vtk_read(const fs::path& file) {
   return r.out;
 }
 
+// masslab ARGS on `ranks` ranks (0: one process) into dir, which must succeed.
+void run_ok(int ranks, const std::string& args, const fs::path& dir) {
+  const auto r = run_masslab(ranks, args, dir);
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+}
+
+// A distributed run's outputs against the one-process run's: the summary numbers, the mass history and the field
+// `field` (.pvti against .vti, as VTK reads them) to the bit.
+void check_same_outputs(const fs::path& dir, const fs::path& serial, const std::string& field) {
+  CHECK(summary_numbers(dir) == summary_numbers(serial));
+  CHECK(read(dir / "mass.csv") == read(serial / "mass.csv"));
+  CHECK(vtk_read(dir / fmt::format("{}.pvti", field)) == vtk_read(serial / fmt::format("{}.vti", field)));
+}
+
 }  // namespace
 
 TEST_CASE("gaussian_3d and deformation_3d on 1, 2, 3, 4 (and 8) ranks give the one-process answer to the last bit",
@@ -168,9 +183,7 @@ TEST_CASE("Sparse sweeps and two OpenMP threads in each rank keep the one-proces
   const std::string sparse = fmt::format(
       "run '{}' --set output.pictures=false --set fv.cells=[64,64,64] --set t_end=0.2 --set output.snapshots=[0.2]",
       masslab::tests::case_path("blob_sparse_3d"));
-  const auto serial = run_masslab(0, sparse, base / "serial");
-  INFO(serial.err);
-  REQUIRE(serial.code == 0);
+  run_ok(0, sparse, base / "serial");
   const fs::path dir = base / "ranks3";
   const auto r = shell(fmt::format("env OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 "
                                    "OMPI_MCA_rmaps_base_oversubscribe=1 OMP_NUM_THREADS=2 '{}' -np 3 '{}' {} --out '{}'",
@@ -179,19 +192,14 @@ TEST_CASE("Sparse sweeps and two OpenMP threads in each rank keep the one-proces
   INFO(r.err);
   REQUIRE(r.code == 0);
   CHECK(r.out.find("3 ranks x 2 threads") != std::string::npos);
-  CHECK(summary_numbers(dir) == summary_numbers(base / "serial"));
-  CHECK(read(dir / "mass.csv") == read(base / "serial" / "mass.csv"));
-  CHECK(vtk_read(dir / "fv_t0.200000.pvti") == vtk_read(base / "serial" / "fv_t0.200000.vti"));
+  check_same_outputs(dir, base / "serial", "fv_t0.200000");
 
   const std::string open = fmt::format(
       "run '{}' --set output.pictures=false --set fv.cells=[24,24,24] --set domain.boundary=\"outflow\" "
       "--set t_end=0.5 --set output.snapshots=[0.5]",
       masslab::tests::case_path("gaussian_3d"));
-  const auto open_serial = run_masslab(0, open, base / "open_serial");
-  const auto open4 = run_masslab(4, open, base / "open4");
-  INFO(open_serial.err << open4.err);
-  REQUIRE(open_serial.code == 0);
-  REQUIRE(open4.code == 0);
+  run_ok(0, open, base / "open_serial");
+  run_ok(4, open, base / "open4");
   CHECK(read(base / "open4" / "slice_fv_rho.csv") == read(base / "open_serial" / "slice_fv_rho.csv"));
   const double outflow = summary_number(base / "open_serial", "outflow");
   CHECK(outflow > 1e-6);  // the bell has started to leave
@@ -203,11 +211,8 @@ TEST_CASE("Sparse sweeps and two OpenMP threads in each rank keep the one-proces
 TEST_CASE("converge under mpirun gives the one-process table", "[mpi][verification]") {
   const fs::path base = fresh_dir("converge");
   const std::string args = fmt::format("converge '{}' --levels 16,20,24 --format csv", masslab::tests::case_path("gaussian_3d"));
-  const auto serial = run_masslab(0, args, base / "serial");
-  const auto r = run_masslab(2, args, base / "ranks2");
-  INFO(serial.err << r.err);
-  REQUIRE(serial.code == 0);
-  REQUIRE(r.code == 0);
+  run_ok(0, args, base / "serial");
+  run_ok(2, args, base / "ranks2");
   // Every column but the wall time.
   auto columns = [](const std::string& csv) {
     return std::regex_replace(csv, std::regex(",[^,\n]*\n"), "\n");
@@ -223,18 +228,12 @@ TEST_CASE("ARKODE on a distributed state takes the one-process steps and gives i
   const std::string args = fmt::format(
       "run '{}' --set output.pictures=false --set fv.cells=[24,24,24] --set fv.integrator=arkode --set fv.rtol=1e-4",
       masslab::tests::case_path("gaussian_3d"));
-  const auto serial = run_masslab(0, args, base / "serial");
-  INFO(serial.err);
-  REQUIRE(serial.code == 0);
+  run_ok(0, args, base / "serial");
   for (int ranks : {2, 3}) {
     CAPTURE(ranks);
     const fs::path dir = base / fmt::format("ranks{}", ranks);
-    const auto r = run_masslab(ranks, args, dir);
-    INFO(r.err);
-    REQUIRE(r.code == 0);
-    CHECK(summary_numbers(dir) == summary_numbers(base / "serial"));
-    CHECK(read(dir / "mass.csv") == read(base / "serial" / "mass.csv"));
-    CHECK(vtk_read(dir / "fv_t1.000000.pvti") == vtk_read(base / "serial" / "fv_t1.000000.vti"));
+    run_ok(ranks, args, dir);
+    check_same_outputs(dir, base / "serial", "fv_t1.000000");
   }
   CHECK(summary_number(base / "serial", "steps") > 5);
   fs::remove_all(base);
