@@ -28,14 +28,16 @@ HaloModelRow halo_model(const std::array<int, 3>& cells, int ranks, const HaloMo
         fits = fits && (dims[a] == 1 || cells[a] / dims[a] >= o.ghost_layers);
       }
       if (!fits) continue;
-      // The busiest rank: an interior block, both faces of every split axis exchanged (and of a periodic one).
+      // The busiest rank: an interior block, both faces of every split axis exchanged (and of a periodic
+      // one).
       double face_cells = 0, messages = 0, total = 0;
       for (int a = 0; a < 3; ++a) {
         if (dims[a] == 1) continue;
         const double face = static_cast<double>(r.block[(a + 1) % 3]) * r.block[(a + 2) % 3];
         face_cells += 2 * face;
         messages += 2;
-        // All ranks: every internal face of the axis is crossed both ways, and the wrap-around where periodic.
+        // All ranks: every internal face of the axis is crossed both ways, and the wrap-around where
+        // periodic.
         const double planes = o.periodic[a] ? dims[a] : dims[a] - 1;
         total += 2 * planes * static_cast<double>(cells[(a + 1) % 3]) * cells[(a + 2) % 3];
       }
@@ -64,10 +66,10 @@ std::string halo_model_text(const std::vector<HaloModelRow>& rows, const HaloMod
   s += "  | ranks | dims | block | MB/step a rank | messages/step a rank | MB/step all | compute ms/step | "
        "halo ms/step | efficiency |\n";
   for (const auto& r : rows)
-    s += fmt::format("  | {} | {}x{}x{} | {}x{}x{} | {:.3f} | {:g} | {:.3f} | {:.3f} | {:.3f} | {:.3f} |\n", r.ranks,
-                     r.dims[0], r.dims[1], r.dims[2], r.block[0], r.block[1], r.block[2], r.bytes_per_rank * 1e-6,
-                     r.messages_per_rank, r.total_bytes * 1e-6, r.compute_s * 1e3, r.comm_s * 1e3,
-                     r.compute_s / (r.compute_s + r.comm_s));
+    s += fmt::format("  | {} | {}x{}x{} | {}x{}x{} | {:.3f} | {:g} | {:.3f} | {:.3f} | {:.3f} | {:.3f} |\n",
+                     r.ranks, r.dims[0], r.dims[1], r.dims[2], r.block[0], r.block[1], r.block[2],
+                     r.bytes_per_rank * 1e-6, r.messages_per_rank, r.total_bytes * 1e-6, r.compute_s * 1e3,
+                     r.comm_s * 1e3, r.compute_s / (r.compute_s + r.comm_s));
   return s;
 }
 

@@ -40,7 +40,8 @@ bool mpi_available() {
 #endif
 }
 
-std::shared_ptr<const Communicator> world_communicator([[maybe_unused]] int* argc, [[maybe_unused]] char*** argv) {
+std::shared_ptr<const Communicator> world_communicator([[maybe_unused]] int* argc,
+                                                       [[maybe_unused]] char*** argv) {
 #ifdef MASSLAB_HAVE_MPI
   // Open MPI, MPICH and Slurm set these in every rank they start. Without a launcher, MPI_Init would start a
   // singleton runtime (a tenth of a second and more) for nothing.

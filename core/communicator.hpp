@@ -1,9 +1,9 @@
-// The processes that share one run: a single process (SerialCommunicator, always available) or the ranks of an
-// MPI job (core/mpi_communicator.hpp, built where CMake finds MPI). Everything a distributed solver needs goes
-// through this interface, so that one code path serves both: exact sums (core::ExactSum, word by word, so a
-// total does not depend on the rank count), maxima, a Cartesian topology over the ranks, and the neighbour
-// transfers of a halo exchange. Every call except rank(), size(), coords() and shift() is collective: all ranks
-// make it, in the same order.
+// The processes that share one run: a single process (SerialCommunicator, always available) or the ranks of
+// an MPI job (core/mpi_communicator.hpp, built where CMake finds MPI). Everything a distributed solver needs
+// goes through this interface, so that one code path serves both: exact sums (core::ExactSum, word by word,
+// so a total does not depend on the rank count), maxima, a Cartesian topology over the ranks, and the
+// neighbour transfers of a halo exchange. Every call except rank(), size(), coords() and shift() is
+// collective: all ranks make it, in the same order.
 #pragma once
 
 #include <memory>
@@ -62,8 +62,8 @@ class Communicator {
   // entry chosen as MPI_Dims_create chooses; on return dims holds the counts used. Ranks keep their numbers.
   virtual std::shared_ptr<const Communicator> cartesian(std::vector<int>& dims,
                                                         const std::vector<bool>& periodic) const = 0;
-  // Of a Cartesian communicator: this rank's coordinates, and the neighbour `direction` (-1 or +1) steps along
-  // `axis` (kNoRank past a side that is not periodic).
+  // Of a Cartesian communicator: this rank's coordinates, and the neighbour `direction` (-1 or +1) steps
+  // along `axis` (kNoRank past a side that is not periodic).
   virtual std::vector<int> coords() const = 0;
   virtual int shift(int axis, int direction) const = 0;
   // All receives and sends posted at once (non-blocking), then waited for.
@@ -72,8 +72,8 @@ class Communicator {
   virtual const void* native_handle() const { return nullptr; }
 };
 
-// One process: the reductions are the identity, a Cartesian topology has one rank per axis (a periodic axis is
-// its own neighbour), and an exchange with itself copies each send into the receive of the same tag.
+// One process: the reductions are the identity, a Cartesian topology has one rank per axis (a periodic axis
+// is its own neighbour), and an exchange with itself copies each send into the receive of the same tag.
 class SerialCommunicator final : public Communicator {
  public:
   explicit SerialCommunicator(std::vector<bool> periodic = {}) : periodic_(std::move(periodic)) {}

@@ -28,10 +28,11 @@ Decomposition<D> decompose(const Communicator& world, const Grid<D>& global, con
     long splittable = 1;
     for (int a = 0; a < D; ++a) splittable *= dims[a] == 1 ? 1 : global.cells(a) / min_cells;
     if (splittable < world.size())
-      throw std::invalid_argument(fmt::format(
-          "{} ranks cannot share a grid of {} cells: every block needs at least {} cells along each axis it is "
-          "split on; use fewer ranks or more cells",
-          world.size(), fmt::join(global.cells(), " x "), min_cells));
+      throw std::invalid_argument(
+          fmt::format("{} ranks cannot share a grid of {} cells: every block needs at least {} cells along "
+                      "each axis it is "
+                      "split on; use fewer ranks or more cells",
+                      world.size(), fmt::join(global.cells(), " x "), min_cells));
   }
   auto comm = world.cartesian(dims, periodic);
   Decomposition<D> d{comm, {}, {}, {}, global};
@@ -42,10 +43,11 @@ Decomposition<D> decompose(const Communicator& world, const Grid<D>& global, con
     d.coords[a] = coords[a];
     const auto [f, n] = Decomposition<D>::split(global.cells(a), dims[a], coords[a]);
     if (dims[a] > 1 && n < min_cells)
-      throw std::invalid_argument(fmt::format(
-          "{} ranks along axis {} leave blocks of {} cells, fewer than the {} the stencil needs; use fewer ranks or "
-          "more cells",
-          dims[a], a, n, min_cells));
+      throw std::invalid_argument(
+          fmt::format("{} ranks along axis {} leave blocks of {} cells, fewer than the {} the stencil needs; "
+                      "use fewer ranks or "
+                      "more cells",
+                      dims[a], a, n, min_cells));
     first[a] = f;
     cells[a] = n;
     d.neighbour[a] = {comm->shift(a, -1), comm->shift(a, +1)};

@@ -1,11 +1,11 @@
 // The exact sum of doubles, rounded once: a fixed-point accumulator covering the whole double range (Kulisch
-// and Miranker 1986, "The arithmetic of the digital computer"; the "long accumulator" of Demmel and Hida 2003,
-// SIAM J. Sci. Comput. 25:1214). Each term is added exactly, so the result is the same bits for any order of
-// the terms and any way of splitting them into partial sums that are merged afterwards: a field and its
-// permutation, any thread count, any number of MPI ranks (core/communicator.hpp reduces the words exactly).
-// The value is the exact sum rounded to nearest (ties to even) by the 128-bit integer conversion, with a
-// sticky bit for the words below; only a subnormal result can be rounded twice. Non-finite terms are counted
-// apart: any NaN, or +inf with -inf, gives NaN; otherwise an infinity wins.
+// and Miranker 1986, "The arithmetic of the digital computer"; the "long accumulator" of Demmel and Hida
+// 2003, SIAM J. Sci. Comput. 25:1214). Each term is added exactly, so the result is the same bits for any
+// order of the terms and any way of splitting them into partial sums that are merged afterwards: a field and
+// its permutation, any thread count, any number of MPI ranks (core/communicator.hpp reduces the words
+// exactly). The value is the exact sum rounded to nearest (ties to even) by the 128-bit integer conversion,
+// with a sticky bit for the words below; only a subnormal result can be rounded twice. Non-finite terms are
+// counted apart: any NaN, or +inf with -inf, gives NaN; otherwise an infinity wins.
 #pragma once
 
 #include <algorithm>
@@ -22,8 +22,8 @@ __extension__ typedef unsigned __int128 ExactSumWide;  // GCC and Clang; __exten
 
 class ExactSum {
  public:
-  // 32-bit digits in 64-bit words: the lowest bit of word 0 is 2^-1074, a finite double's 53 bits land on at most
-  // three words, and the top words leave room for 2^64 times the largest double.
+  // 32-bit digits in 64-bit words: the lowest bit of word 0 is 2^-1074, a finite double's 53 bits land on at
+  // most three words, and the top words leave room for 2^64 times the largest double.
   static constexpr int kDigits = 68;
   // The digits, then the counts of NaN, +inf and -inf terms: what a reduction adds word by word (normalised).
   static constexpr int kWords = kDigits + 3;
@@ -43,7 +43,8 @@ class ExactSum {
   // The terms of a field: each is added to a 64-bit integer per exponent (Neal 2015, "Fast exact summation
   // using small and large superaccumulators", arXiv:1505.05571), two such tables taking turns so that equal
   // exponents in a row do not wait on each other, and the tables are carried into the digits every 1024 terms
-  // (1024 mantissas of 53 bits fit a 64-bit integer). About 1.8 ns a term here, against 4 to 5 for add(double).
+  // (1024 mantissas of 53 bits fit a 64-bit integer). About 1.8 ns a term here, against 4 to 5 for
+  // add(double).
   void add(std::span<const double> xs) {
     constexpr int kExponents = 2048;
     constexpr std::size_t kBatch = 1024;  // 512 a table: their sum stays below 2^63
@@ -59,7 +60,8 @@ class ExactSum {
           add(x);
           return;
         }
-        const auto m = static_cast<std::int64_t>(biased ? (bits & kFraction) | (kFraction + 1) : bits & kFraction);
+        const auto m =
+            static_cast<std::int64_t>(biased ? (bits & kFraction) | (kFraction + 1) : bits & kFraction);
         const int e = biased ? biased : 1;  // the scale of the subnormals is the smallest normals'
         table[e] += (bits >> 63) ? -m : m;
         lo = std::min(lo, e);

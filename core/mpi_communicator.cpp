@@ -45,16 +45,19 @@ class MpiCommunicator final : public Communicator {
           "MPI_Allreduce (exact sums)");
     for (std::size_t i = 0; i < sums.size(); ++i) {
       ExactSum::Words words;
-      std::copy_n(w.begin() + static_cast<std::ptrdiff_t>(i * ExactSum::kWords), ExactSum::kWords, words.begin());
+      std::copy_n(w.begin() + static_cast<std::ptrdiff_t>(i * ExactSum::kWords), ExactSum::kWords,
+                  words.begin());
       sums[i] = ExactSum::from_words(words);
     }
   }
   void sum(std::span<long> values) const override {
-    check(MPI_Allreduce(MPI_IN_PLACE, values.data(), static_cast<int>(values.size()), MPI_LONG, MPI_SUM, comm_),
-          "MPI_Allreduce (sum)");
+    check(
+        MPI_Allreduce(MPI_IN_PLACE, values.data(), static_cast<int>(values.size()), MPI_LONG, MPI_SUM, comm_),
+        "MPI_Allreduce (sum)");
   }
   void max(std::span<double> values) const override {
-    check(MPI_Allreduce(MPI_IN_PLACE, values.data(), static_cast<int>(values.size()), MPI_DOUBLE, MPI_MAX, comm_),
+    check(MPI_Allreduce(MPI_IN_PLACE, values.data(), static_cast<int>(values.size()), MPI_DOUBLE, MPI_MAX,
+                        comm_),
           "MPI_Allreduce (max)");
   }
   std::string broadcast(const std::string& text) const override {
@@ -74,7 +77,8 @@ class MpiCommunicator final : public Communicator {
       for (int r = 0; r < size_; ++r) displs[r] = total, total += counts[r];
       out.resize(static_cast<std::size_t>(total));
     }
-    check(MPI_Gatherv(local.data(), n, MPI_DOUBLE, out.data(), counts.data(), displs.data(), MPI_DOUBLE, 0, comm_),
+    check(MPI_Gatherv(local.data(), n, MPI_DOUBLE, out.data(), counts.data(), displs.data(), MPI_DOUBLE, 0,
+                      comm_),
           "MPI_Gatherv");
     return out;
   }
@@ -107,8 +111,8 @@ class MpiCommunicator final : public Communicator {
     for (const Transfer& t : transfers)
       if (t.peer != kNoRank && !t.receive.empty()) {
         requests.emplace_back();
-        check(MPI_Irecv(t.receive.data(), static_cast<int>(t.receive.size()), MPI_DOUBLE, t.peer, t.tag, comm_,
-                        &requests.back()),
+        check(MPI_Irecv(t.receive.data(), static_cast<int>(t.receive.size()), MPI_DOUBLE, t.peer, t.tag,
+                        comm_, &requests.back()),
               "MPI_Irecv");
       }
     for (const Transfer& t : transfers)
@@ -118,7 +122,8 @@ class MpiCommunicator final : public Communicator {
                         &requests.back()),
               "MPI_Isend");
       }
-    check(MPI_Waitall(static_cast<int>(requests.size()), requests.data(), MPI_STATUSES_IGNORE), "MPI_Waitall");
+    check(MPI_Waitall(static_cast<int>(requests.size()), requests.data(), MPI_STATUSES_IGNORE),
+          "MPI_Waitall");
   }
 
  private:

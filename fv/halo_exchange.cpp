@@ -1,4 +1,5 @@
-// HaloExchange: offsets of the layers sent and received, packed and unpacked around one Communicator::exchange.
+// HaloExchange: offsets of the layers sent and received, packed and unpacked around one
+// Communicator::exchange.
 #include "fv/halo_exchange.hpp"
 
 #include <algorithm>
@@ -8,7 +9,8 @@ namespace masslab::fv {
 using core::Index;
 
 template <int D>
-HaloExchange<D>::HaloExchange(const core::Decomposition<D>& d, const core::Grid<D>& g, const RowLayout<D>& rows)
+HaloExchange<D>::HaloExchange(const core::Decomposition<D>& d, const core::Grid<D>& g,
+                              const RowLayout<D>& rows)
     : d_(d), rows_(rows) {
   if constexpr (D == 1) return;  // 1D runs on one rank (FvSolver); GCC 12 also misreads the loop below there
   for (int a = 0; a < D; ++a)
@@ -87,7 +89,8 @@ void HaloExchange<D>::exchange(double* q, unsigned char* row_nonzero) {
     if (!row_nonzero) continue;
     for (std::size_t g = 0; g < s.receive_flags.size(); ++g) {
       const auto first = s.receive.begin() + static_cast<std::ptrdiff_t>(g * s.group);
-      const bool nonzero = std::any_of(first, first + static_cast<std::ptrdiff_t>(s.group), [](double v) { return v != 0.0; });
+      const bool nonzero =
+          std::any_of(first, first + static_cast<std::ptrdiff_t>(s.group), [](double v) { return v != 0.0; });
       unsigned char& flag = row_nonzero[s.receive_flags[g]];
       flag = s.axis == 0 ? static_cast<unsigned char>(flag || nonzero) : static_cast<unsigned char>(nonzero);
     }

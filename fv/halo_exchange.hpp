@@ -2,9 +2,9 @@
 // kGhostLayers cells nearest each face shared with another rank go to that rank, and its cells fill this
 // block's ghosts there - the values GhostFill would copy in one process, so a distributed run computes every
 // face flux from the same numbers. Only the faces of the block are exchanged, not its edges and corners: the
-// sweep reads ghosts along one axis at a time (dimension by dimension). Sparse mode: a received ghost row that is
-// not all zero is flagged nonzero (fv/row_layout.hpp). All messages of one exchange are posted at once
-// (non-blocking receives and sends, then one wait).
+// sweep reads ghosts along one axis at a time (dimension by dimension). Sparse mode: a received ghost row
+// that is not all zero is flagged nonzero (fv/row_layout.hpp). All messages of one exchange are posted at
+// once (non-blocking receives and sends, then one wait).
 #pragma once
 
 #include <array>
@@ -22,7 +22,8 @@ class HaloExchange {
  public:
   // `ghosted`: the block's storage (Decomposition::block with kGhostLayers); `rows` its row layout. The
   // references must outlive the exchange.
-  HaloExchange(const core::Decomposition<D>& decomposition, const core::Grid<D>& ghosted, const RowLayout<D>& rows);
+  HaloExchange(const core::Decomposition<D>& decomposition, const core::Grid<D>& ghosted,
+               const RowLayout<D>& rows);
 
   // Ghosts of every exchanged side of q, and their row flags when row_nonzero is given.
   void exchange(double* q, unsigned char* row_nonzero);

@@ -1,14 +1,14 @@
 // masslab under mpirun (DESIGN.md section 11, MPI): the path a user takes, `mpirun -np N masslab run CASE`,
-// against the one-process run of the same case. On 1, 2, 3 and 4 ranks gaussian_3d and deformation_3d must give
-// the same summary numbers, mass history and fields to the last bit (the fields read back from the .pvti by
-// VTK's own reader, tests/stress/read_vtk.py); on 4 ranks every scheme keeps the mass within 100 * steps * eps and
-// gives the serial mass bits; what cannot be distributed refuses in one line with exit 2.
-#include <catch2/catch.hpp>
-
+// against the one-process run of the same case. On 1, 2, 3 and 4 ranks gaussian_3d and deformation_3d must
+// give the same summary numbers, mass history and fields to the last bit (the fields read back from the .pvti
+// by VTK's own reader, tests/stress/read_vtk.py); on 4 ranks every scheme keeps the mass within 100 * steps *
+// eps and gives the serial mass bits; what cannot be distributed refuses in one line with exit 2.
+#include <fmt/format.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cfloat>
 #include <cmath>
 #include <cstdio>
@@ -19,10 +19,8 @@
 #include <string>
 #include <vector>
 
-#include "tests/case_path.hpp"
 #include "fv/scheme.hpp"
-
-#include <fmt/format.h>
+#include "tests/case_path.hpp"
 
 namespace {
 
@@ -56,11 +54,12 @@ fs::path fresh_dir(const std::string& name) {
 // masslab ARGS on `ranks` ranks (0: without mpirun), output to dir.
 Result run_masslab(int ranks, const std::string& args, const fs::path& dir) {
   const std::string exe = fmt::format("'{}'", MASSLAB_EXECUTABLE);
-  const std::string launch =
-      ranks == 0 ? exe
-                 : fmt::format("env OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 "
-                               "OMPI_MCA_rmaps_base_oversubscribe=1 OMP_NUM_THREADS=1 '{}' -np {} {}",
-                               MASSLAB_MPIEXEC, ranks, exe);
+  const std::string launch = ranks == 0
+                                 ? exe
+                                 : fmt::format(
+                                       "env OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 "
+                                       "OMPI_MCA_rmaps_base_oversubscribe=1 OMP_NUM_THREADS=1 '{}' -np {} {}",
+                                       MASSLAB_MPIEXEC, ranks, exe);
   return shell(fmt::format("{} {} --out '{}'", launch, args, dir.string()),
                dir.parent_path() / fmt::format("{}.err", dir.filename().string()));
 }
@@ -92,8 +91,9 @@ double summary_number(const fs::path& dir, const std::string& key) {
 
 // What VTK's XML reader makes of a .vti or .pvti, one item a line, values with their bits.
 std::string vtk_read(const fs::path& file) {
-  const auto r = shell(fmt::format("/usr/bin/python3 '{}/tests/stress/read_vtk.py' '{}'", MASSLAB_SOURCE_DIR, file.string()),
-                       fmt::format("{}.read_err", file.string()));
+  const auto r = shell(
+      fmt::format("/usr/bin/python3 '{}/tests/stress/read_vtk.py' '{}'", MASSLAB_SOURCE_DIR, file.string()),
+      fmt::format("{}.read_err", file.string()));
   INFO(r.err);
   REQUIRE(r.code == 0);
   return r.out;
@@ -106,8 +106,8 @@ void run_ok(int ranks, const std::string& args, const fs::path& dir) {
   REQUIRE(r.code == 0);
 }
 
-// A distributed run's outputs against the one-process run's: the summary numbers, the mass history and the field
-// `field` (.pvti against .vti, as VTK reads them) to the bit.
+// A distributed run's outputs against the one-process run's: the summary numbers, the mass history and the
+// field `field` (.pvti against .vti, as VTK reads them) to the bit.
 void check_same_outputs(const fs::path& dir, const fs::path& serial, const std::string& field) {
   CHECK(summary_numbers(dir) == summary_numbers(serial));
   CHECK(read(dir / "mass.csv") == read(serial / "mass.csv"));
@@ -116,12 +116,14 @@ void check_same_outputs(const fs::path& dir, const fs::path& serial, const std::
 
 }  // namespace
 
-TEST_CASE("gaussian_3d and deformation_3d on 1, 2, 3, 4 (and 8) ranks give the one-process answer to the last bit",
-          "[mpi][verification]") {
+TEST_CASE(
+    "gaussian_3d and deformation_3d on 1, 2, 3, 4 (and 8) ranks give the one-process answer to the last bit",
+    "[mpi][verification]") {
   for (const std::string& name : {std::string("gaussian_3d"), std::string("deformation_3d")}) {
     // deformation_3d at 32^3 (its case says 48^3) to keep the test short; the path is the same.
-    const std::string args = fmt::format("run '{}' --set output.pictures=false{}", masslab::tests::case_path(name),
-                                         name == "deformation_3d" ? " --set fv.cells=[32,32,32]" : "");
+    const std::string args =
+        fmt::format("run '{}' --set output.pictures=false{}", masslab::tests::case_path(name),
+                    name == "deformation_3d" ? " --set fv.cells=[32,32,32]" : "");
     const fs::path base = fresh_dir(name);
     const auto serial = run_masslab(0, args, base / "serial");
     INFO(serial.err);
@@ -139,7 +141,8 @@ TEST_CASE("gaussian_3d and deformation_3d on 1, 2, 3, 4 (and 8) ranks give the o
       CHECK(read(dir / "mass.csv") == read(base / "serial" / "mass.csv"));
       CHECK(read(dir / "slice_fv_rho.csv") == read(base / "serial" / "slice_fv_rho.csv"));
       if (ranks == 1) {
-        CHECK(read(dir / fmt::format("{}.vti", field)) == read(base / "serial" / fmt::format("{}.vti", field)));
+        CHECK(read(dir / fmt::format("{}.vti", field)) ==
+              read(base / "serial" / fmt::format("{}.vti", field)));
       } else {
         for (int p = 0; p < ranks; ++p) CHECK(fs::exists(dir / fmt::format("{}_p{}.vti", field, p)));
         CHECK(vtk_read(dir / fmt::format("{}.pvti", field)) == serial_field);
@@ -160,7 +163,8 @@ TEST_CASE("Every scheme keeps the mass on 4 ranks within 100 steps eps, with the
         "run '{}' --set output.pictures=false --set fv.cells=[24,24,24] --set t_end=0.25 "
         "--set output.snapshots=[0.25] --set fv.scheme={}",
         masslab::tests::case_path("gaussian_3d"), scheme);
-    const fs::path serial_dir = base / fmt::format("{}_serial", scheme), dir = base / fmt::format("{}_4", scheme);
+    const fs::path serial_dir = base / fmt::format("{}_serial", scheme),
+                   dir = base / fmt::format("{}_4", scheme);
     const auto serial = run_masslab(0, args, serial_dir);
     const auto r = run_masslab(4, args, dir);
     INFO(serial.err << r.err);
@@ -175,20 +179,23 @@ TEST_CASE("Every scheme keeps the mass on 4 ranks within 100 steps eps, with the
   fs::remove_all(base);
 }
 
-TEST_CASE("Sparse sweeps and two OpenMP threads in each rank keep the one-process bits", "[mpi][verification]") {
-  // blob_sparse_3d at 64^3: most rows exactly zero, the bell crossing the blocks' faces (u = (1, 0.5, 0.25)), on 3
-  // ranks of 2 threads each; and an open box (outflow on every side) on 4 ranks, whose outflow total agrees to
-  // round-off.
+TEST_CASE("Sparse sweeps and two OpenMP threads in each rank keep the one-process bits",
+          "[mpi][verification]") {
+  // blob_sparse_3d at 64^3: most rows exactly zero, the bell crossing the blocks' faces (u = (1, 0.5, 0.25)),
+  // on 3 ranks of 2 threads each; and an open box (outflow on every side) on 4 ranks, whose outflow total
+  // agrees to round-off.
   const fs::path base = fresh_dir("sparse");
   const std::string sparse = fmt::format(
-      "run '{}' --set output.pictures=false --set fv.cells=[64,64,64] --set t_end=0.2 --set output.snapshots=[0.2]",
+      "run '{}' --set output.pictures=false --set fv.cells=[64,64,64] --set t_end=0.2 --set "
+      "output.snapshots=[0.2]",
       masslab::tests::case_path("blob_sparse_3d"));
   run_ok(0, sparse, base / "serial");
   const fs::path dir = base / "ranks3";
-  const auto r = shell(fmt::format("env OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 "
-                                   "OMPI_MCA_rmaps_base_oversubscribe=1 OMP_NUM_THREADS=2 '{}' -np 3 '{}' {} --out '{}'",
-                                   MASSLAB_MPIEXEC, MASSLAB_EXECUTABLE, sparse, dir.string()),
-                       base / "ranks3.err");
+  const auto r =
+      shell(fmt::format("env OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 "
+                        "OMPI_MCA_rmaps_base_oversubscribe=1 OMP_NUM_THREADS=2 '{}' -np 3 '{}' {} --out '{}'",
+                        MASSLAB_MPIEXEC, MASSLAB_EXECUTABLE, sparse, dir.string()),
+            base / "ranks3.err");
   INFO(r.err);
   REQUIRE(r.code == 0);
   CHECK(r.out.find("3 ranks x 2 threads") != std::string::npos);
@@ -210,23 +217,27 @@ TEST_CASE("Sparse sweeps and two OpenMP threads in each rank keep the one-proces
 
 TEST_CASE("converge under mpirun gives the one-process table", "[mpi][verification]") {
   const fs::path base = fresh_dir("converge");
-  const std::string args = fmt::format("converge '{}' --levels 16,20,24 --format csv", masslab::tests::case_path("gaussian_3d"));
+  const std::string args =
+      fmt::format("converge '{}' --levels 16,20,24 --format csv", masslab::tests::case_path("gaussian_3d"));
   run_ok(0, args, base / "serial");
   run_ok(2, args, base / "ranks2");
   // Every column but the wall time.
   auto columns = [](const std::string& csv) {
     return std::regex_replace(csv, std::regex(",[^,\n]*\n"), "\n");
   };
-  CHECK(columns(read(base / "ranks2" / "convergence.csv")) == columns(read(base / "serial" / "convergence.csv")));
+  CHECK(columns(read(base / "ranks2" / "convergence.csv")) ==
+        columns(read(base / "serial" / "convergence.csv")));
   fs::remove_all(base);
 }
 
-TEST_CASE("ARKODE on a distributed state takes the one-process steps and gives its bits", "[mpi][verification]") {
+TEST_CASE("ARKODE on a distributed state takes the one-process steps and gives its bits",
+          "[mpi][verification]") {
   // The error norm is an exact sum reduced over the ranks (core/arkode_integrator.cpp): the same steps on any
   // rank count. Bogacki-Shampine, the FV default; a tolerance loose enough for a short test.
   const fs::path base = fresh_dir("arkode");
   const std::string args = fmt::format(
-      "run '{}' --set output.pictures=false --set fv.cells=[24,24,24] --set fv.integrator=arkode --set fv.rtol=1e-4",
+      "run '{}' --set output.pictures=false --set fv.cells=[24,24,24] --set fv.integrator=arkode --set "
+      "fv.rtol=1e-4",
       masslab::tests::case_path("gaussian_3d"));
   run_ok(0, args, base / "serial");
   for (int ranks : {2, 3}) {
@@ -251,7 +262,9 @@ TEST_CASE("What cannot run on several ranks says so in one line and exits 2", "[
     // One line from masslab (rank 0's; the others print nothing), then mpirun's own note of the exit code.
     CHECK(r.err.find("masslab: error: ") == 0);
     std::size_t lines = 0;
-    for (std::size_t at = r.err.find("masslab:"); at != std::string::npos; at = r.err.find("masslab:", at + 1)) ++lines;
+    for (std::size_t at = r.err.find("masslab:"); at != std::string::npos;
+         at = r.err.find("masslab:", at + 1))
+      ++lines;
     CHECK(lines == 1);
   }
   // Too many ranks for the cells: the case key and value are named.
@@ -263,9 +276,11 @@ TEST_CASE("What cannot run on several ranks says so in one line and exits 2", "[
 
 TEST_CASE("bench --throughput under mpirun reports per-rank figures and the measured halo", "[mpi][stress]") {
   const fs::path base = fresh_dir("bench");
-  const auto r = run_masslab(2, fmt::format("bench '{}' --throughput --set fv.cells=[32,32,32] --steps 2 --repeats 1",
-                                            masslab::tests::case_path("gaussian_3d")),
-                             base / "out");
+  const auto r =
+      run_masslab(2,
+                  fmt::format("bench '{}' --throughput --set fv.cells=[32,32,32] --steps 2 --repeats 1",
+                              masslab::tests::case_path("gaussian_3d")),
+                  base / "out");
   INFO(r.err);
   REQUIRE(r.code == 0);
   CHECK(r.out.find("2 ranks x 1 thread") != std::string::npos);
@@ -278,17 +293,18 @@ TEST_CASE("bench --throughput under mpirun reports per-rank figures and the meas
 }
 
 TEST_CASE("SIGINT to the ranks stops every rank at the same step and keeps the outputs", "[mpi][stress]") {
-  // Each rank may see the signal at another step; they agree on one (measure: the stop request is reduced after
-  // each step) and write the state reached, rank 0 its files before any rank exits. Sent at the first progress
-  // line (1000 steps: the ranks are stepping). gaussian_3d, whose exact solution at the time reached is closed
-  // form (deformation_3d's would trace a characteristic per quadrature point). (Ctrl-C on mpirun itself: Open MPI
-  // passes it on to the ranks, measured by hand.)
+  // Each rank may see the signal at another step; they agree on one (measure: the stop request is reduced
+  // after each step) and write the state reached, rank 0 its files before any rank exits. Sent at the first
+  // progress line (1000 steps: the ranks are stepping). gaussian_3d, whose exact solution at the time reached
+  // is closed form (deformation_3d's would trace a characteristic per quadrature point). (Ctrl-C on mpirun
+  // itself: Open MPI passes it on to the ranks, measured by hand.)
   const fs::path base = fresh_dir("sigint");
   const fs::path out = base / "out";
   {
     std::ofstream script(base / "run.sh");
     script << fmt::format(
-        "export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 "
+        "export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 "
+        "OMPI_MCA_rmaps_base_oversubscribe=1 "
         "OMP_NUM_THREADS=1\n"
         "'{0}' -np 2 '{1}' run '{2}' --set fv.cells=[48,48,48] --set t_end=3 --set output.snapshots=[3.0] "
         "--set output.pictures=false --progress --out '{3}' "
@@ -304,6 +320,4 @@ TEST_CASE("SIGINT to the ranks stops every rank at the same step and keeps the o
   CHECK(summary.find("\"interrupted\": true") != std::string::npos);
   CHECK(read(base / "stderr.txt").find("masslab: interrupted") != std::string::npos);
   fs::remove_all(base);
-
-
 }

@@ -1,12 +1,11 @@
-// Halo exchange (fv/halo_exchange.hpp) on the ranks this executable was started on (mpirun -np N): a field whose
-// value names its global cell, f(i) = 1 + i_x + 1000 i_y + 10^6 i_z (exact in double), is exchanged, and every
-// ghost of every exchanged side must hold f of the global cell it stands for (wrapped on periodic axes); sides
-// on the box's open boundary and on a periodic axis held by one rank are GhostFill's and stay untouched. Each
-// axis is split alone and all are split together, on periodic, open and mixed boxes. Sparse mode: the row
-// flags of received ghost rows say whether they hold a nonzero value.
+// Halo exchange (fv/halo_exchange.hpp) on the ranks this executable was started on (mpirun -np N): a field
+// whose value names its global cell, f(i) = 1 + i_x + 1000 i_y + 10^6 i_z (exact in double), is exchanged,
+// and every ghost of every exchanged side must hold f of the global cell it stands for (wrapped on periodic
+// axes); sides on the box's open boundary and on a periodic axis held by one rank are GhostFill's and stay
+// untouched. Each axis is split alone and all are split together, on periodic, open and mixed boxes. Sparse
+// mode: the row flags of received ghost rows say whether they hold a nonzero value.
 #define CATCH_CONFIG_RUNNER
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -27,7 +26,9 @@ using masslab::fv::kGhostLayers;
 
 std::shared_ptr<const Communicator> world;
 
-double label(const Index<3>& g) { return 1.0 + g[0] + 1000.0 * g[1] + 1e6 * g[2]; }
+double label(const Index<3>& g) {
+  return 1.0 + g[0] + 1000.0 * g[1] + 1e6 * g[2];
+}
 
 // One decomposition: returns the number of ghosts checked on this rank.
 long check_exchange(const Index<3>& cells, const std::array<bool, 3>& periodic, const std::vector<int>& dims,
@@ -94,7 +95,8 @@ TEST_CASE("Every exchanged ghost holds the value of the neighbour's cell it stan
   const int p = world->size();
   const Index<3> cells{4 * p + 1, 3 * p + 2, 3 * p};  // uneven blocks on every axis
   const std::vector<std::vector<int>> splits{{p, 1, 1}, {1, p, 1}, {1, 1, p}, {}};
-  const std::vector<std::array<bool, 3>> boxes{{true, true, true}, {false, false, false}, {true, false, true}};
+  const std::vector<std::array<bool, 3>> boxes{
+      {true, true, true}, {false, false, false}, {true, false, true}};
   long total = 0;
   for (const auto& dims : splits)
     for (const auto& periodic : boxes)

@@ -1,13 +1,12 @@
 // core::ExactSum: exact accumulation rounded once, independent of the order and of how the terms are split.
-#include <catch2/catch.hpp>
-
 #include <algorithm>
 #include <bit>
-#include <cstdint>
-#include <span>
+#include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <random>
+#include <span>
 #include <vector>
 
 #include "core/exact_sum.hpp"
@@ -37,7 +36,8 @@ TEST_CASE("ExactSum keeps every bit of every term and rounds once to nearest eve
   CHECK(std::isnan(exact_sum(std::vector<double>{inf, -inf})));
 }
 
-TEST_CASE("ExactSum gives the same bits for any order and any split into merged partial sums", "[unit][summation]") {
+TEST_CASE("ExactSum gives the same bits for any order and any split into merged partial sums",
+          "[unit][summation]") {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> mantissa(-1.0, 1.0);
   std::uniform_int_distribution<int> exponent(-80, 80);
@@ -65,7 +65,8 @@ TEST_CASE("ExactSum gives the same bits for any order and any split into merged 
 
 TEST_CASE("ExactSum's batched field sum agrees with term-by-term adds, at the largest mantissas too",
           "[unit][summation]") {
-  // 5000 terms of the largest mantissa of one sign fill the per-exponent integers to their limit between carries.
+  // 5000 terms of the largest mantissa of one sign fill the per-exponent integers to their limit between
+  // carries.
   std::vector<double> xs(5000, 2.0 - std::ldexp(1.0, -52));
   xs.push_back(-std::numeric_limits<double>::denorm_min());
   xs.push_back(std::numeric_limits<double>::infinity());
