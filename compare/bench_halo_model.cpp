@@ -18,7 +18,7 @@ HaloModelRow halo_model(const std::array<int, 3>& cells, int ranks, const HaloMo
       if ((ranks / dx) % dy) continue;
       const int dz = ranks / dx / dy;
       if (dz > dy) continue;
-      const std::array<int, 3> dims{dx, dy, dz};
+      const std::array<int, 3> dims{dz, dy, dx};  // the most ranks on z, as core/mpi_communicator.cpp places them
       HaloModelRow r;
       r.ranks = ranks;
       r.dims = dims;
@@ -50,7 +50,7 @@ HaloModelRow halo_model(const std::array<int, 3>& cells, int ranks, const HaloMo
       r.comm_s = r.bytes_per_rank / o.bandwidth_B_per_s + r.messages_per_rank * o.latency_s;
       // Least halo; of equal ones the most even split (2x2x2 before 4x2x1, as MPI_Dims_create).
       const bool fewer = r.bytes_per_rank < least * (1 - 1e-12);
-      const bool even = r.bytes_per_rank <= least * (1 + 1e-12) && dims[0] < best.dims[0];
+      const bool even = r.bytes_per_rank <= least * (1 + 1e-12) && dims[2] < best.dims[2];
       if (fewer || even) least = std::min(least, r.bytes_per_rank), best = r;
     }
   }

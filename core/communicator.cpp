@@ -20,7 +20,11 @@ std::shared_ptr<const Communicator> SerialCommunicator::cartesian(std::vector<in
   return std::make_shared<SerialCommunicator>(periodic);
 }
 
-void SerialCommunicator::exchange(std::span<const Transfer> transfers) const {
+std::unique_ptr<Communicator::PendingExchange> SerialCommunicator::start_exchange(
+    std::span<const Transfer> transfers) const {
+  struct Done final : PendingExchange {
+    void wait() override {}
+  };
   for (const Transfer& r : transfers) {
     if (r.receive.empty() || r.peer == kNoRank) continue;
     const auto s = std::find_if(transfers.begin(), transfers.end(), [&](const Transfer& t) {
@@ -30,6 +34,7 @@ void SerialCommunicator::exchange(std::span<const Transfer> transfers) const {
       throw std::logic_error("SerialCommunicator::exchange: no send of the size of a receive");
     std::copy(s->send.begin(), s->send.end(), r.receive.begin());
   }
+  return std::make_unique<Done>();
 }
 
 bool mpi_available() {

@@ -66,8 +66,16 @@ class Communicator {
   // along `axis` (kNoRank past a side that is not periodic).
   virtual std::vector<int> coords() const = 0;
   virtual int shift(int axis, int direction) const = 0;
-  // All receives and sends posted at once (non-blocking), then waited for.
-  virtual void exchange(std::span<const Transfer> transfers) const = 0;
+  // An exchange under way: wait() returns once every receive is filled and every send buffer may be reused.
+  class PendingExchange {
+   public:
+    virtual ~PendingExchange() = default;
+    virtual void wait() = 0;
+  };
+  // All receives and sends posted at once (non-blocking); the buffers must live until wait() has returned. Work
+  // done between the two overlaps the transfers.
+  virtual std::unique_ptr<PendingExchange> start_exchange(std::span<const Transfer> transfers) const = 0;
+  void exchange(std::span<const Transfer> transfers) const { start_exchange(transfers)->wait(); }
   // The MPI_Comm of an MPI communicator (for SUNDIALS' MPI vectors), nullptr for one process.
   virtual const void* native_handle() const { return nullptr; }
 };
@@ -90,7 +98,8 @@ class SerialCommunicator final : public Communicator {
                                                 const std::vector<bool>& periodic) const override;
   std::vector<int> coords() const override { return std::vector<int>(periodic_.size(), 0); }
   int shift(int axis, int) const override { return periodic_.at(axis) ? 0 : kNoRank; }
-  void exchange(std::span<const Transfer> transfers) const override;
+  // Copies at once: wait() has nothing left to do.
+  std::unique_ptr<PendingExchange> start_exchange(std::span<const Transfer> transfers) const override;
 
  private:
   std::vector<bool> periodic_;

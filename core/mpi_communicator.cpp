@@ -86,7 +86,11 @@ class MpiCommunicator final : public Communicator {
   std::shared_ptr<const Communicator> cartesian(std::vector<int>& dims,
                                                 const std::vector<bool>& periodic) const override {
     const int nd = static_cast<int>(dims.size());
+    // MPI_Dims_create gives its counts in non-increasing order: asked in reversed axis order, the most ranks go
+    // to the last axis, whose faces are whole contiguous planes and leave the x rows whole.
+    std::reverse(dims.begin(), dims.end());
     check(MPI_Dims_create(size_, nd, dims.data()), "MPI_Dims_create");
+    std::reverse(dims.begin(), dims.end());
     std::vector<int> periods(periodic.begin(), periodic.end());
     MPI_Comm cart = MPI_COMM_NULL;
     check(MPI_Cart_create(comm_, nd, dims.data(), periods.data(), 0, &cart), "MPI_Cart_create");
@@ -105,14 +109,25 @@ class MpiCommunicator final : public Communicator {
     return dest == MPI_PROC_NULL ? kNoRank : dest;
   }
   const void* native_handle() const override { return &comm_; }
-  void exchange(std::span<const Transfer> transfers) const override {
-    std::vector<MPI_Request> requests;
+  std::unique_ptr<PendingExchange> start_exchange(std::span<const Transfer> transfers) const override {
+    struct Requests final : PendingExchange {
+      std::vector<MPI_Request> requests;
+      ~Requests() override {
+        if (!requests.empty()) MPI_Waitall(static_cast<int>(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
+      }
+      void wait() override {
+        check(MPI_Waitall(static_cast<int>(requests.size()), requests.data(), MPI_STATUSES_IGNORE), "MPI_Waitall");
+        requests.clear();
+      }
+    };
+    auto pending = std::make_unique<Requests>();
+    auto& requests = pending->requests;
     requests.reserve(2 * transfers.size());
     for (const Transfer& t : transfers)
       if (t.peer != kNoRank && !t.receive.empty()) {
         requests.emplace_back();
-        check(MPI_Irecv(t.receive.data(), static_cast<int>(t.receive.size()), MPI_DOUBLE, t.peer, t.tag,
-                        comm_, &requests.back()),
+        check(MPI_Irecv(t.receive.data(), static_cast<int>(t.receive.size()), MPI_DOUBLE, t.peer, t.tag, comm_,
+                        &requests.back()),
               "MPI_Irecv");
       }
     for (const Transfer& t : transfers)
@@ -122,8 +137,7 @@ class MpiCommunicator final : public Communicator {
                         &requests.back()),
               "MPI_Isend");
       }
-    check(MPI_Waitall(static_cast<int>(requests.size()), requests.data(), MPI_STATUSES_IGNORE),
-          "MPI_Waitall");
+    return pending;
   }
 
  private:

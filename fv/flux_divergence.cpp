@@ -96,6 +96,23 @@ FluxDivergence<D>::FluxDivergence(const core::Grid<D>& grid, const core::Box<D>&
   zeros_.assign(nx + 1, 0.0);
   threaded_ = static_cast<long>(grid.interior_size()) * (1 + 2 * scheme.radius) >= kThreadedWork;
   tallies_.resize(units_);
+  if (halo_) {
+    // A face reads the cells from 3 below to 2 above it (kGhostLayers): a unit whose first row is at least that far
+    // from an exchanged lower side, and whose last face that far from an exchanged upper side, needs no halo.
+    const auto& d = *decomposition_;
+    const long xchunks = static_cast<long>(x_bounds_.size()) - 1, ychunks = static_cast<long>(y_bounds_.size()) - 1;
+    for (long u = 0; u < units_; ++u) {
+      const long yz = u / xchunks;
+      const int y0 = y_bounds_[yz % ychunks], y1 = y_bounds_[yz % ychunks + 1];
+      const int z0 = z_bounds_[yz / ychunks], z1 = z_bounds_[yz / ychunks + 1];
+      bool edge = d.exchanged(0, 0) || d.exchanged(0, 1);
+      if constexpr (D >= 2)
+        edge = edge || (d.exchanged(1, 0) && y0 < kGhostLayers) || (d.exchanged(1, 1) && y1 > ny - kGhostLayers);
+      if constexpr (D >= 3)
+        edge = edge || (d.exchanged(2, 0) && z0 < kGhostLayers) || (d.exchanged(2, 1) && z1 > nz - kGhostLayers);
+      (edge ? edge_units_ : inner_units_).push_back(u);
+    }
+  }
 }
 
 namespace {
@@ -255,7 +272,7 @@ double FluxDivergence<D>::sweep(double t, double* q, unsigned char* row_nonzero,
     scratch_base_ = scratch_.data() + (kLine - (address / sizeof(double)) % kLine) % kLine;
   }
   update_faces(t);
-  if (halo_) halo_->exchange(q, row_nonzero);
+  if (halo_) halo_->begin(q);  // in flight while the inner units are swept (stage below)
   // x ghosts are read only by the x faces of their own row: sweep_unit fills them just before, while the row
   // is in cache, except where inflow data (serial) may be needed. Inflow ghosts (serial) first; the periodic,
   // wall and outflow ghost rows of y and z are filled inside the sweep's parallel region, so a stage forks
@@ -277,12 +294,26 @@ double FluxDivergence<D>::sweep(double t, double* q, unsigned char* row_nonzero,
         ghosts_.fill_row(a, side, k, static_cast<int>(u % other), t, q, row_nonzero);
       }  // implied barrier: the sweep reads these rows
     }
-#pragma omp for schedule(static)
-    for (long u = 0; u < units_; ++u) {
+    auto unit = [&](long u) {
       UnitTally tally;  // on this thread's stack: neighbouring units belong to other threads
       sweep_unit(u, q, row_nonzero, emit, tally);
       tallies_[u] = tally;
+    };
+    if (!halo_) {
+#pragma omp for schedule(static)
+      for (long u = 0; u < units_; ++u) unit(u);
+      return;
     }
+    // Distributed: the inner units while the halo travels; this thread (the one MPI may be called from) then
+    // waits for it and writes the ghosts, which nothing swept so far reads; the edge units after.
+    const long inner = static_cast<long>(inner_units_.size()), edge = static_cast<long>(edge_units_.size());
+#pragma omp for schedule(static) nowait
+    for (long k = 0; k < inner; ++k) unit(inner_units_[k]);
+#pragma omp master
+    halo_->finish(q, row_nonzero);
+#pragma omp barrier
+#pragma omp for schedule(static)
+    for (long k = 0; k < edge; ++k) unit(edge_units_[k]);
   };
   if (threaded_) {
 #pragma omp parallel

@@ -114,6 +114,9 @@ class FluxDivergence {
   std::size_t scratch_stride_ = 0;
   int scratch_threads_ = 0;
   std::vector<UnitTally> tallies_;
+  // Distributed: the units whose stencils stay inside the block (swept while the halo is in flight) and those
+  // that read exchanged ghosts (swept after it has arrived).
+  std::vector<long> inner_units_, edge_units_;
   SweepCounters counters_;
 };
 

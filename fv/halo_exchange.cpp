@@ -71,19 +71,25 @@ std::size_t HaloExchange<D>::bytes() const {
 }
 
 template <int D>
-void HaloExchange<D>::exchange(double* q, unsigned char* row_nonzero) {
+void HaloExchange<D>::begin(const double* q) {
   if (sides_.empty()) return;
-  std::vector<core::Communicator::Transfer> transfers;
-  transfers.reserve(sides_.size());
+  transfers_.clear();
   for (auto& s : sides_) {
     for (std::size_t m = 0; m < s.send_at.size(); ++m) s.send[m] = q[s.send_at[m]];
     // Data sent toward lower coordinates carry tag 2a, toward higher 2a + 1; this side receives what its
     // neighbour sent toward it.
     const int send_tag = 2 * s.axis + s.side, receive_tag = 2 * s.axis + (1 - s.side);
-    transfers.push_back({s.peer, send_tag, s.send, {}});
-    transfers.push_back({s.peer, receive_tag, {}, s.receive});
+    transfers_.push_back({s.peer, send_tag, s.send, {}});
+    transfers_.push_back({s.peer, receive_tag, {}, s.receive});
   }
-  d_.comm->exchange(transfers);
+  pending_ = d_.comm->start_exchange(transfers_);
+}
+
+template <int D>
+void HaloExchange<D>::finish(double* q, unsigned char* row_nonzero) {
+  if (!pending_) return;
+  pending_->wait();
+  pending_.reset();
   for (auto& s : sides_) {
     for (std::size_t m = 0; m < s.receive_at.size(); ++m) q[s.receive_at[m]] = s.receive[m];
     if (!row_nonzero) continue;

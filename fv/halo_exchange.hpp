@@ -9,6 +9,7 @@
 
 #include <array>
 #include <cstddef>
+#include <memory>
 #include <vector>
 
 #include "core/decomposition.hpp"
@@ -26,7 +27,14 @@ class HaloExchange {
                const RowLayout<D>& rows);
 
   // Ghosts of every exchanged side of q, and their row flags when row_nonzero is given.
-  void exchange(double* q, unsigned char* row_nonzero);
+  void exchange(double* q, unsigned char* row_nonzero) {
+    begin(q);
+    finish(q, row_nonzero);
+  }
+  // The same in two halves, for overlap: begin() sends the layers of q and posts the receives; finish() waits and
+  // writes the ghosts (and flags). Between the two the caller may read q's interior, and write nothing of it.
+  void begin(const double* q);
+  void finish(double* q, unsigned char* row_nonzero);
   // What one exchange sends from this rank: messages and bytes.
   int messages() const { return static_cast<int>(sides_.size()); }
   std::size_t bytes() const;
@@ -42,6 +50,8 @@ class HaloExchange {
   const core::Decomposition<D>& d_;
   const RowLayout<D>& rows_;
   std::vector<Side> sides_;
+  std::vector<core::Communicator::Transfer> transfers_;
+  std::unique_ptr<core::Communicator::PendingExchange> pending_;
 };
 
 extern template class HaloExchange<1>;

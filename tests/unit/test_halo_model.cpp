@@ -11,9 +11,9 @@ TEST_CASE("The halo model counts 3 layers of every exchanged face for every stag
   const auto one = halo_model({128, 128, 128}, 1, o);
   CHECK(one.bytes_per_rank == 0);
   CHECK(one.messages_per_rank == 0);
-  // Two ranks split x: each sends both x faces, 3 layers of 128^2 cells, 3 stages.
+  // Two ranks split z: each sends both z faces, 3 layers of 128^2 cells, 3 stages.
   const auto two = halo_model({128, 128, 128}, 2, o);
-  CHECK(two.dims == std::array<int, 3>{2, 1, 1});
+  CHECK(two.dims == std::array<int, 3>{1, 1, 2});
   CHECK(two.bytes_per_rank == 8.0 * 3 * 3 * 2 * 128 * 128);
   CHECK(two.messages_per_rank == 6);
   CHECK(two.total_bytes == 2 * two.bytes_per_rank);
