@@ -19,6 +19,7 @@
 #include <fstream>
 #include <iostream>
 #include <iterator>
+#include <optional>
 
 #include "compare/bench.hpp"
 #include "compare/bench_halo_model.hpp"
@@ -296,22 +297,36 @@ int cmd_run(const Common& o, const std::string& out, const RestartOptions& ro) {
         mo.progress = progress.callback();
         mo.stop_requested = stop_requested;
         mo.stop_during_setup = true;
-        if (o.distributed() && (ro.checkpoint_every || !ro.restart.empty()))
-          throw ml::core::InputError("command line", ro.checkpoint_every ? "--checkpoint-every" : "--restart",
-                                     ro.checkpoint_every ? std::to_string(*ro.checkpoint_every) : ro.restart,
-                                     "checkpoints are written by one-process runs only for now");
         const auto dir = output_dir(out, c.output.dir);
         check_output_dir(dir, out, c);
+        // One checkpoint per rank, all of the same step: rank 0's FILE, the others' FILE.rankR.
+        auto rank_file = [&](std::filesystem::path f) {
+          if (o.world->rank() > 0) f += fmt::format(".rank{}", o.world->rank());
+          return f;
+        };
         mo.checkpoint.every = ro.checkpoint_every.value_or(0);
-        mo.checkpoint.file = dir / fmt::format("checkpoint.{}.bin", o.solver);
-        mo.checkpoint.restart = ro.restart;
+        mo.checkpoint.file = rank_file(dir / fmt::format("checkpoint.{}.bin", o.solver));
+        if (!ro.restart.empty()) mo.checkpoint.restart = rank_file(ro.restart);
         if (ro.checkpoint_every || !ro.restart.empty()) {
           mo.checkpoint.case_text = case_file_bytes(o);
-          mo.checkpoint.overrides = fmt::format("{}", fmt::join(o.sets, " "));
+          mo.checkpoint.overrides = fmt::format("{}{}", fmt::join(o.sets, " "),
+                                                o.distributed() ? fmt::format(" (on {} ranks)", o.world->size()) : "");
         }
-        if (!ro.restart.empty())
-          ml::compare::check_checkpoint_case(ro.restart, o.solver, D, c.name, mo.checkpoint.case_text,
-                                             mo.checkpoint.overrides);
+        if (!ro.restart.empty()) {
+          // Every rank checks its own file; they agree before any of them goes on (rank 0 prints).
+          std::optional<ml::core::InputError> refused;
+          try {
+            ml::compare::check_checkpoint_case(mo.checkpoint.restart, o.solver, D, c.name, mo.checkpoint.case_text,
+                                               mo.checkpoint.overrides);
+          } catch (const ml::core::InputError& e) {
+            refused = e;
+          }
+          if (o.world->any(refused.has_value())) {
+            if (refused) throw *refused;
+            throw ml::core::InputError("command line", "--restart", ro.restart,
+                                       "the checkpoint of another rank (FILE.rankR) is missing or was refused");
+          }
+        }
         const auto report = ml::compare::measure(ml::compare::solver_entry(o.solver), c, mo);
         if (report.mass_series.empty()) {  // stopped during set-up: nothing was measured
           if (o.world->rank() == 0)

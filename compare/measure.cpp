@@ -181,6 +181,9 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
       throw core::InputError("command line", "--restart", cp.restart.string(),
                              fmt::format("the checkpoint starts from mass {:.17g}, this run from {:.17g}", d.mass0,
                                          mass0));
+    if (comm && comm->min(static_cast<double>(solver->steps())) != comm->max(static_cast<double>(solver->steps())))
+      throw core::InputError("command line", "--restart", cp.restart.string(),
+                             "the ranks' checkpoints hold different steps (a run stopped while writing them)");
     next_history = d.next_history;
     wall = d.wall_s;
     r.mass_series = std::move(d.mass_series);

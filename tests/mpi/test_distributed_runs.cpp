@@ -250,11 +250,48 @@ TEST_CASE("ARKODE on a distributed state takes the one-process steps and gives i
   fs::remove_all(base);
 }
 
+TEST_CASE("A distributed run restarts from its per-rank checkpoints and gives the uninterrupted bits",
+          "[mpi][stress]") {
+  // 240 steps, a checkpoint every 100: each rank's file holds step 200. The restart on 2 ranks must give the
+  // outputs of the run that wrote it; on 3 ranks it is refused in one line.
+  const fs::path base = fresh_dir("restart");
+  const std::string gauss = masslab::tests::case_path("gaussian_3d");
+  run_ok(2, fmt::format("run '{}' --set output.pictures=false --checkpoint-every 100", gauss), base / "full");
+  CHECK(fs::exists(base / "full" / "checkpoint.fv.bin"));
+  CHECK(fs::exists(base / "full" / "checkpoint.fv.bin.rank1"));
+  run_ok(2,
+         fmt::format("run '{}' --set output.pictures=false --restart '{}'", gauss,
+                     (base / "full" / "checkpoint.fv.bin").string()),
+         base / "restarted");
+  CHECK(summary_numbers(base / "restarted") == summary_numbers(base / "full"));
+  CHECK(read(base / "restarted" / "mass.csv") == read(base / "full" / "mass.csv"));
+  CHECK(vtk_read(base / "restarted" / "fv_t1.000000.pvti") == vtk_read(base / "full" / "fv_t1.000000.pvti"));
+  const auto other = run_masslab(3,
+                                 fmt::format("run '{}' --set output.pictures=false --restart '{}'", gauss,
+                                             (base / "full" / "checkpoint.fv.bin").string()),
+                                 base / "three");
+  CHECK(other.code == 2);
+  CHECK(other.err.find("--restart") != std::string::npos);
+  // Rank 1 reads its own file: a truncated one is refused, on rank 0's line.
+  fs::create_directories(base / "bad");
+  fs::copy_file(base / "full" / "checkpoint.fv.bin", base / "bad" / "checkpoint.fv.bin");
+  fs::copy_file(base / "full" / "checkpoint.fv.bin.rank1", base / "bad" / "checkpoint.fv.bin.rank1");
+  fs::resize_file(base / "bad" / "checkpoint.fv.bin.rank1",
+                  fs::file_size(base / "bad" / "checkpoint.fv.bin.rank1") / 2);
+  const auto bad = run_masslab(2,
+                               fmt::format("run '{}' --set output.pictures=false --restart '{}'", gauss,
+                                           (base / "bad" / "checkpoint.fv.bin").string()),
+                               base / "bad_out");
+  CHECK(bad.code == 2);
+  CHECK(bad.err.find("another rank") != std::string::npos);
+  fs::remove_all(base);
+}
+
 TEST_CASE("What cannot run on several ranks says so in one line and exits 2", "[mpi][stress]") {
   const fs::path base = fresh_dir("refused");
   const std::string gauss = masslab::tests::case_path("gaussian_3d");
-  for (const std::string format : {"run '{}' --solver sph", "run '{}' --solver strong", "compare '{}'",
-                                   "run '{}' --checkpoint-every 10"}) {
+  for (const std::string format :
+       {"run '{}' --solver sph", "run '{}' --solver strong", "compare '{}'", "stability '{}'"}) {
     const std::string args = fmt::format(fmt::runtime(format), gauss);
     CAPTURE(args);
     const auto r = run_masslab(2, args, base / "out");
