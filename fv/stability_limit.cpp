@@ -75,8 +75,10 @@ class AmplificationScan {
     for (int k = 0; k <= kThetaSamples / 2; ++k) theta_.push_back(k * dtheta);
     std::sort(theta_.begin(), theta_.end());
     for (double th : theta_) {
-      lambda_.push_back(semi_discrete_symbol(stencil, th));
-      max_abs_lambda_ = std::max(max_abs_lambda_, std::abs(lambda_.back()));
+      const Complex lambda = semi_discrete_symbol(stencil, th);
+      lambda_re_.push_back(lambda.real());
+      lambda_im_.push_back(lambda.imag());
+      max_abs_lambda_ = std::max(max_abs_lambda_, std::abs(lambda));
     }
     build_series(stencil);
   }
@@ -86,25 +88,29 @@ class AmplificationScan {
   const std::vector<double>& polynomial() const { return r_; }
   int degree() const { return degree_; }
 
-  double amplification(Complex z) const {
-    if (!explicit_) return std::abs(core::stability_function(tableau_, z));
-    Complex p = r_[degree_];
-    for (int k = degree_ - 1; k >= 0; --k) p = p * z + r_[k];
-    return std::abs(p);
+  double amplification(Complex z) const { return std::sqrt(amplification_squared(z.real(), z.imag())); }
+
+  // |R(x + i y)|^2: Horner's rule in real arithmetic (no complex library calls, so the theta loop vectorises).
+  double amplification_squared(double x, double y) const {
+    if (!explicit_) return std::norm(core::stability_function(tableau_, Complex(x, y)));
+    double pr = r_[degree_], pi = 0;
+    for (int k = degree_ - 1; k >= 0; --k) {
+      const double qr = pr * x - pi * y + r_[k];
+      pi = pr * y + pi * x;
+      pr = qr;
+    }
+    return pr * pr + pi * pi;
   }
 
   // max_theta |R(nu lambda(theta))| - 1, with +1 (a plain "unstable") when the theta -> 0 limit grows.
   double excess(double nu) const {
     if (grows_as_theta_to_zero(nu)) return 1.0;
-    std::size_t worst = 0;
-    double worst_value = -1.0;
-    for (std::size_t k = 0; k < theta_.size(); ++k) {
-      const double a = amplification(nu * lambda_[k]);
-      if (a > worst_value) {
-        worst_value = a;
-        worst = k;
-      }
-    }
+    // |R|^2 at every sample (a loop that vectorises), then the largest: one square root, not one per sample.
+    std::vector<double> squared(theta_.size());
+    for (std::size_t k = 0; k < theta_.size(); ++k)
+      squared[k] = amplification_squared(nu * lambda_re_[k], nu * lambda_im_[k]);
+    const auto worst = static_cast<std::size_t>(std::max_element(squared.begin(), squared.end()) - squared.begin());
+    const double worst_value = std::sqrt(squared[worst]);
     // Golden-section search for the maximum between the neighbours of the worst sample.
     auto at = [&](double th) { return amplification(nu * semi_discrete_symbol(stencil_, th)); };
     double lo = theta_[worst == 0 ? 0 : worst - 1];
@@ -193,7 +199,7 @@ class AmplificationScan {
   std::vector<double> r_;
   int degree_ = 0;
   std::vector<double> theta_;
-  std::vector<Complex> lambda_;
+  std::vector<double> lambda_re_, lambda_im_;  // lambda(theta_k), split for the vectorised loop
   double max_abs_lambda_ = 0;
   std::vector<std::vector<double>> gamma_;  // [theta power][nu power]
 };
