@@ -3,6 +3,9 @@
 
 #include <fcntl.h>
 #include <fmt/format.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -26,26 +29,90 @@ bool gnuplot_available() {
   return false;
 }
 
-bool run_gnuplot(const std::filesystem::path& dir, const std::string& script) {
-  const std::string d = dir.string(), s = script;
-  const pid_t pid = ::fork();
-  if (pid < 0) return false;
-  if (pid == 0) {
-    // Child: only async-signal-safe calls until exec.
-    const int null = ::open("/dev/null", O_WRONLY);
-    if (null >= 0) {
-      ::dup2(null, 1);
-      ::dup2(null, 2);
-    }
-    if (::chdir(d.c_str()) != 0) ::_exit(126);
-    char* const argv[] = {const_cast<char*>("gnuplot"), const_cast<char*>(s.c_str()), nullptr};
-    ::execvp("gnuplot", argv);
-    ::_exit(127);
+namespace {
+
+// The cairo terminal drawn once into /dev/null: its fonts are loaded before the real picture is asked for.
+constexpr char kWarmUp[] = "set terminal pngcairo noenhanced font ',10'\nset output '/dev/null'\nplot x\nset output\n";
+
+bool send_all(int fd, const std::string& text) {
+  for (std::size_t sent = 0; sent < text.size();) {
+    const ssize_t n = ::send(fd, text.data() + sent, text.size() - sent, MSG_NOSIGNAL);  // no SIGPIPE
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return false;
+    sent += static_cast<std::size_t>(n);
   }
+  return true;
+}
+
+}  // namespace
+
+std::unique_ptr<GnuplotProcess> GnuplotProcess::start(const std::filesystem::path& dir) {
+  int ends[2];
+  if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, ends) != 0) return nullptr;
+  posix_spawn_file_actions_t actions;
+  posix_spawnattr_t attributes;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawnattr_init(&attributes);
+  posix_spawn_file_actions_adddup2(&actions, ends[1], 0);  // the copy on 0 is not close-on-exec
+  posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_adddup2(&actions, 1, 2);
+  if (!dir.empty()) posix_spawn_file_actions_addchdir_np(&actions, dir.c_str());
+  sigset_t none, defaults;
+  sigemptyset(&none);
+  sigemptyset(&defaults);
+  for (int s : {SIGINT, SIGTERM, SIGPIPE, SIGUSR1, SIGUSR2}) sigaddset(&defaults, s);
+  posix_spawnattr_setsigmask(&attributes, &none);
+  posix_spawnattr_setsigdefault(&attributes, &defaults);
+  posix_spawnattr_setpgroup(&attributes, 0);
+  posix_spawnattr_setflags(&attributes, POSIX_SPAWN_SETPGROUP | POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF);
+  char* const argv[] = {const_cast<char*>("gnuplot"), nullptr};
+  pid_t pid = -1;
+  const int spawned = ::posix_spawnp(&pid, "gnuplot", &actions, &attributes, argv, environ);
+  posix_spawn_file_actions_destroy(&actions);
+  posix_spawnattr_destroy(&attributes);
+  ::close(ends[1]);
+  if (spawned != 0) {
+    ::close(ends[0]);
+    return nullptr;
+  }
+  std::unique_ptr<GnuplotProcess> p(new GnuplotProcess(pid, ends[0]));
+  send_all(p->input_, kWarmUp);  // a failure shows in draw()'s exit status
+  return p;
+}
+
+GnuplotProcess::~GnuplotProcess() {
+  if (pid_ <= 0) return;
+  ::kill(pid_, SIGTERM);
+  ::close(input_);
+  while (::waitpid(pid_, nullptr, 0) < 0 && errno == EINTR) {
+  }
+}
+
+bool GnuplotProcess::draw(const std::string& script, const std::filesystem::path& dir) {
+  if (pid_ <= 0) return false;
+  const std::string cd = dir.empty() ? std::string() : fmt::format("cd {}\n", gnuplot_quote(std::filesystem::absolute(dir).string()));
+  const bool sent = send_all(input_, fmt::format("{}load {}\n", cd, gnuplot_quote(script)));
+  ::close(input_);  // end of input: gnuplot exits once the script is drawn
   int status = 0;
-  while (::waitpid(pid, &status, 0) < 0)
-    if (errno != EINTR) return false;
-  return WIFEXITED(status) && WEXITSTATUS(status) == 0;
+  pid_t waited;
+  while ((waited = ::waitpid(pid_, &status, 0)) < 0 && errno == EINTR) {
+  }
+  pid_ = -1;
+  return sent && waited > 0 && WIFEXITED(status) && WEXITSTATUS(status) == 0;
+}
+
+GnuplotPool::GnuplotPool(int processes) {
+  if (!gnuplot_available()) return;
+  for (int k = 0; k < processes; ++k)
+    if (auto p = GnuplotProcess::start()) ready_.push_back(std::move(p));
+}
+
+std::unique_ptr<GnuplotProcess> GnuplotPool::take() {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  if (ready_.empty()) return nullptr;
+  auto p = std::move(ready_.back());
+  ready_.pop_back();
+  return p;
 }
 
 std::string gnuplot_quote(const std::string& s) {
@@ -64,12 +131,17 @@ std::string gnuplot_temporary(const std::string& stem) {
 }
 
 std::filesystem::path plot_png(const std::filesystem::path& dir, const std::string& stem,
-                               const std::string& script) {
+                               const std::string& script, GnuplotPool* pool) {
   write_file_atomic(dir / (stem + ".gp"), script);
   if (!gnuplot_available()) return {};
+  const std::string name = dir.string();
+  auto ready = pool && name.find_first_of("\r\n") == std::string::npos ? pool->take() : nullptr;
+  const bool started_ahead = ready != nullptr;  // in masslab's working directory: it changes to dir
+  const auto gnuplot = started_ahead ? std::move(ready) : GnuplotProcess::start(dir);
   const std::filesystem::path tmp = dir / gnuplot_temporary(stem), png = dir / (stem + ".png");
   std::error_code ec;
-  if (run_gnuplot(dir, stem + ".gp") && std::filesystem::exists(tmp)) {
+  if (gnuplot && gnuplot->draw(stem + ".gp", started_ahead ? dir : std::filesystem::path()) &&
+      std::filesystem::exists(tmp)) {
     std::filesystem::rename(tmp, png, ec);
     if (!ec) return png;
   }

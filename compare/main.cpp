@@ -280,6 +280,14 @@ std::string case_file_bytes(const Common& o) {
   return std::string((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
 }
 
+// The gnuplot processes for a run's two pictures (mass drift; profiles or slices), started before the run so
+// that their start-up overlaps it (compare/gnuplot.hpp); none where pictures are off or on ranks other than 0.
+template <int D>
+std::unique_ptr<ml::compare::GnuplotPool> picture_processes(const ml::core::Case<D>& c, int rank) {
+  if (!c.output.pictures || rank != 0) return nullptr;
+  return std::make_unique<ml::compare::GnuplotPool>(2);
+}
+
 int cmd_run(const Common& o, const std::string& out, const RestartOptions& ro) {
   if (ro.checkpoint_every && *ro.checkpoint_every < 1)
     throw ml::core::InputError("command line", "--checkpoint-every", std::to_string(*ro.checkpoint_every),
@@ -327,6 +335,7 @@ int cmd_run(const Common& o, const std::string& out, const RestartOptions& ro) {
                                        "the checkpoint of another rank (FILE.rankR) is missing or was refused");
           }
         }
+        const auto gnuplots = picture_processes(c, o.world->rank());
         const auto report = ml::compare::measure(ml::compare::solver_entry(o.solver), c, mo);
         if (report.mass_series.empty()) {  // stopped during set-up: nothing was measured
           if (o.world->rank() == 0)
@@ -335,7 +344,8 @@ int cmd_run(const Common& o, const std::string& out, const RestartOptions& ro) {
                      (dir / "summary.json").string());
           return stopped_status();
         }
-        const auto files = ml::compare::write_run_outputs<D>(c, {report}, dir, nullptr, o.world.get());
+        const auto files =
+            ml::compare::write_run_outputs<D>(c, {report}, dir, nullptr, o.world.get(), gnuplots.get());
         // Every rank waits for rank 0's files: mpirun ends the whole job when one rank exits nonzero (a stopped run),
         // which must not cut rank 0 off in the middle of its writing.
         (void)o.world->max(0.0);
@@ -367,6 +377,7 @@ int cmd_compare(const Common& o, const std::string& out) {
         constexpr int D = std::decay_t<decltype(c)>::kDim;
         const auto dir = output_dir(out, c.output.dir);
         check_output_dir(dir, out, c);
+        const auto gnuplots = picture_processes(c, 0);
         const auto reference = ml::compare::make_reference_grid(c, c.default_cells);
         std::vector<ml::compare::SolverReport> reports;
         for (const auto* e : chosen_solvers(o, true)) {
@@ -381,7 +392,7 @@ int cmd_compare(const Common& o, const std::string& out) {
           reports.push_back(ml::compare::measure(*e, c, mo));
           if (reports.back().interrupted) break;  // the solvers after it are not run
         }
-        const auto files = ml::compare::write_run_outputs(c, reports, dir, &reference);
+        const auto files = ml::compare::write_run_outputs(c, reports, dir, &reference, nullptr, gnuplots.get());
         if (reports.back().mass_series.empty()) {  // stopped during a set-up: the others are written
           fmt::print(stderr, "masslab: interrupted during the set-up of {}: {} holds what was measured\n",
                      reports.back().solver, dir.string());

@@ -216,7 +216,7 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
                                                      const std::vector<SolverReport>& all_reports,
                                                      const std::filesystem::path& dir,
                                                      const ReferenceGrid<D>* reference,
-                                                     const core::Communicator* comm) {
+                                                     const core::Communicator* comm, GnuplotPool* gnuplots) {
   // A solver stopped during its set-up measured nothing: summary.json names it ("measured": false), report.md
   // says so, and the table, mass.csv and the pictures hold the others.
   std::vector<SolverReport> reports;
@@ -257,7 +257,8 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
       write_file_atomic(dir / (stem + ".gp"), script);
       return;
     }
-    pictures.push_back({std::async(std::launch::async, [dir, stem, script] { return plot_png(dir, stem, script); }),
+    pictures.push_back({std::async(std::launch::async,
+                                   [dir, stem, script, gnuplots] { return plot_png(dir, stem, script, gnuplots); }),
                         report.size(), written.size(), std::move(text)});
   };
   std::vector<int> ref_cells;
@@ -509,7 +510,7 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
 #define MASSLAB_INSTANTIATE(D)                                                              \
   template std::vector<std::filesystem::path> write_run_outputs<D>(                         \
       const core::Case<D>&, const std::vector<SolverReport>&, const std::filesystem::path&, \
-      const ReferenceGrid<D>*, const core::Communicator*);
+      const ReferenceGrid<D>*, const core::Communicator*, GnuplotPool*);
 MASSLAB_INSTANTIATE(1)
 MASSLAB_INSTANTIATE(2)
 MASSLAB_INSTANTIATE(3)

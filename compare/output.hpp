@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "compare/gnuplot.hpp"
 #include "compare/measure.hpp"
 #include "core/case.hpp"
 
@@ -23,12 +24,14 @@ std::string summary_json(const std::string& case_name, const std::vector<SolverR
 // reference: the grid every solver was also measured on (compare), or nullptr (run). comm: a distributed run,
 // called on every rank with its reports (snapshots of its block): each rank writes its VTK pieces, rank 0 the
 // .pvti and .pvd that join them and every other file (the mid-plane slices gathered from the ranks that hold
-// them); the list of files is rank 0's, empty elsewhere.
+// them); the list of files is rank 0's, empty elsewhere. pictures: gnuplot processes started for dir before the
+// run (nullptr: each picture starts its own).
 template <int D>
 std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
                                                      const std::vector<SolverReport>& reports,
                                                      const std::filesystem::path& dir,
                                                      const ReferenceGrid<D>* reference = nullptr,
-                                                     const core::Communicator* comm = nullptr);
+                                                     const core::Communicator* comm = nullptr,
+                                                     GnuplotPool* pictures = nullptr);
 
 }  // namespace masslab::compare

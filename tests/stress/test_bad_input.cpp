@@ -149,8 +149,17 @@ TEST_CASE("A quote in the output folder or the case name runs no command (gnuplo
     CHECK_FALSE(std::filesystem::exists(dir / "PWNED"));
     CHECK_FALSE(std::filesystem::exists(dir / "PWNED2"));
   }
+  // A line break, which no gnuplot string can hold: the picture is drawn by a gnuplot started in the folder
+  // rather than by one started ahead and told to change to it (compare/gnuplot.hpp).
+  const auto out3 = base / "line\nbreak";
+  const auto r3 = run("run " + masslab::tests::case_path("sine_1d") + " --set fv.cells=[40] --out \"" + out3.string() +
+                      "\"");
+  INFO(r3.output);
+  CHECK(r3.code == 0);
   if (masslab::compare::gnuplot_available()) {
     CHECK(std::filesystem::exists(out / "profiles.png"));
+    CHECK(std::filesystem::exists(out / "mass_drift.png"));
+    CHECK(std::filesystem::exists(out3 / "profiles.png"));
   }
 }
 
