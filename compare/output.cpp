@@ -397,15 +397,25 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
         for (int a = 0; a < D; ++a) n[a] = r.grid_cells[a];
         const core::Grid<D> grid(c.box.lo, c.box.hi, n);
         std::vector<std::pair<double, std::string>> series;
+        // The snapshots other than the last are written by tasks of their own (two snapshots of 48^3 take
+        // about 20 ms each), the last by this one.
+        std::vector<std::future<void>> others;
         for (const auto& s : r.snapshots) {
-          std::vector<double> error(s.grid_rho.size());
-          for (std::size_t i = 0; i < error.size(); ++i) error[i] = s.grid_rho[i] - s.grid_exact[i];
           const std::string name = fmt::format("{}_t{:.6f}.vti", r.solver, s.t);
-          write_file_atomic(dir / name, vti_document<D>(grid, {{"rho", s.grid_rho}, {"rho_exact", s.grid_exact},
-                                                               {"error", error}}, s.t));
+          auto write = [&grid, &dir, &s, name] {
+            std::vector<double> error(s.grid_rho.size());
+            for (std::size_t i = 0; i < error.size(); ++i) error[i] = s.grid_rho[i] - s.grid_exact[i];
+            write_file_atomic(dir / name, vti_document<D>(grid, {{"rho", s.grid_rho}, {"rho_exact", s.grid_exact},
+                                                                 {"error", error}}, s.t));
+          };
+          if (&s != &r.snapshots.back())
+            others.push_back(std::async(std::launch::async, write));
+          else
+            write();
           files.push_back(dir / name);
           series.emplace_back(s.t, name);
         }
+        for (auto& f : others) f.get();
         if (!series.empty()) {
           write_file_atomic(dir / (r.solver + ".pvd"), pvd_document(series));
           files.push_back(dir / (r.solver + ".pvd"));
