@@ -336,16 +336,19 @@ int cmd_run(const Common& o, const std::string& out, const RestartOptions& ro) {
           }
         }
         const auto gnuplots = picture_processes(c, o.world->rank());
-        const auto report = ml::compare::measure(ml::compare::solver_entry(o.solver), c, mo);
+        // One report, held in the vector the outputs take (a copy of its snapshots would cost 10 ms at 48^3).
+        const std::vector<ml::compare::SolverReport> reports{
+            ml::compare::measure(ml::compare::solver_entry(o.solver), c, mo)};
+        const auto& report = reports.front();
         if (report.mass_series.empty()) {  // stopped during set-up: nothing was measured
           if (o.world->rank() == 0)
-            ml::compare::write_file_atomic(dir / "summary.json", ml::compare::summary_json(c.name, {report}));
+            ml::compare::write_file_atomic(dir / "summary.json", ml::compare::summary_json(c.name, reports));
           fmt::print(stderr, "masslab: interrupted during set-up: nothing measured, {} says so\n",
                      (dir / "summary.json").string());
           return stopped_status();
         }
         const auto files =
-            ml::compare::write_run_outputs<D>(c, {report}, dir, nullptr, o.world.get(), gnuplots.get());
+            ml::compare::write_run_outputs<D>(c, reports, dir, nullptr, o.world.get(), gnuplots.get());
         // Every rank waits for rank 0's files: mpirun ends the whole job when one rank exits nonzero (a stopped run),
         // which must not cut rank 0 off in the middle of its writing.
         (void)o.world->max(0.0);

@@ -219,15 +219,20 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
                                                      const core::Communicator* comm, GnuplotPool* gnuplots) {
   // A solver stopped during its set-up measured nothing: summary.json names it ("measured": false), report.md
   // says so, and the table, mass.csv and the pictures hold the others.
-  std::vector<SolverReport> reports;
+  std::vector<SolverReport> measured_only;  // copied only when some solver measured nothing
+  const bool all_measured =
+      std::all_of(all_reports.begin(), all_reports.end(), [](const auto& r) { return !r.mass_series.empty(); });
   std::string unmeasured;
-  for (const auto& r : all_reports)
+  for (const auto& r : all_reports) {
+    if (all_measured) break;
     if (!r.mass_series.empty())
-      reports.push_back(r);
+      measured_only.push_back(r);
     else
       unmeasured += fmt::format("**Interrupted during set-up**: {} was stopped before its first step; nothing of it "
                                 "was measured.\n\n",
                                 r.solver);
+  }
+  const std::vector<SolverReport>& reports = all_measured ? all_reports : measured_only;
   // Distributed: the fields are written by every rank, the rest by rank 0 alone.
   const bool distributed = comm && comm->size() > 1;
   std::map<std::string, std::pair<std::vector<double>, std::vector<double>>> planes;

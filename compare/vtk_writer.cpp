@@ -2,6 +2,7 @@
 // Binary layout per array: base64( UInt64 byte count | raw values ), one stream, as vtkXMLWriter writes it.
 #include "compare/vtk_writer.hpp"
 
+#include <algorithm>
 #include <bit>
 #include <cstdint>
 #include <cstring>
@@ -41,36 +42,43 @@ std::string xml_escape(const std::string& s) {
   return out;
 }
 
-// Written through a pointer into a string sized once (a 48^3 snapshot is 2.6 MB of base64 per field).
-std::string base64(const std::vector<unsigned char>& bytes) {
+// Base64 of n bytes written at o (4 characters per 3 bytes, '=' padding at the end); returns the end.
+char* base64_block(char* o, const unsigned char* b, std::size_t n) {
   static constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out((bytes.size() + 2) / 3 * 4, '=');
-  char* o = out.data();
-  const unsigned char* b = bytes.data();
   std::size_t i = 0;
-  for (; i + 3 <= bytes.size(); i += 3, o += 4) {
+  for (; i + 3 <= n; i += 3, o += 4) {
     const std::uint32_t v = (std::uint32_t{b[i]} << 16) | (std::uint32_t{b[i + 1]} << 8) | b[i + 2];
     o[0] = kAlphabet[(v >> 18) & 63];
     o[1] = kAlphabet[(v >> 12) & 63];
     o[2] = kAlphabet[(v >> 6) & 63];
     o[3] = kAlphabet[v & 63];
   }
-  const std::size_t rest = bytes.size() - i;
+  const std::size_t rest = n - i;
   if (rest > 0) {
     std::uint32_t v = std::uint32_t{b[i]} << 16;
     if (rest == 2) v |= std::uint32_t{b[i + 1]} << 8;
     o[0] = kAlphabet[(v >> 18) & 63];
     o[1] = kAlphabet[(v >> 12) & 63];
-    if (rest == 2) o[2] = kAlphabet[(v >> 6) & 63];  // else '=', as the last one
+    o[2] = rest == 2 ? kAlphabet[(v >> 6) & 63] : '=';
+    o[3] = '=';
+    o += 4;
   }
-  return out;
+  return o;
 }
 
-template <class T>
-void append_raw(std::vector<unsigned char>& bytes, const T& v) {
-  unsigned char b[sizeof(T)];
-  std::memcpy(b, &v, sizeof(T));
-  bytes.insert(bytes.end(), b, b + sizeof(T));
+// Appends base64(head | data) to out, written in place (a 48^3 field is 1.2 MB of base64): head's bytes
+// and the first data bytes that complete its last group of three are encoded from a small buffer, the rest
+// of data straight from where it lies.
+void append_base64(std::string& out, const unsigned char* head, std::size_t head_size, const unsigned char* data,
+                   std::size_t data_size) {
+  const std::size_t at = out.size();
+  out.resize(at + (head_size + data_size + 2) / 3 * 4);
+  unsigned char first[16];
+  const std::size_t borrowed = std::min((3 - head_size % 3) % 3, data_size);
+  std::memcpy(first, head, head_size);
+  if (borrowed > 0) std::memcpy(first + head_size, data, borrowed);
+  char* o = base64_block(out.data() + at, first, head_size + borrowed);
+  base64_block(o, data + borrowed, data_size - borrowed);
 }
 
 std::string format_value(double v) {
@@ -88,17 +96,14 @@ std::string data_array(const char* type, const std::string& name, int components
   std::string head = fmt::format("{}<DataArray type=\"{}\" Name=\"{}\"", indent, type, xml_escape(name));
   if (components != 1) head += fmt::format(" NumberOfComponents=\"{}\"", components);
   if (number_of_tuples) head += fmt::format(" NumberOfTuples=\"{}\"", values.size() / components);
-  std::string body;
+  std::string& body = head;  // the element is built in one string
   if (encoding == VtkEncoding::kBinary) {
-    head += " format=\"binary\">\n";
-    std::vector<unsigned char> bytes;
-    bytes.reserve(sizeof(std::uint64_t) + values.size() * sizeof(T));
-    append_raw(bytes, static_cast<std::uint64_t>(values.size() * sizeof(T)));
-    const std::size_t header = bytes.size();
-    bytes.resize(header + values.size() * sizeof(T));
-    if (!values.empty()) std::memcpy(bytes.data() + header, values.data(), values.size() * sizeof(T));
-    body = indent + "  ";
-    body += base64(bytes);
+    head += " format=\"binary\">\n" + indent + "  ";
+    const auto count = static_cast<std::uint64_t>(values.size() * sizeof(T));
+    unsigned char count_bytes[sizeof count];
+    std::memcpy(count_bytes, &count, sizeof count);
+    body.reserve(body.size() + (sizeof count + count + 2) / 3 * 4 + indent.size() + 16);
+    append_base64(body, count_bytes, sizeof count, reinterpret_cast<const unsigned char*>(values.data()), count);
     body += '\n';
   } else {
     head += " format=\"ascii\">\n";
@@ -109,7 +114,8 @@ std::string data_array(const char* type, const std::string& name, int components
       if (i % 6 == 5 || i + 1 == values.size()) body += '\n';
     }
   }
-  return head + body + indent + "</DataArray>\n";
+  body += indent + "</DataArray>\n";
+  return head;
 }
 
 std::string file_head(const char* type) {
@@ -148,6 +154,7 @@ std::string vti_document(const core::Grid<D>& grid, const std::vector<NamedField
     spacing += fmt::format("{}{}", sep, format_value(a < D ? grid.dx()[a] : 1.0));
   }
   std::string doc = file_head("ImageData");
+  doc.reserve(4096 + cell_fields.size() * ((grid.interior_size() * sizeof(double) + 10) / 3 * 4 + 256));
   doc +=
       fmt::format("  <ImageData WholeExtent=\"{}\" Origin=\"{}\" Spacing=\"{}\">\n", extent, origin, spacing);
   doc += time_field(time, encoding);
