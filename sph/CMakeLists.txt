@@ -2,8 +2,10 @@
 add_library(masslab_sph neighbours.cpp particles.cpp density.cpp projection.cpp kernel_properties.cpp sph_settings.cpp sph_solver.cpp)
 add_library(masslab::sph ALIAS masslab_sph)
 target_link_libraries(masslab_sph PUBLIC masslab_core fmt::fmt OpenMP::OpenMP_CXX PRIVATE masslab_warnings masslab_tuning)
-# sqrt without errno, so the pair loops vectorise (no other floating-point semantics change).
-target_compile_options(masslab_sph PRIVATE -fno-math-errno)
+# sqrt without errno, and no trapping floating-point exceptions assumed, so the pair loops vectorise: without
+# -fno-trapping-math GCC 12 keeps the kernels' (q < 1 ? ... : 0) parts as branches (it may not speculate a
+# multiplication) and the cubic pair loop stayed scalar. Neither changes a rounding: exception flags alone.
+target_compile_options(masslab_sph PRIVATE -fno-math-errno -fno-trapping-math)
 set_target_properties(masslab_sph PROPERTIES EXPORT_NAME sph)
 install(TARGETS masslab_sph EXPORT masslabTargets ARCHIVE DESTINATION lib LIBRARY DESTINATION lib)
 install(DIRECTORY ./ DESTINATION include/masslab/sph FILES_MATCHING PATTERN "*.hpp")

@@ -94,9 +94,41 @@ template <class S, int D>
   inside += inside_run;
 }
 
-// Fused cell-list summation. Where every axis has >= 3 cells (the usual case) the neighbours come as runs of
-// consecutive sorted particles with one image shift each, swept by a branch-free vectorised loop over the
-// structure-of-arrays positions (the kernel is exactly 0 beyond its support, and the self term is the run's r = 0).
+// The candidates of one cell, gathered once for all of its particles: the runs of for_each_cell_segment copied
+// into contiguous per-axis arrays with their image shift applied (q = x_j - shift, so d = x_k - q), so that each
+// particle of the cell sweeps one long vectorised loop instead of (2R + 1)^(D-1) short ones. Buffers are kept
+// between cells (one per thread).
+template <int D>
+struct CellCandidates {
+  std::array<std::vector<double>, D> q;
+  std::vector<double> m;
+  std::size_t size = 0;
+
+  void gather(const CellList<D>& cells, int cell, const std::array<const double*, D>& axis, const double* mass) {
+    size = 0;
+    cells.for_each_cell_segment(cell, [&](int begin, int end, const Vec<D>& shift) {
+      const auto count = static_cast<std::size_t>(end - begin);
+      if (m.size() < size + count) {
+        for (auto& v : q) v.resize(2 * (size + count));
+        m.resize(2 * (size + count));
+      }
+      for (int a = 0; a < D; ++a) {
+        const double* __restrict from = axis[a] + begin;
+        double* __restrict to = q[a].data() + size;
+        const double s = shift[a];
+        for (std::size_t j = 0; j < count; ++j) to[j] = from[j] - s;
+      }
+      std::copy(mass + begin, mass + end, m.data() + size);
+      size += count;
+    });
+  }
+};
+
+// Fused cell-list summation. Where every axis has >= 3 cells (the usual case) the neighbours of a cell come as
+// runs of consecutive sorted particles with one image shift each; they are gathered once per cell
+// (CellCandidates) and each particle of the cell sweeps them in one branch-free vectorised loop (the kernel is
+// exactly 0 beyond its support, and the self term is the candidate at r = 0). A particle's sum depends on its
+// cell's candidates alone, in a fixed order: the same bits for any thread count.
 template <class S, int D>
 long summation_cells(const CellList<D>& cells, std::span<const double> m, std::span<const double> h,
                      std::span<double> rho) {
@@ -109,19 +141,28 @@ long summation_cells(const CellList<D>& cells, std::span<const double> m, std::s
     std::array<const double*, D> axis;
     for (int a = 0; a < D; ++a) axis[a] = cells.sorted_axis(a).data();
     const double* mass = ms.data();
-#pragma omp parallel for schedule(static) reduction(+ : pairs) if (worth_threads(n))
-    for (int k = 0; k < n; ++k) {
-      const ScaledKernel<S, D> kernel(hs[k]);
-      const double s2 = kernel.support_squared(), inv_h = 1.0 / hs[k];
-      double acc = 0;
-      long inside = 0;
-      cells.for_each_segment(k, [&](int begin, int end, const Vec<D>& shift) {
+    const int cell_count = cells.cell_count();
+#pragma omp parallel reduction(+ : pairs) if (worth_threads(n))
+    {
+      CellCandidates<D> candidates;
+#pragma omp for schedule(static)
+      for (int cell = 0; cell < cell_count; ++cell) {
+        const int first = cells.cell_begin(cell), last = cells.cell_begin(cell + 1);
+        if (first == last) continue;
+        candidates.gather(cells, cell, axis, mass);
         constexpr int a1 = D > 1 ? 1 : 0, a2 = D > 2 ? 2 : 0;
-        sweep_run<S, D>(axis[0], axis[a1], axis[a2], mass, begin, end, axis[0][k], axis[a1][k], axis[a2][k], shift[0],
-                        shift[a1], shift[a2], inv_h, s2, acc, inside);
-      });
-      rho[order[k]] = kernel.w_norm() * acc;
-      pairs += inside - 1;  // the particle itself
+        for (int k = first; k < last; ++k) {
+          const ScaledKernel<S, D> kernel(hs[k]);
+          double acc = 0;
+          long inside = 0;
+          sweep_run<S, D>(candidates.q[0].data(), candidates.q[a1].data(), candidates.q[a2].data(),
+                          candidates.m.data(), 0, static_cast<std::ptrdiff_t>(candidates.size), axis[0][k],
+                          axis[a1][k], axis[a2][k], 0.0, 0.0, 0.0, 1.0 / hs[k], kernel.support_squared(), acc,
+                          inside);
+          rho[order[k]] = kernel.w_norm() * acc;
+          pairs += inside - 1;  // the particle itself
+        }
+      }
     }
     return pairs;
   }

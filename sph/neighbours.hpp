@@ -75,14 +75,21 @@ class CellList {
   bool segments_exact() const { return !any_minimum_image_; }
   template <class G>
   void for_each_segment(int k, G&& g) const {
+    for_each_cell_segment(cell_[k], g);
+  }
+  // The same runs for every particle of cell `cell` (they depend on the cell alone).
+  template <class G>
+  void for_each_cell_segment(int cell, G&& g) const {
     std::array<int, D> c;
-    int rest = cell_[k];
+    int rest = cell;
     for (int a = 0; a < D; ++a) {
       c[a] = rest % n_[a];
       rest /= n_[a];
     }
     rows<D - 1>(c, 0, Vec<D>::Zero(), g);
   }
+  // The particles of cell `cell` are the sorted positions [cell_begin(cell), cell_begin(cell + 1)).
+  int cell_begin(int cell) const { return start_[cell]; }
 
   // Calls g(k2, d, r2) for every neighbour within the radius (r2 < radius^2).
   template <class G>
