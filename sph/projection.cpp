@@ -131,9 +131,16 @@ std::vector<double> project_impl(const core::Box<D>& box, const core::Grid<D>& g
 #pragma omp simd
           for (std::size_t i = 0; i < nl; ++i)
             out[i] = wl[i] * S::template f<D>(std::sqrt(r2_outer + zl[i] * zl[i]) * inv_h);
-          for (std::size_t i = 0; i < nl; ++i)
-            fraction[vc_outer + last_stride * static_cast<std::size_t>(cell_of[D - 1][i])] +=
-                w_outer * out[i];
+          // The nodes of one cell are consecutive: its share is added in a register, in the same order as one
+          // += per node (the same bits), without a store and reload per node.
+          const int* cell_last = cell_of[D - 1].data();
+          for (std::size_t i = 0; i < nl;) {
+            const int c = cell_last[i];
+            double& target = fraction[vc_outer + last_stride * static_cast<std::size_t>(c)];
+            double sum = target;
+            for (; i < nl && cell_last[i] == c; ++i) sum += w_outer * out[i];
+            target = sum;
+          }
         };
         if constexpr (D == 1) {
           sweep(0.0, 1.0, 0);
