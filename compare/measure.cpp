@@ -213,7 +213,10 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
     if (!(o.keep_snapshots && wanted.count(t))) continue;
     Snapshot s;
     s.t = t;
-    s.grid_rho = solver->cell_averages(grid);
+    // A snapshot of the initial state (no step taken, no checkpoint read) is the set-up's projection: for SPH
+    // each one costs a kernel quadrature per particle (about 0.9 s at 64^3 particles).
+    const bool initial_state = solver->steps() == 0 && cp.restart.empty();
+    s.grid_rho = initial_state ? avg0 : solver->cell_averages(grid);
     s.grid_exact = exact_averages(c, grid, t);
     if (o.reference) s.ref_rho = solver->cell_averages(o.reference->grid);
     if constexpr (D == 1) {
