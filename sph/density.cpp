@@ -66,25 +66,25 @@ auto list_candidates(const NeighbourList<D>& list, const std::vector<Vec<D>>& xs
   };
 }
 
-// One run of consecutive sorted particles: acc += sum m_k2 f(r / h), inside += #(r^2 < s2), r from
-// d = (x_k - x_k2) + shift. Unit-stride loads from the per-axis arrays, so the loop vectorises without gathers.
+// One range of gathered candidates: acc += sum m_j f(r / h), inside += #(r^2 < s2), r from d = x_k - q_j.
+// Unit-stride loads from the per-axis arrays, so the loop vectorises without gathers.
 template <class S, int D>
-[[gnu::noinline]] void sweep_run(const double* __restrict x0, const double* __restrict x1,
-                                 const double* __restrict x2, const double* __restrict mass, std::ptrdiff_t b,
-                                 std::ptrdiff_t e, double p0, double p1, double p2, double s0, double s1, double s2,
-                                 double inv_h, double support2, double& acc, long& inside) {
+[[gnu::noinline]] void sweep_candidates(const double* __restrict q0, const double* __restrict q1,
+                                        const double* __restrict q2, const double* __restrict mass, std::ptrdiff_t b,
+                                        std::ptrdiff_t e, double p0, double p1, double p2, double inv_h,
+                                        double support2, double& acc, long& inside) {
   double acc_run = 0;
   long inside_run = 0;
 #pragma omp simd reduction(+ : acc_run, inside_run)
   for (std::ptrdiff_t j = b; j < e; ++j) {
-    const double d0 = (p0 - x0[j]) + s0;
+    const double d0 = p0 - q0[j];
     double r2 = d0 * d0;
     if constexpr (D > 1) {
-      const double d1 = (p1 - x1[j]) + s1;
+      const double d1 = p1 - q1[j];
       r2 += d1 * d1;
     }
     if constexpr (D > 2) {
-      const double d2 = (p2 - x2[j]) + s2;
+      const double d2 = p2 - q2[j];
       r2 += d2 * d2;
     }
     acc_run += mass[j] * S::template f<D>(std::sqrt(r2) * inv_h);
@@ -94,41 +94,56 @@ template <class S, int D>
   inside += inside_run;
 }
 
-// The candidates of one cell, gathered once for all of its particles: the runs of for_each_cell_segment copied
-// into contiguous per-axis arrays with their image shift applied (q = x_j - shift, so d = x_k - q), so that each
-// particle of the cell sweeps one long vectorised loop instead of (2R + 1)^(D-1) short ones. Buffers are kept
-// between cells (one per thread).
+// The candidates of one row of cells along x, gathered once for all of its particles: the particles of the
+// neighbouring rows copied into contiguous per-axis arrays grouped by x-cell, with their image shift applied
+// (q = x_j - shift, so d = x_k - q). The candidates of cell cx of the row are then one contiguous range, groups
+// cx - R to cx + R, which each of its particles sweeps in one long vectorised loop. One copy per candidate and
+// row, shared by the row's cells (a copy per cell cost more than the sweeps). Buffers are kept between rows.
 template <int D>
-struct CellCandidates {
+struct RowCandidates {
   std::array<std::vector<double>, D> q;
   std::vector<double> m;
+  std::vector<std::size_t> group;  // group[cx + R]: where x-cell cx's candidates start; one past the last at the end
   std::size_t size = 0;
 
-  void gather(const CellList<D>& cells, int cell, const std::array<const double*, D>& axis, const double* mass) {
+  void gather(const CellList<D>& cells, int row, const std::array<const double*, D>& axis, const double* mass) {
+    const int reach = cells.reach_cells(), nx = cells.cells_along_x();
+    group.assign(static_cast<std::size_t>(nx + 2 * reach + 1), 0);
     size = 0;
-    cells.for_each_cell_segment(cell, [&](int begin, int end, const Vec<D>& shift) {
+    int open = -reach;  // the group being filled
+    cells.for_each_row_group(row, [&](int cx, int begin, int end, const Vec<D>& shift) {
+      for (; open <= cx; ++open) group[static_cast<std::size_t>(open + reach)] = size;
       const auto count = static_cast<std::size_t>(end - begin);
       if (m.size() < size + count) {
-        for (auto& v : q) v.resize(2 * (size + count));
-        m.resize(2 * (size + count));
+        for (auto& v : q) v.resize(2 * (size + count) + 256);
+        m.resize(2 * (size + count) + 256);
       }
-      for (int a = 0; a < D; ++a) {
-        const double* __restrict from = axis[a] + begin;
-        double* __restrict to = q[a].data() + size;
-        const double s = shift[a];
-        for (std::size_t j = 0; j < count; ++j) to[j] = from[j] - s;
+      // One loop for the D coordinates and the mass: a cell holds a few particles, too few for four loops.
+      constexpr int a1 = D > 1 ? 1 : 0, a2 = D > 2 ? 2 : 0;
+      const double* __restrict x0 = axis[0] + begin;
+      const double* __restrict x1 = axis[a1] + begin;
+      const double* __restrict x2 = axis[a2] + begin;
+      const double* __restrict mj = mass + begin;
+      double* __restrict q0 = q[0].data() + size;
+      double* __restrict q1 = q[a1].data() + size;
+      double* __restrict q2 = q[a2].data() + size;
+      double* __restrict mo = m.data() + size;
+      for (std::size_t j = 0; j < count; ++j) {
+        q0[j] = x0[j] - shift[0];
+        if constexpr (D > 1) q1[j] = x1[j] - shift[a1];
+        if constexpr (D > 2) q2[j] = x2[j] - shift[a2];
+        mo[j] = mj[j];
       }
-      std::copy(mass + begin, mass + end, m.data() + size);
       size += count;
     });
+    for (; open <= nx + reach; ++open) group[static_cast<std::size_t>(open + reach)] = size;
   }
 };
 
-// Fused cell-list summation. Where every axis has >= 3 cells (the usual case) the neighbours of a cell come as
-// runs of consecutive sorted particles with one image shift each; they are gathered once per cell
-// (CellCandidates) and each particle of the cell sweeps them in one branch-free vectorised loop (the kernel is
-// exactly 0 beyond its support, and the self term is the candidate at r = 0). A particle's sum depends on its
-// cell's candidates alone, in a fixed order: the same bits for any thread count.
+// Fused cell-list summation. Where every axis has >= 3 cells (the usual case) the candidates of a row of cells
+// are gathered once (RowCandidates) and each particle sweeps its cell's range of them in one branch-free
+// vectorised loop (the kernel is exactly 0 beyond its support, and the self term is the candidate at r = 0). A
+// particle's sum depends on its row's candidates alone, in a fixed order: the same bits for any thread count.
 template <class S, int D>
 long summation_cells(const CellList<D>& cells, std::span<const double> m, std::span<const double> h,
                      std::span<double> rho) {
@@ -141,26 +156,29 @@ long summation_cells(const CellList<D>& cells, std::span<const double> m, std::s
     std::array<const double*, D> axis;
     for (int a = 0; a < D; ++a) axis[a] = cells.sorted_axis(a).data();
     const double* mass = ms.data();
-    const int cell_count = cells.cell_count();
+    const int rows = cells.row_count(), nx = cells.cells_along_x(), reach = cells.reach_cells();
 #pragma omp parallel reduction(+ : pairs) if (worth_threads(n))
     {
-      CellCandidates<D> candidates;
+      RowCandidates<D> candidates;
 #pragma omp for schedule(static)
-      for (int cell = 0; cell < cell_count; ++cell) {
-        const int first = cells.cell_begin(cell), last = cells.cell_begin(cell + 1);
-        if (first == last) continue;
-        candidates.gather(cells, cell, axis, mass);
+      for (int row = 0; row < rows; ++row) {
+        if (cells.cell_begin(row * nx) == cells.cell_begin((row + 1) * nx)) continue;  // an empty row
+        candidates.gather(cells, row, axis, mass);
         constexpr int a1 = D > 1 ? 1 : 0, a2 = D > 2 ? 2 : 0;
-        for (int k = first; k < last; ++k) {
-          const ScaledKernel<S, D> kernel(hs[k]);
-          double acc = 0;
-          long inside = 0;
-          sweep_run<S, D>(candidates.q[0].data(), candidates.q[a1].data(), candidates.q[a2].data(),
-                          candidates.m.data(), 0, static_cast<std::ptrdiff_t>(candidates.size), axis[0][k],
-                          axis[a1][k], axis[a2][k], 0.0, 0.0, 0.0, 1.0 / hs[k], kernel.support_squared(), acc,
-                          inside);
-          rho[order[k]] = kernel.w_norm() * acc;
-          pairs += inside - 1;  // the particle itself
+        for (int cx = 0; cx < nx; ++cx) {
+          const std::ptrdiff_t from = static_cast<std::ptrdiff_t>(candidates.group[static_cast<std::size_t>(cx)]);
+          const std::ptrdiff_t to =
+              static_cast<std::ptrdiff_t>(candidates.group[static_cast<std::size_t>(cx + 2 * reach + 1)]);
+          for (int k = cells.cell_begin(row * nx + cx); k < cells.cell_begin(row * nx + cx + 1); ++k) {
+            const ScaledKernel<S, D> kernel(hs[k]);
+            double acc = 0;
+            long inside = 0;
+            sweep_candidates<S, D>(candidates.q[0].data(), candidates.q[a1].data(), candidates.q[a2].data(),
+                                   candidates.m.data(), from, to, axis[0][k], axis[a1][k], axis[a2][k], 1.0 / hs[k],
+                                   kernel.support_squared(), acc, inside);
+            rho[order[k]] = kernel.w_norm() * acc;
+            pairs += inside - 1;  // the particle itself
+          }
         }
       }
     }

@@ -91,6 +91,30 @@ class CellList {
   // The particles of cell `cell` are the sorted positions [cell_begin(cell), cell_begin(cell + 1)).
   int cell_begin(int cell) const { return start_[cell]; }
 
+  // Rows of cells along x: row r is the cells r n_x ... (r + 1) n_x - 1.
+  int cells_along_x() const { return n_[0]; }
+  int row_count() const { return cell_count() / n_[0]; }
+  // The candidates of a whole row, grouped by x-cell: for every x-cell cx from -R to n_x - 1 + R (past the ends
+  // its periodic image; nothing past an open side) and, within it, every neighbouring row (offsets -R..R on the
+  // other axes, the last axis outermost), g(cx, begin, end, shift): the sorted particles of that cell and the
+  // shift of its image (d = (x_k - x_k2) + shift, as in for_each_segment). The candidates of cell cx of the row
+  // are the groups cx - R ... cx + R. Needs segments_exact().
+  template <class G>
+  void for_each_row_group(int row, G&& g) const {
+    std::array<int, D> c{};
+    int rest = row;
+    for (int a = 1; a < D; ++a) {
+      c[a] = rest % n_[a];
+      rest /= n_[a];
+    }
+    for (int cx = -reach_; cx < n_[0] + reach_; ++cx) {
+      int cn;
+      Vec<D> shift = Vec<D>::Zero();
+      if (!neighbour_cell(0, cx, cn, shift[0])) continue;
+      row_group<D - 1>(c, cn, shift, cx, g);
+    }
+  }
+
   // Calls g(k2, d, r2) for every neighbour within the radius (r2 < radius^2).
   template <class G>
   void for_each_neighbour(int k, G&& g) const {
@@ -102,6 +126,19 @@ class CellList {
   }
 
  private:
+  template <int A, class G>
+  void row_group(const std::array<int, D>& c, int cell, const Vec<D>& shift, int cx, G& g) const {
+    if constexpr (A == 0) {
+      g(cx, start_[cell], start_[cell + 1], shift);
+    } else {
+      for (int o = -reach_; o <= reach_; ++o) {
+        int cn;
+        Vec<D> s = shift;
+        if (neighbour_cell(A, c[A] + o, cn, s[A])) row_group<A - 1>(c, cell + cn * stride_[A], s, cx, g);
+      }
+    }
+  }
+
   template <int A, class G>
   void rows(const std::array<int, D>& c, int cell, Vec<D> shift, G& g) const {
     if constexpr (A == 0) {
