@@ -107,37 +107,57 @@ struct RowCandidates {
   std::size_t size = 0;
 
   void gather(const CellList<D>& cells, int row, const std::array<const double*, D>& axis, const double* mass) {
-    const int reach = cells.reach_cells(), nx = cells.cells_along_x();
-    group.assign(static_cast<std::size_t>(nx + 2 * reach + 1), 0);
-    size = 0;
-    int open = -reach;  // the group being filled
-    cells.for_each_row_group(row, [&](int cx, int begin, int end, const Vec<D>& shift) {
-      for (; open <= cx; ++open) group[static_cast<std::size_t>(open + reach)] = size;
-      const auto count = static_cast<std::size_t>(end - begin);
-      if (m.size() < size + count) {
-        for (auto& v : q) v.resize(2 * (size + count) + 256);
-        m.resize(2 * (size + count) + 256);
-      }
-      // One loop for the D coordinates and the mass: a cell holds a few particles, too few for four loops.
-      constexpr int a1 = D > 1 ? 1 : 0, a2 = D > 2 ? 2 : 0;
-      const double* __restrict x0 = axis[0] + begin;
-      const double* __restrict x1 = axis[a1] + begin;
-      const double* __restrict x2 = axis[a2] + begin;
-      const double* __restrict mj = mass + begin;
-      double* __restrict q0 = q[0].data() + size;
-      double* __restrict q1 = q[a1].data() + size;
-      double* __restrict q2 = q[a2].data() + size;
-      double* __restrict mo = m.data() + size;
-      for (std::size_t j = 0; j < count; ++j) {
-        q0[j] = x0[j] - shift[0];
-        if constexpr (D > 1) q1[j] = x1[j] - shift[a1];
-        if constexpr (D > 2) q2[j] = x2[j] - shift[a2];
-        mo[j] = mj[j];
-      }
-      size += count;
+    const int reach = cells.reach_cells(), nx = cells.cells_along_x(), groups = nx + 2 * reach;
+    const double lx = cells.box().length(0);
+    row_first_.clear();
+    row_shift_.clear();
+    cells.for_each_neighbour_row(row, [&](int first, const Vec<D>& shift) {
+      row_first_.push_back(first);
+      row_shift_.push_back(shift);
     });
-    for (; open <= nx + reach; ++open) group[static_cast<std::size_t>(open + reach)] = size;
+    group.resize(static_cast<std::size_t>(groups) + 1);
+    size = 0;
+    constexpr int a1 = D > 1 ? 1 : 0, a2 = D > 2 ? 2 : 0;
+    for (int g = 0; g < groups; ++g) {
+      group[static_cast<std::size_t>(g)] = size;
+      // Group g is x-cell g - R of every neighbouring row; past the ends of a periodic x its image (shift +L
+      // below, -L above), past an open end nothing.
+      const bool below = g < reach, above = g >= nx + reach;
+      if ((below || above) && !cells.periodic_x()) continue;
+      const int cx = below ? nx - reach + g : above ? g - nx - reach : g - reach;
+      const double sx = below ? lx : above ? -lx : 0.0;
+      for (std::size_t r = 0; r < row_first_.size(); ++r) {
+        const int begin = cells.cell_begin(row_first_[r] + cx), end = cells.cell_begin(row_first_[r] + cx + 1);
+        const auto count = static_cast<std::size_t>(end - begin);
+        if (m.size() < size + count) {
+          for (auto& v : q) v.resize(2 * (size + count) + 256);
+          m.resize(2 * (size + count) + 256);
+        }
+        // One loop for the D coordinates and the mass: a cell holds a few particles, too few for four loops.
+        const double* __restrict x0 = axis[0] + begin;
+        const double* __restrict x1 = axis[a1] + begin;
+        const double* __restrict x2 = axis[a2] + begin;
+        const double* __restrict mj = mass + begin;
+        double* __restrict q0 = q[0].data() + size;
+        double* __restrict q1 = q[a1].data() + size;
+        double* __restrict q2 = q[a2].data() + size;
+        double* __restrict mo = m.data() + size;
+        const Vec<D>& shift = row_shift_[r];
+        for (std::size_t j = 0; j < count; ++j) {
+          q0[j] = x0[j] - sx;
+          if constexpr (D > 1) q1[j] = x1[j] - shift[a1];
+          if constexpr (D > 2) q2[j] = x2[j] - shift[a2];
+          mo[j] = mj[j];
+        }
+        size += count;
+      }
+    }
+    group[static_cast<std::size_t>(groups)] = size;
   }
+
+ private:
+  std::vector<int> row_first_;  // the neighbouring rows' first cells and image shifts
+  std::vector<Vec<D>> row_shift_;
 };
 
 // Fused cell-list summation. Where every axis has >= 3 cells (the usual case) the candidates of a row of cells

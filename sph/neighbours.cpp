@@ -108,11 +108,9 @@ void CellList<D>::build(std::span<const Vec<D>> x) {
     total *= n_[a];
   }
   std::vector<int> cell_of(n);
-  std::vector<Vec<D>> wrapped(n);
 #pragma omp parallel for schedule(static) if (worth_threads(n))
   for (int i = 0; i < n; ++i) {
     const Vec<D> p = box_.wrap(x[i]);
-    wrapped[i] = p;
     int id = 0;
     for (int a = 0; a < D; ++a) {
       id += clamped_floor((p[a] - origin_[a]) / cell_size_[a], 0, n_[a] - 1) * stride_[a];
@@ -125,15 +123,15 @@ void CellList<D>::build(std::span<const Vec<D>> x) {
   std::vector<int> fill(start_.begin(), start_.end() - 1);
   order_.resize(n);
   cell_.resize(n);
+  for (int a = 0; a < D; ++a) axis_[a].resize(n);
+  // The wrap is recomputed here (the same value) rather than kept in a second array of positions.
   for (int i = 0; i < n; ++i) {
     const int k = fill[cell_of[i]]++;
     order_[k] = i;
     cell_[k] = cell_of[i];
-    xs_[k] = wrapped[i];
-  }
-  for (int a = 0; a < D; ++a) {
-    axis_[a].resize(n);
-    for (int k = 0; k < n; ++k) axis_[a][k] = xs_[k][a];
+    const Vec<D> p = box_.wrap(x[i]);
+    xs_[k] = p;
+    for (int a = 0; a < D; ++a) axis_[a][k] = p[a];
   }
 }
 

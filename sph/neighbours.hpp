@@ -94,25 +94,19 @@ class CellList {
   // Rows of cells along x: row r is the cells r n_x ... (r + 1) n_x - 1.
   int cells_along_x() const { return n_[0]; }
   int row_count() const { return cell_count() / n_[0]; }
-  // The candidates of a whole row, grouped by x-cell: for every x-cell cx from -R to n_x - 1 + R (past the ends
-  // its periodic image; nothing past an open side) and, within it, every neighbouring row (offsets -R..R on the
-  // other axes, the last axis outermost), g(cx, begin, end, shift): the sorted particles of that cell and the
-  // shift of its image (d = (x_k - x_k2) + shift, as in for_each_segment). The candidates of cell cx of the row
-  // are the groups cx - R ... cx + R. Needs segments_exact().
+  bool periodic_x() const { return periodic_[0]; }
+  // The rows next to row `row` (offsets -R..R on every axis but x, the last axis outermost; none past an open
+  // side): g(first cell of that row, shift), shift the image offset of its particles (x component 0), as in
+  // for_each_segment: d = (x_k - x_k2) + shift.
   template <class G>
-  void for_each_row_group(int row, G&& g) const {
+  void for_each_neighbour_row(int row, G&& g) const {
     std::array<int, D> c{};
     int rest = row;
     for (int a = 1; a < D; ++a) {
       c[a] = rest % n_[a];
       rest /= n_[a];
     }
-    for (int cx = -reach_; cx < n_[0] + reach_; ++cx) {
-      int cn;
-      Vec<D> shift = Vec<D>::Zero();
-      if (!neighbour_cell(0, cx, cn, shift[0])) continue;
-      row_group<D - 1>(c, cn, shift, cx, g);
-    }
+    neighbour_rows<D - 1>(c, 0, Vec<D>::Zero(), g);
   }
 
   // Calls g(k2, d, r2) for every neighbour within the radius (r2 < radius^2).
@@ -127,14 +121,14 @@ class CellList {
 
  private:
   template <int A, class G>
-  void row_group(const std::array<int, D>& c, int cell, const Vec<D>& shift, int cx, G& g) const {
+  void neighbour_rows(const std::array<int, D>& c, int cell, const Vec<D>& shift, G& g) const {
     if constexpr (A == 0) {
-      g(cx, start_[cell], start_[cell + 1], shift);
+      g(cell, static_cast<const Vec<D>&>(shift));
     } else {
       for (int o = -reach_; o <= reach_; ++o) {
         int cn;
         Vec<D> s = shift;
-        if (neighbour_cell(A, c[A] + o, cn, s[A])) row_group<A - 1>(c, cell + cn * stride_[A], s, cx, g);
+        if (neighbour_cell(A, c[A] + o, cn, s[A])) neighbour_rows<A - 1>(c, cell + cn * stride_[A], s, g);
       }
     }
   }
