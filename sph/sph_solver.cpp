@@ -281,22 +281,29 @@ template <int D>
 void SphSolver<D>::rhs(double t, std::span<const double> y, std::span<double> dydt) {
   // One pass: positions, u (once for a uniform field), dx/dt = u and d ln J/dt = div u (0 without evaluation for
   // fields that are divergence-free by construction: uniform, stream function, vector potential).
+  // The continuity pair loop reads the positions and velocities again (x_scratch_, u_scratch_); summation density
+  // does not, and skips writing them (half the memory traffic of this pass).
+  const bool keep = method_ != DensityMethod::kSummation;
   const long n = static_cast<long>(n_);
-  x_scratch_.resize(n_);
-  u_scratch_.resize(n_);
+  if (keep) {
+    x_scratch_.resize(n_);
+    u_scratch_.resize(n_);
+  }
   const Vec<D> uniform_u = velocity_.uniform ? velocity_.u(Vec<D>::Zero(), t) : Vec<D>::Zero();
   double* dlnj = dydt.data() + n_ * D;
 #pragma omp parallel for schedule(static) if (parallel_velocity_ && worth_threads(n))
   for (long i = 0; i < n; ++i) {
     Vec<D> x;
     for (int a = 0; a < D; ++a) x[a] = y[i * D + a];
-    x_scratch_[i] = x;
     const Vec<D> u = velocity_.uniform ? uniform_u : velocity_.u(x, t);
-    u_scratch_[i] = u;
+    if (keep) {
+      x_scratch_[i] = x;
+      u_scratch_[i] = u;
+    }
     for (int a = 0; a < D; ++a) dydt[i * D + a] = u[a];
     dlnj[i] = divergence_free_ ? 0.0 : velocity_.div(x, t);
   }
-  if (method_ == DensityMethod::kSummation) return;
+  if (!keep) return;
 
   const auto start = Clock::now();
   const std::span<const double> rho = y.subspan(n_ * (D + 1), n_);
