@@ -2,6 +2,7 @@
 #include "core/time_integrator.hpp"
 
 #include <algorithm>
+#include <array>
 #include <stdexcept>
 
 #include "core/parallel_for.hpp"
@@ -44,17 +45,67 @@ void ExplicitRungeKutta::combine(const double* base, const auto& weight_of, int 
   }
   const long n = static_cast<long>(stage_.size());
   const int nt = static_cast<int>(terms_.size());
-  const double* const* tk = terms_.data();
-  const double* tw = weights_.data();
   double* e = carry ? carry_.data() : nullptr;
-  parallel_for(n, n, [=](long m) {
-    if (nt == 0) {
-      out[m] = e ? add_compensated(base[m], 0.0, e[m]) : base[m];
-      return;
+  switch (nt) {  // up to 4 terms (every stage of the built-in tables but Verner's) as loops that vectorise
+    case 1: combine_terms<1>(base, n, e, out); break;
+    case 2: combine_terms<2>(base, n, e, out); break;
+    case 3: combine_terms<3>(base, n, e, out); break;
+    case 4: combine_terms<4>(base, n, e, out); break;
+    default: {
+      const double* const* tk = terms_.data();
+      const double* tw = weights_.data();
+      parallel_for(n, n, [=](long m) {
+        if (nt == 0) {
+          out[m] = e ? add_compensated(base[m], 0.0, e[m]) : base[m];
+          return;
+        }
+        double inc = tw[0] * tk[0][m];
+        for (int j = 1; j < nt; ++j) inc += tw[j] * tk[j][m];
+        out[m] = e ? add_compensated(base[m], inc, e[m]) : base[m] + inc;
+      });
     }
-    double inc = tw[0] * tk[0][m];
-    for (int j = 1; j < nt; ++j) inc += tw[j] * tk[j][m];
-    out[m] = e ? add_compensated(base[m], inc, e[m]) : base[m] + inc;
+  }
+}
+
+namespace {
+
+// out[m] = y[m] + sum_j w_j k_j[m] (inc summed left to right, then added once; compensated with the carry c when
+// given) for m in [lo, hi): the general loop's operations in its order, with the term count known and no
+// aliasing but out == y (in place), so the loop vectorises.
+template <int N, bool kCarry, bool kInPlace>
+void combine_block(const double* __restrict y, double* __restrict out, double* __restrict c,
+                   const double* __restrict k0, const double* __restrict k1, const double* __restrict k2,
+                   const double* __restrict k3, const std::array<double, 4>& w, long lo, long hi) {
+  for (long m = lo; m < hi; ++m) {
+    double inc = w[0] * k0[m];
+    if constexpr (N > 1) inc += w[1] * k1[m];
+    if constexpr (N > 2) inc += w[2] * k2[m];
+    if constexpr (N > 3) inc += w[3] * k3[m];
+    const double base = kInPlace ? out[m] : y[m];
+    if constexpr (kCarry)
+      out[m] = add_compensated(base, inc, c[m]);
+    else
+      out[m] = base + inc;
+  }
+}
+
+}  // namespace
+
+template <int N>
+void ExplicitRungeKutta::combine_terms(const double* base, long n, double* e, double* out) const {
+  std::array<const double*, 4> k{};
+  std::array<double, 4> w{};
+  for (int j = 0; j < N; ++j) k[j] = terms_[j], w[j] = weights_[j];
+  for (int j = N; j < 4; ++j) k[j] = k[0];  // unread
+  constexpr long kBlock = 4096;  // blocks of the state, threaded when there is enough work
+  const long blocks = (n + kBlock - 1) / kBlock;
+  const bool in_place = base == out;
+  parallel_for(blocks, n, [&](long block) {
+    const long lo = block * kBlock, hi = std::min(n, lo + kBlock);
+    if (e && in_place) combine_block<N, true, true>(nullptr, out, e, k[0], k[1], k[2], k[3], w, lo, hi);
+    else if (e) combine_block<N, true, false>(base, out, e, k[0], k[1], k[2], k[3], w, lo, hi);
+    else if (in_place) combine_block<N, false, true>(nullptr, out, nullptr, k[0], k[1], k[2], k[3], w, lo, hi);
+    else combine_block<N, false, false>(base, out, nullptr, k[0], k[1], k[2], k[3], w, lo, hi);
   });
 }
 

@@ -45,6 +45,8 @@ class ExplicitRungeKutta final : public TimeIntegrator {
  private:
   // out = base + dt sum_j w_j k_j; with `carry`, the update of the step, compensated into carry_.
   void combine(const double* base, const auto& weight_of, int count, double dt, double* out, bool carry);
+  template <int N>
+  void combine_terms(const double* base, long n, double* e, double* out) const;
   ButcherTableau tableau_;
   RhsFunction rhs_;
   std::vector<std::vector<double>> k_;
