@@ -291,7 +291,8 @@ void SphSolver<D>::rhs(double t, std::span<const double> y, std::span<double> dy
   }
   const Vec<D> uniform_u = velocity_.uniform ? velocity_.u(Vec<D>::Zero(), t) : Vec<D>::Zero();
   double* dlnj = dydt.data() + n_ * D;
-#pragma omp parallel for schedule(static) if (parallel_velocity_ && worth_threads(n))
+  const bool light = velocity_.uniform && divergence_free_;
+#pragma omp parallel for schedule(static) if (parallel_velocity_ && (light ? worth_threads_light(n) : worth_threads(n)))
   for (long i = 0; i < n; ++i) {
     Vec<D> x;
     for (int a = 0; a < D; ++a) x[a] = y[i * D + a];
@@ -342,7 +343,7 @@ void SphSolver<D>::wrap_positions() {
   for (int a = 0; a < D; ++a) any_periodic = any_periodic || box_.periodic(a);
   if (!any_periodic) return;
   const long n = static_cast<long>(n_);
-#pragma omp parallel for schedule(static) if (worth_threads(n))
+#pragma omp parallel for schedule(static) if (worth_threads_light(n))
   for (long i = 0; i < n; ++i) {
     Vec<D> x;
     for (int a = 0; a < D; ++a) x[a] = y_[i * D + a];
