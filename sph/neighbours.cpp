@@ -67,7 +67,6 @@ CellList<D>::CellList(const core::Box<D>& box, double radius) : box_(box), radiu
 template <int D>
 void CellList<D>::build(std::span<const Vec<D>> x) {
   const int n = static_cast<int>(x.size());
-  xs_.resize(n);
   // Open axes: cells of size >= radius over the particles' extent, at most about 4 cells per particle in all.
   Vec<D> lo = Vec<D>::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
   bool any_open = false;
@@ -130,7 +129,6 @@ void CellList<D>::build(std::span<const Vec<D>> x) {
     order_[k] = i;
     cell_[k] = cell_of[i];
     const Vec<D> p = box_.wrap(x[i]);
-    xs_[k] = p;
     for (int a = 0; a < D; ++a) axis_[a][k] = p[a];
   }
 }

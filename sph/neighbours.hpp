@@ -47,7 +47,6 @@ class CellList {
   std::size_t size() const { return order_.size(); }
   // order()[k]: the particle at sorted position k. Sorted positions are grouped by cell.
   std::span<const int> order() const { return order_; }
-  std::span<const Vec<D>> sorted_positions() const { return xs_; }
   // Coordinate a of the sorted positions, contiguous (structure of arrays, for vectorised pair loops).
   std::span<const double> sorted_axis(int a) const { return axis_[a]; }
   int cell_count() const { return static_cast<int>(start_.size()) - 1; }
@@ -57,7 +56,8 @@ class CellList {
   // d = x_k - x_k2 taken to the periodic image in the neighbouring cell. Candidates, not yet cut at the radius.
   template <class G>
   void for_each_candidate(int k, G&& g) const {
-    const Vec<D>& xk = xs_[k];
+    Vec<D> xk;
+    for (int a = 0; a < D; ++a) xk[a] = axis_[a][k];
     std::array<int, D> c;
     int rest = cell_[k];
     for (int a = 0; a < D; ++a) {
@@ -188,7 +188,8 @@ class CellList {
       } else {
         for (int k2 = start_[id]; k2 < start_[id + 1]; ++k2) {
           if (k2 == k) continue;
-          Vec<D> d = xk - xs_[k2];
+          Vec<D> d;
+          for (int a = 0; a < D; ++a) d[a] = xk[a] - axis_[a][k2];
           d += s;
           if (any_minimum_image_) {
             for (int a = 0; a < D; ++a)
@@ -208,7 +209,6 @@ class CellList {
   bool any_minimum_image_ = false;
   Vec<D> origin_, cell_size_;
   std::vector<int> start_, cell_, order_;  // start_: per cell, into the sorted arrays; cell_: per sorted particle
-  std::vector<Vec<D>> xs_;
   std::array<std::vector<double>, D> axis_;
 };
 
