@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 #include <signal.h>
 #include <spawn.h>
+#include <sys/resource.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -31,6 +32,8 @@ bool gnuplot_available() {
 
 namespace {
 
+constexpr int kBackgroundNice = 19;  // a gnuplot started ahead: the lowest priority
+
 // The cairo terminal drawn once into /dev/null: its fonts are loaded before the real picture is asked for.
 constexpr char kWarmUp[] = "set terminal pngcairo noenhanced font ',10'\nset output '/dev/null'\nplot x\nset output\n";
 
@@ -46,7 +49,7 @@ bool send_all(int fd, const std::string& text) {
 
 }  // namespace
 
-std::unique_ptr<GnuplotProcess> GnuplotProcess::start(const std::filesystem::path& dir) {
+std::unique_ptr<GnuplotProcess> GnuplotProcess::start(const std::filesystem::path& dir, bool background) {
   int ends[2];
   if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, ends) != 0) return nullptr;
   posix_spawn_file_actions_t actions;
@@ -76,6 +79,12 @@ std::unique_ptr<GnuplotProcess> GnuplotProcess::start(const std::filesystem::pat
     return nullptr;
   }
   std::unique_ptr<GnuplotProcess> p(new GnuplotProcess(pid, ends[0]));
+  if (background) {
+    // Started ahead, it must not take CPU from the run's threads: it loads its libraries and fonts on cores they
+    // leave idle (at 48^3 on 2 threads, two warm-ups at normal priority slowed the stepping by 20 %; niceness 10
+    // left 48^3 at 0.41 s and 24^3 at 0.122 s, 19 at 0.40 s and 0.119 s).
+    ::setpriority(PRIO_PROCESS, static_cast<id_t>(pid), kBackgroundNice);
+  }
   send_all(p->input_, kWarmUp);  // a failure shows in draw()'s exit status
   return p;
 }
@@ -104,7 +113,7 @@ bool GnuplotProcess::draw(const std::string& script, const std::filesystem::path
 GnuplotPool::GnuplotPool(int processes) {
   if (!gnuplot_available()) return;
   for (int k = 0; k < processes; ++k)
-    if (auto p = GnuplotProcess::start()) ready_.push_back(std::move(p));
+    if (auto p = GnuplotProcess::start({}, true)) ready_.push_back(std::move(p));
 }
 
 std::unique_ptr<GnuplotProcess> GnuplotPool::take() {

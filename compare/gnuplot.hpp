@@ -22,8 +22,9 @@ bool gnuplot_available();
 class GnuplotProcess {
  public:
   // Started in dir, or in masslab's working directory when dir is empty; nullptr when gnuplot cannot be
-  // started.
-  static std::unique_ptr<GnuplotProcess> start(const std::filesystem::path& dir = {});
+  // started. background: started ahead of its script, at the lowest priority (niceness 19) so that its start-up
+  // runs on cores the run leaves idle; it keeps that priority while it draws.
+  static std::unique_ptr<GnuplotProcess> start(const std::filesystem::path& dir = {}, bool background = false);
   GnuplotProcess(const GnuplotProcess&) = delete;
   GnuplotProcess& operator=(const GnuplotProcess&) = delete;
   // A process never asked to draw is stopped and waited for.
