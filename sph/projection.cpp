@@ -124,21 +124,29 @@ std::vector<double> project_impl(const core::Box<D>& box, const core::Grid<D>& g
         const std::size_t nl = node[D - 1].size();
         inner.resize(nl);
         const double inv_h = 1.0 / hj;
+        // Nodes at r^2 >= this lie past the support with a margin, where every kernel is exactly 0: they add
+        // exactly nothing, and are not evaluated (a 3D tensor of nodes is about half outside the ball).
+        const double s2_outside = (s * (1 + 1e-12)) * (s * (1 + 1e-12));
         auto sweep = [&](double r2_outer, double w_outer, std::size_t vc_outer) {
+          if (r2_outer >= s2_outside) return;
           const double* __restrict zl = node[D - 1].data();
           const double* __restrict wl = weight[D - 1].data();
           double* __restrict out = inner.data();
+          // The nodes that may lie inside: every node before `lo` and from `hi` on is outside.
+          std::size_t lo = 0, hi = nl;
+          while (lo < hi && r2_outer + zl[lo] * zl[lo] >= s2_outside) ++lo;
+          while (hi > lo && r2_outer + zl[hi - 1] * zl[hi - 1] >= s2_outside) --hi;
 #pragma omp simd
-          for (std::size_t i = 0; i < nl; ++i)
+          for (std::size_t i = lo; i < hi; ++i)
             out[i] = wl[i] * S::template f<D>(std::sqrt(r2_outer + zl[i] * zl[i]) * inv_h);
           // The nodes of one cell are consecutive: its share is added in a register, in the same order as one
           // += per node (the same bits), without a store and reload per node.
           const int* cell_last = cell_of[D - 1].data();
-          for (std::size_t i = 0; i < nl;) {
+          for (std::size_t i = lo; i < hi;) {
             const int c = cell_last[i];
             double& target = fraction[vc_outer + last_stride * static_cast<std::size_t>(c)];
             double sum = target;
-            for (; i < nl && cell_last[i] == c; ++i) sum += w_outer * out[i];
+            for (; i < hi && cell_last[i] == c; ++i) sum += w_outer * out[i];
             target = sum;
           }
         };
