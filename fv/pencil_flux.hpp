@@ -28,9 +28,18 @@ void face_row_fluxes(const double* p, std::ptrdiff_t s, int count, const double*
     }
     return;
   }
-  for (int m = 0; m < count; ++m) {
-    const double u = u_face[m];
-    flux[m] = u >= 0 ? u * from_left(m) : u * from_right(m);
+  // Face velocities: the row is cut into runs of one upwind side (the sign of u changes rarely along a row), each
+  // swept by a loop without a branch that vectorises; the same expression per face as a choice per face.
+  for (int m = 0; m < count;) {
+    const bool left = u_face[m] >= 0;  // a NaN goes right, as in u >= 0 ? left : right
+    int end = m + 1;
+    while (end < count && (u_face[end] >= 0) == left) ++end;
+    if (left) {
+      for (int j = m; j < end; ++j) flux[j] = u_face[j] * from_left(j);
+    } else {
+      for (int j = m; j < end; ++j) flux[j] = u_face[j] * from_right(j);
+    }
+    m = end;
   }
 }
 
