@@ -264,7 +264,9 @@ void print_report(const ml::compare::SolverReport& r) {
   if (r.open_domain)
     fmt::print("  open boundary: outflow {:.6g}, mass balance (M + outflow - M0) / M0 {:.3e}\n", r.outflow,
                r.mass_balance);
-  fmt::print("  {} steps in {:.3f} s: {:.3e} {}/s{}\n", r.steps, r.wall_s, r.throughput, r.work_unit,
+  const auto per_step = ml::compare::particle_steps_per_s(r);
+  fmt::print("  {} steps in {:.3f} s: {:.3e} {}/s{}{}\n", r.steps, r.wall_s, r.throughput, r.work_unit,
+             per_step ? fmt::format(" ({:.3e} particle-steps/s)", *per_step) : "",
              r.ranks > 1 ? fmt::format(" ({} ranks, {:.3e} per rank)", r.ranks, r.throughput / r.ranks) : "");
 }
 

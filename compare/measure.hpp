@@ -67,6 +67,13 @@ struct SolverReport {
   std::optional<double> extra(const std::string& key) const;
 };
 
+// Particle solvers: particles x steps / wall seconds (the throughput is per stage evaluation), the figure SPH
+// codes are compared by; nothing for the others.
+inline std::optional<double> particle_steps_per_s(const SolverReport& r) {
+  if (r.work_unit != "particle-stage updates" || r.stage_evaluations <= 0) return std::nullopt;
+  return r.throughput * static_cast<double>(r.steps) / static_cast<double>(r.stage_evaluations);
+}
+
 using ProgressFn = std::function<void(const std::string& label, double t, double t_end, long steps)>;
 
 // A grid every solver is measured on in `compare` (the FV cells), with its exact cell averages by time.

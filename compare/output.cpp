@@ -84,6 +84,7 @@ std::string summary_json(const std::string& case_name, const std::vector<SolverR
       w.field("ranks", r.ranks).field(rate_key(r.work_unit) + "_per_rank", r.throughput / r.ranks);
     if (r.work_unit == "cell-stage updates")
       w.field("cell_updates_per_s", r.wall_s > 0 ? static_cast<double>(r.cells) * r.steps / r.wall_s : 0.0);
+    if (const auto per_step = particle_steps_per_s(r)) w.field("particle_steps_per_s", *per_step);
     for (const auto& e : r.extras) w.field(e.key, e.value);
     if (!r.cfl_regime.empty()) w.field("cfl_regime", r.cfl_regime);
     if (r.native_norms) {

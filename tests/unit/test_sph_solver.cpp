@@ -107,6 +107,9 @@ TEST_CASE("The particles and the projected grid hold the exact mass of rho0 at t
     CHECK(std::abs(*r.extra("volume_consistency")) < 0.05);  // about the density error at 64 particles, ~2e-2
     CHECK(r.native_norms->L2 < 0.02);
     CHECK(*r.extra("pair_interactions_per_s") > 0);
+    // particle-steps/s: 64 particles x the steps taken in the measured wall time.
+    REQUIRE(compare::particle_steps_per_s(r).has_value());
+    CHECK(*compare::particle_steps_per_s(r) == Approx(64.0 * static_cast<double>(r.steps) / r.wall_s).epsilon(1e-12));
   }
 }
 
