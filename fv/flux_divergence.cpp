@@ -138,6 +138,17 @@ void differences(double* __restrict L, const std::array<const double*, 3>& hi, c
   }
 }
 
+// F = u q_f set to 0 where |q_f| < floor, i.e. |F| < floor |u| (fv.zero_below): the same test in every mode and
+// on every rank, so sparse and dense runs, and any decomposition, keep the same bits.
+void zero_small_fluxes(double* F, int n, const double* u_face, double u_uniform, double floor) {
+  if (!u_face) {
+    const double limit = floor * std::abs(u_uniform);
+    for (int m = 0; m < n; ++m) F[m] = std::abs(F[m]) < limit ? 0.0 : F[m];
+  } else {
+    for (int m = 0; m < n; ++m) F[m] = std::abs(F[m]) < floor * std::abs(u_face[m]) ? 0.0 : F[m];
+  }
+}
+
 inline double row_sum(const double* F, int n) {
   double s = 0.0;
   for (int m = 0; m < n; ++m) s += F[m];
@@ -197,6 +208,7 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
     }
     const double* uf = faces_.uniform(axis) ? nullptr : faces_.row(axis, f);
     scheme_.fluxes(q + grid_.offset(f), grid_.stride(axis), count, uf, faces_.uniform_value(axis), F);
+    if (zero_below_ > 0) zero_small_fluxes(F, count, uf, faces_.uniform_value(axis), zero_below_);
     ++tally.computed[axis];
     return true;
   };

@@ -69,6 +69,10 @@ class FluxDivergence {
   // interior rows (row_flag(r)), the ghost rows are kept here. Returns the net outflow rate.
   double sweep(double t, double* q, unsigned char* row_nonzero, RowSink emit);
 
+  // Face values |q_f| below `value` (an absolute density) give a zero flux: F = u q_f is set to 0 where
+  // |F| < value |u|. 0 (the default) computes every flux as it is.
+  void set_zero_below(double value) { zero_below_ = value; }
+
   // sum over axes of max |u . n| / dx at time t (over all ranks): the CFL number is dt times this.
   double signal_rate(double t);
   bool axis_active(int axis) const { return faces_.active(axis); }
@@ -101,6 +105,7 @@ class FluxDivergence {
   double reduced_time_;                   // the time of the last reduction of the active axes
   std::array<bool, 3> open_lo_{}, open_hi_{};  // sides on the box's open boundary (outflow tallies)
   bool x_inflow_ = false;  // an x side may take inflow data (filled before the sweep, serially)
+  double zero_below_ = 0;  // set_zero_below
   bool threaded_ = false;  // the sweep forks threads: enough work per stage (kThreadedWork)
   long units_ = 1;
   std::vector<int> x_bounds_;               // segment starts along x (1D only; else 0, nx)

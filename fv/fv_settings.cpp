@@ -11,6 +11,8 @@ namespace {
 // (measured: about 170 bytes per cell on 64^3 and 128^3 grids, outputs included). A grid that needs more than
 // the machine has is refused before anything is allocated.
 constexpr double kBytesPerCell = 96;
+// fv.zero_below at most: meant for tails below round-off (1e-16 .. 1e-12 of the peak), not for cutting a solution.
+constexpr double kMaxZeroBelow = 1e-6;
 
 }  // namespace
 
@@ -27,6 +29,9 @@ FvSettings read_fv_settings(const core::Case<D>& c, core::CaseSource& source) {
   s.allow_unstable = r.boolean("allow_unstable").value_or(false);
   s.check_finite = r.boolean("check_finite").value_or(true);
   s.sparse = r.boolean("sparse").value_or(true);
+  s.zero_below = r.number("zero_below", 0.0);
+  if (!(s.zero_below >= 0 && s.zero_below <= kMaxZeroBelow))
+    r.fail("zero_below", fmt::format("must be in [0, {:g}] (a fraction of max |rho0|; 0 is off)", kMaxZeroBelow));
   r.finish();
   const double rate = core::grid_signal_rate(c, s.cells);
   core::check_step_count(c, source, "fv", s.integrator, s.cfl, rate);
@@ -35,6 +40,7 @@ FvSettings read_fv_settings(const core::Case<D>& c, core::CaseSource& source) {
 
 std::string fv_settings_line(const FvSettings& s) {
   std::string line = fmt::format("fv {}, {}", s.scheme, s.integrator);
+  if (s.zero_below > 0) line += fmt::format(", zero below {:g}", s.zero_below);
   if (s.integrator == "arkode")
     line += fmt::format(" {} rtol {:g} atol {:g}", s.arkode_table, s.rtol, s.atol);
   else

@@ -19,6 +19,10 @@ struct FvSettings {
   bool allow_unstable = false;  // run above the linear stability limit of scheme and integrator
   bool check_finite = true;     // look for NaN / Inf after every step
   bool sparse = true;           // skip rows of cells whose stencils are exactly zero (bit-identical results)
+  // Face values |q_f| below zero_below x max |rho0| give a zero flux (0: off, the default). Conservative (a flux is
+  // shared by its two cells); it stops WENO's and PPM's nonzero tails, far below round-off of the solution,
+  // from spreading a stencil per stage, so that `sparse` can skip the far field.
+  double zero_below = 0;
 };
 
 // Reads [fv] (ranges and types; names are checked by the solver, which knows the catalogues), recording where each

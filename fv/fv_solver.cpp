@@ -101,6 +101,12 @@ FvSolver<D>::FvSolver(const core::Case<D>& c, FvRunOptions options)
 
   y_ = core::cell_averages<D>(grid_, c.rho0.value, c.quadrature);
   cells_ = y_.size();
+  if (fv_.zero_below > 0) {  // relative to max |rho0| over every rank's cells, so that each rank tests alike
+    double peak = 0;
+    for (double v : y_) peak = std::max(peak, std::abs(v));
+    if (options_.communicator && options_.communicator->size() > 1) peak = options_.communicator->max(peak);
+    rhs_->set_zero_below(fv_.zero_below * peak);
+  }
   // The accumulated outflow: one entry after the cells, of rank 0 only in a distributed ARKODE state (it holds
   // the total there; the fused integrators keep each rank's own).
   if (!adaptive || !decomposition_ || decomposition_->comm->rank() == 0) y_.push_back(0.0);

@@ -171,6 +171,41 @@ TEST_CASE("The sparse sweep gives bit-identical fields and skips the empty rows"
   CHECK(skipped > 2 * computed);  // a bell of radius 0.1: most rows are exactly zero
 }
 
+TEST_CASE("fv.zero_below: sparse and dense keep the same bits, the mass is kept, the far tails stop spreading",
+          "[verification][multid][sparse]") {
+  // 48^3, 30 steps: WENO5-Z's nonzero tails (1e-80 and below) spread 3 cells a stage; zero fluxes for face
+  // values below 1e-14 of the peak stop them, conservatively.
+  const std::vector<std::string> common{"fv.cells=48", "t_end=0.125", "output.snapshots=[]"};
+  auto with = [&](std::vector<std::string> extra) {
+    auto sets = common;
+    sets.insert(sets.end(), extra.begin(), extra.end());
+    return tests::load<3>("blob_sparse_3d", sets);
+  };
+  const auto plain_case = with({}), floor_case = with({"fv.zero_below=1e-14"}),
+             dense_case = with({"fv.zero_below=1e-14", "fv.sparse=false"});
+  fv::FvSolver<3> plain(plain_case), floored(floor_case), dense(dense_case);
+  plain.advance_to(plain_case.t_end);
+  floored.advance_to(floor_case.t_end);
+  dense.advance_to(dense_case.t_end);
+  const auto a = floored.density(), b = dense.density(), p = plain.density();
+  REQUIRE(a.size() == b.size());
+  CHECK(std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
+  // Conservative: the mass is the initial one to round-off, as without the floor.
+  CHECK(std::abs(floored.mass() - plain.mass()) <= 1e-13 * std::abs(plain.mass()));
+  // Each stage drops at most the floor's flux on each of a cell's 6 faces (times CFL 0.4 and the stage weight),
+  // so the solution (peak 1) moves by less than 6 x 1e-14 per stage anywhere (measured: 2.9e-12 after 81).
+  double largest = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) largest = std::max(largest, std::abs(a[i] - p[i]));
+  INFO("largest change " << largest << " after " << 3 * floored.steps() << " stages");
+  CHECK(largest > 0);
+  CHECK(largest < 6 * 1e-14 * 3 * static_cast<double>(floored.steps()));
+  // ... and far fewer rows are left to compute.
+  long rows_plain = 0, rows_floor = 0;
+  for (int k = 0; k < 3; ++k) rows_plain += plain.counters().face_rows[k], rows_floor += floored.counters().face_rows[k];
+  INFO("face rows computed: " << rows_plain << " without the floor, " << rows_floor << " with it");
+  CHECK(rows_floor * 3 < rows_plain * 2);
+}
+
 TEST_CASE("A 2D case on a 3D grid with one cell in z does no z work", "[verification][multid]") {
   const auto c = tests::load<3>("gaussian_3d", {"fv.cells=[16, 16, 1]", "velocity.params.u=[1.0, 0.5, 0.0]",
                                                  "fv.scheme=plm-mc", "t_end=0.05", "output.snapshots=[]"});
