@@ -99,7 +99,8 @@ GnuplotProcess::~GnuplotProcess() {
 
 bool GnuplotProcess::draw(const std::string& script, const std::filesystem::path& dir) {
   if (pid_ <= 0) return false;
-  const std::string cd = dir.empty() ? std::string() : fmt::format("cd {}\n", gnuplot_quote(std::filesystem::absolute(dir).string()));
+  const std::string cd =
+      dir.empty() ? std::string() : fmt::format("cd {}\n", gnuplot_quote(std::filesystem::absolute(dir).string()));
   const bool sent = send_all(input_, fmt::format("{}load {}\n", cd, gnuplot_quote(script)));
   ::close(input_);  // end of input: gnuplot exits once the script is drawn
   int status = 0;

@@ -1,7 +1,7 @@
-// gnuplot without a shell: the script is a file in the output folder, gnuplot runs there as a child process
-// (posix_spawnp, which reads commands from a socket: `load 'STEM.gp'`), so no folder or case name is ever parsed by a shell; strings inside the script are
-// single-quoted with gnuplot's own escape (a quote doubled), so a name cannot end a string and run gnuplot
-// code.
+// gnuplot without a shell: the script is a file in the output folder, gnuplot runs as a child process
+// (posix_spawnp, reading commands from a socket: `load 'STEM.gp'`), so no folder or case name is ever parsed by
+// a shell; strings inside the script are single-quoted with gnuplot's own escape (a quote doubled), so a name
+// cannot end a string and run gnuplot code.
 #pragma once
 
 #include <filesystem>

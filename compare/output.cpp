@@ -224,14 +224,15 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
   const bool all_measured =
       std::all_of(all_reports.begin(), all_reports.end(), [](const auto& r) { return !r.mass_series.empty(); });
   std::string unmeasured;
-  for (const auto& r : all_reports) {
-    if (all_measured) break;
-    if (!r.mass_series.empty())
-      measured_only.push_back(r);
-    else
-      unmeasured += fmt::format("**Interrupted during set-up**: {} was stopped before its first step; nothing of it "
-                                "was measured.\n\n",
-                                r.solver);
+  if (!all_measured) {
+    for (const auto& r : all_reports) {
+      if (!r.mass_series.empty())
+        measured_only.push_back(r);
+      else
+        unmeasured += fmt::format("**Interrupted during set-up**: {} was stopped before its first step; nothing of "
+                                  "it was measured.\n\n",
+                                  r.solver);
+    }
   }
   const std::vector<SolverReport>& reports = all_measured ? all_reports : measured_only;
   // Distributed: the fields are written by every rank, the rest by rank 0 alone.

@@ -201,7 +201,10 @@ TEST_CASE("fv.zero_below: sparse and dense keep the same bits, the mass is kept,
   CHECK(largest < 6 * 1e-14 * 3 * static_cast<double>(floored.steps()));
   // ... and far fewer rows are left to compute.
   long rows_plain = 0, rows_floor = 0;
-  for (int k = 0; k < 3; ++k) rows_plain += plain.counters().face_rows[k], rows_floor += floored.counters().face_rows[k];
+  for (int k = 0; k < 3; ++k) {
+    rows_plain += plain.counters().face_rows[k];
+    rows_floor += floored.counters().face_rows[k];
+  }
   INFO("face rows computed: " << rows_plain << " without the floor, " << rows_floor << " with it");
   CHECK(rows_floor * 3 < rows_plain * 2);
 }
