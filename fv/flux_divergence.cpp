@@ -24,12 +24,17 @@ namespace {
 constexpr int kChunk = 16;        // most rows per block along y and along z
 constexpr int kMinChunk = 4;      // fewest, when a small grid is split further
 constexpr int kTargetUnits = 16;  // blocks enough for load balance on a few threads
-// Threads pay off once a stage's work outweighs the cost of its parallel region (fork, barriers and, with passive
-// waiting, wake-ups: about 90 us a stage on this project's 2-vCPU VM). A cell's work grows with the stencil, so
-// the threshold counts cells times (1 + 2 radius): donor runs threaded from about 46^3 cells, PLM from 32^3,
-// PPM and WENO5 from 27^3. Measured, 2 threads against 1, SSPRK3: at 32^3 donor 0.77, PLM-MC 1.29, WENO5-Z 1.32;
-// at 48^3 1.02, 1.84, 1.87; at 64^3 1.72, 1.88, 1.92.
-constexpr long kThreadedWork = 3 * core::kParallelMinimumWork;
+// Threads pay off once a stage's work outweighs the cost of its parallel region: with passive waiting each
+// sleep and wake-up of a thread costs some 10 to 30 us on this project's 2-vCPU VM, so a stage forks once and
+// has no barrier inside where its ghosts are few (kSerialGhostCells). A cell's work grows with the stencil, so
+// the threshold counts cells times (1 + 2 radius): donor runs threaded from 32^3 cells, PLM from 23^3, PPM and
+// WENO5 from 19^3. Measured, 2 threads against 1, SSPRK3: donor 1.39 at 32^3 (0.97 when barriers guarded the
+// ghost rows), WENO5-Z 1.46 at 20^3 and 1.57 at 24^3, PLM-MC 1.36 at 24^3; next to a busy process (bench
+// --loaded, median of 5 rounds) 2 threads took 1.16 times as long as 1 for donor at 32^3, 1.05 for WENO5-Z at
+// 24^3.
+constexpr long kThreadedWork = core::kParallelMinimumWork;
+// Most y and z ghost cells a stage fills on one thread before its parallel region (see sweep).
+constexpr long kSerialGhostCells = 2 * 2 * kGhostLayers * 32 * 32;
 
 // Segments of a 1D row of nx cells: a row of at least two segments' worth is cut (the split depends on the grid
 // only); other dimensions sweep whole rows.
@@ -94,7 +99,7 @@ FluxDivergence<D>::FluxDivergence(const core::Grid<D>& grid, const core::Box<D>&
   x_bounds_ = split(nx, cx);
   units_ = cx * cy * cz;
   zeros_.assign(nx + 1, 0.0);
-  threaded_ = static_cast<long>(grid.interior_size()) * (1 + 2 * scheme.radius) >= kThreadedWork;
+  threaded_ = units_ > 1 && static_cast<long>(grid.interior_size()) * (1 + 2 * scheme.radius) >= kThreadedWork;
   tallies_.resize(units_);
   if (halo_) {
     // A face reads the cells from 3 below to 2 above it (kGhostLayers): a unit whose first row is at least that far
@@ -294,7 +299,15 @@ double FluxDivergence<D>::sweep(double t, double* q, unsigned char* row_nonzero,
   for (int a = 0; a < D; ++a)
     if (faces_.active(a) && serial_ghosts[a]) ghosts_.fill_axis(a, t, q, row_nonzero);
   if (x_bounds_.size() > 2 && faces_.active(0) && !x_inflow_) ghosts_.fill_x_row(0, 0.0, q, row_nonzero);
-  auto stage = [&] {
+  // The periodic, wall and outflow ghost rows of y and z. Inside the parallel region they cost a barrier, with
+  // passive waiting a sleep and a wake-up (tens of microseconds on a VM); where they are few (up to 32^3 cells)
+  // this thread fills them before the region instead (on 64^3 cells that took 150 us, more than a barrier).
+  long ghost_cells = 0;
+  for (int a = 1; a < D; ++a)
+    if (faces_.active(a) && !serial_ghosts[a])
+      ghost_cells += 2L * kGhostLayers * (D == 3 ? grid_.cells(3 - a) : 1) * nx;
+  const bool ghosts_in_region = threaded_ && ghost_cells > kSerialGhostCells;
+  auto fill_ghosts = [&] {
     for (int a = 1; a < D; ++a) {
       if (!faces_.active(a) || serial_ghosts[a]) continue;
       const int other = D == 3 ? grid_.cells(3 - a) : 1;
@@ -306,13 +319,18 @@ double FluxDivergence<D>::sweep(double t, double* q, unsigned char* row_nonzero,
         ghosts_.fill_row(a, side, k, static_cast<int>(u % other), t, q, row_nonzero);
       }  // implied barrier: the sweep reads these rows
     }
+  };
+  if (!ghosts_in_region) fill_ghosts();  // orphaned worksharing loops: this thread alone
+  auto stage = [&] {
+    if (ghosts_in_region) fill_ghosts();
     auto unit = [&](long u) {
       UnitTally tally;  // on this thread's stack: neighbouring units belong to other threads
       sweep_unit(u, q, row_nonzero, emit, tally);
       tallies_[u] = tally;
     };
     if (!halo_) {
-#pragma omp for schedule(static)
+      // No barrier of its own: the end of the parallel region is one (the fewer, the better with passive waiting).
+#pragma omp for schedule(static) nowait
       for (long u = 0; u < units_; ++u) unit(u);
       return;
     }
@@ -324,7 +342,7 @@ double FluxDivergence<D>::sweep(double t, double* q, unsigned char* row_nonzero,
 #pragma omp master
     halo_->finish(q, row_nonzero);
 #pragma omp barrier
-#pragma omp for schedule(static)
+#pragma omp for schedule(static) nowait
     for (long k = 0; k < edge; ++k) unit(edge_units_[k]);
   };
   if (threaded_) {
