@@ -34,8 +34,11 @@ namespace {
 
 constexpr int kBackgroundNice = 19;  // a gnuplot started ahead: the lowest priority
 
-// The cairo terminal drawn once into /dev/null: its fonts are loaded before the real picture is asked for.
-constexpr char kWarmUp[] = "set terminal pngcairo noenhanced font ',10'\nset output '/dev/null'\nplot x\nset output\n";
+// The cairo terminal drawn once into /dev/null: its fonts are loaded before the real picture is asked for. On
+// 8 x 8 pixels: most of a 640 x 480 warm-up went into encoding the PNG (12 ms of CPU of 36, while the run steps);
+// the pictures drawn after it take as long either way.
+constexpr char kWarmUp[] =
+    "set terminal pngcairo size 8,8 noenhanced font ',10'\nset output '/dev/null'\nplot x\nset output\n";
 
 bool send_all(int fd, const std::string& text) {
   for (std::size_t sent = 0; sent < text.size();) {
