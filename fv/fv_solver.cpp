@@ -196,16 +196,18 @@ std::optional<double> FvSolver<D>::cfl_time_step() const {
 
 template <int D>
 void FvSolver<D>::check_finite() const {
-  const auto rho = density();
+  // The fused steps check their rows as they write them: the field is copied out (density()) only to find the
+  // cell, not at every step.
   bool ok = fused_ && fused_->finite();
   if (!ok) {
     double s = 0.0;
-    for (double v : rho) s += v;
+    for (double v : density()) s += v;
     ok = std::isfinite(s);
   }
   const core::Communicator* comm = decomposition_ ? decomposition_->comm.get() : nullptr;
   if (comm) ok = !comm->any(!ok);
   if (ok) return;
+  const auto rho = density();
   // The first non-finite cell of the lowest rank that has one, as a global cell number and position on every
   // rank (the message is the same wherever it is printed).
   std::size_t k = 0;
