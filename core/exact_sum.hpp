@@ -40,45 +40,9 @@ class ExactSum {
     // The bit of 2^-1074 * m's lowest bit: subnormals and the smallest normals share the scale 2^-1074.
     add_scaled(static_cast<std::int64_t>(m), bits >> 63, biased ? biased - 1 : 0);
   }
-  // The terms of a field: each is added to a 64-bit integer per exponent (Neal 2015, "Fast exact summation
-  // using small and large superaccumulators", arXiv:1505.05571), two such tables taking turns so that equal
-  // exponents in a row do not wait on each other, and the tables are carried into the digits every 1024 terms
-  // (1024 mantissas of 53 bits fit a 64-bit integer). About 1.8 ns a term here, against 4 to 5 for
+  // The terms of a field, through an ExactSumStream (below): about 1.8 ns a term here, against 4 to 5 for
   // add(double).
-  void add(std::span<const double> xs) {
-    constexpr int kExponents = 2048;
-    constexpr std::size_t kBatch = 1024;  // 512 a table: their sum stays below 2^63
-    std::array<std::int64_t, kExponents> even{}, odd{};
-    const std::size_t n = xs.size();
-    for (std::size_t i = 0; i < n;) {
-      const std::size_t end = std::min(n, i + kBatch);
-      int lo = kExponents, hi = -1;
-      auto put = [&](std::array<std::int64_t, kExponents>& table, double x) {
-        const std::uint64_t bits = std::bit_cast<std::uint64_t>(x);
-        const int biased = static_cast<int>((bits >> 52) & 0x7ff);
-        if (biased == 0x7ff) [[unlikely]] {
-          add(x);
-          return;
-        }
-        const auto m =
-            static_cast<std::int64_t>(biased ? (bits & kFraction) | (kFraction + 1) : bits & kFraction);
-        const int e = biased ? biased : 1;  // the scale of the subnormals is the smallest normals'
-        table[e] += (bits >> 63) ? -m : m;
-        lo = std::min(lo, e);
-        hi = std::max(hi, e);
-      };
-      for (; i + 1 < end; i += 2) {
-        put(even, xs[i]);
-        put(odd, xs[i + 1]);
-      }
-      if (i < end) put(even, xs[i++]);
-      for (int e = lo; e <= hi; ++e) {
-        const std::int64_t v = even[e] + odd[e];  // together below 1024 (2^53 - 1) in size: no overflow
-        even[e] = odd[e] = 0;
-        if (v != 0) add_scaled(v < 0 ? -v : v, v < 0, e - 1);
-      }
-    }
-  }
+  void add(std::span<const double> xs);
   // Adds another sum exactly.
   void add(const ExactSum& o) {
     ExactSum b = o;
@@ -131,6 +95,7 @@ class ExactSum {
   }
 
  private:
+  friend class ExactSumStream;
   static constexpr std::uint64_t kFraction = (std::uint64_t{1} << 52) - 1;
   static constexpr std::uint64_t kDigitMask = 0xffffffffu;
   static constexpr int kNormaliseEvery = 1 << 30;  // each add moves a word by less than 2^32
@@ -162,6 +127,76 @@ class ExactSum {
   Words w_{};
   int pending_ = 0;
 };
+
+// Terms added to an ExactSum in pieces (the rows of a field, say), at the speed of one long span: each term goes
+// to a 64-bit integer per exponent (Neal 2015, "Fast exact summation using small and large superaccumulators",
+// arXiv:1505.05571), two such tables taking turns so that equal exponents in a row do not wait on each other,
+// and the tables are carried into the sum's digits every 1024 terms (1024 mantissas of 53 bits fit a 64-bit
+// integer) and when the stream ends. The 32 KB of tables are cleared once, not per piece.
+class ExactSumStream {
+ public:
+  explicit ExactSumStream(ExactSum& into) : into_(into) {}
+  ExactSumStream(const ExactSumStream&) = delete;
+  ExactSumStream& operator=(const ExactSumStream&) = delete;
+  ~ExactSumStream() { flush(); }
+
+  void add(std::span<const double> xs) {
+    const std::size_t n = xs.size();
+    for (std::size_t i = 0; i < n;) {
+      const std::size_t end = i + std::min<std::size_t>(n - i, kBatch - pending_);
+      pending_ += static_cast<int>(end - i);
+      if (odd_turn_ && i < end) put(odd_, xs[i++]), odd_turn_ = false;  // the tables take turns across pieces
+      for (; i + 1 < end; i += 2) {
+        put(even_, xs[i]);
+        put(odd_, xs[i + 1]);
+      }
+      if (i < end) put(even_, xs[i++]), odd_turn_ = true;
+      if (pending_ == kBatch) flush();
+    }
+  }
+  // Carries the tables into the sum (also done by the destructor).
+  void flush() {
+    for (int e = lo_; e <= hi_; ++e) {
+      const std::int64_t v = even_[e] + odd_[e];  // together below 1024 (2^53 - 1) in size: no overflow
+      even_[e] = odd_[e] = 0;
+      if (v != 0) into_.add_scaled(v < 0 ? -v : v, v < 0, e - 1);
+    }
+    lo_ = kExponents;
+    hi_ = -1;
+    pending_ = 0;
+    odd_turn_ = false;
+  }
+
+ private:
+  static constexpr int kExponents = 2048;
+  static constexpr int kBatch = 1024;  // 512 a table: their sum stays below 2^63
+
+  void put(std::array<std::int64_t, kExponents>& table, double x) {
+    const std::uint64_t bits = std::bit_cast<std::uint64_t>(x);
+    const int biased = static_cast<int>((bits >> 52) & 0x7ff);
+    if (biased == 0x7ff) [[unlikely]] {
+      into_.add(x);
+      return;
+    }
+    const auto m =
+        static_cast<std::int64_t>(biased ? (bits & ExactSum::kFraction) | (ExactSum::kFraction + 1)
+                                         : bits & ExactSum::kFraction);
+    const int e = biased ? biased : 1;  // the scale of the subnormals is the smallest normals'
+    table[e] += (bits >> 63) ? -m : m;
+    lo_ = std::min(lo_, e);
+    hi_ = std::max(hi_, e);
+  }
+
+  ExactSum& into_;
+  std::array<std::int64_t, kExponents> even_{}, odd_{};
+  int lo_ = kExponents, hi_ = -1, pending_ = 0;
+  bool odd_turn_ = false;
+};
+
+inline void ExactSum::add(std::span<const double> xs) {
+  ExactSumStream stream(*this);
+  stream.add(xs);
+}
 
 // The exact sum of xs rounded once: the same bits for any order of the terms.
 inline double exact_sum(std::span<const double> xs) {

@@ -116,6 +116,30 @@ void FusedRungeKutta<D>::store(std::span<double> cells) const {
 }
 
 template <int D>
+core::ExactSum FusedRungeKutta<D>::interior_sum() const {
+  // Partial sums per thread, merged exactly: their order and the split change no bit.
+  core::ExactSum total;
+  const long rows = rhs_.rows();
+  auto sum_rows = [&](core::ExactSum& into) {
+    core::ExactSumStream stream(into);
+#pragma omp for schedule(static) nowait
+    for (long r = 0; r < rows; ++r) stream.add(std::span<const double>(y_.q.data() + rhs_.row_offset(r), nx_));
+  };
+  if (rows * nx_ < core::kParallelMinimumWork) {
+    sum_rows(total);  // orphaned: this thread alone
+    return total;
+  }
+#pragma omp parallel
+  {
+    core::ExactSum part;
+    sum_rows(part);
+#pragma omp critical(masslab_fused_interior_sum)
+    total.add(part);
+  }
+  return total;
+}
+
+template <int D>
 void FusedRungeKutta<D>::combine_row(long r, int x0, int n, const double* L, double w_last, Field& out,
                                      Field* keep, bool last) {
   const std::ptrdiff_t o = rhs_.row_offset(r) + x0;

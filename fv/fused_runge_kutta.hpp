@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "core/butcher_tableau.hpp"
+#include "core/exact_sum.hpp"
 #include "fv/flux_divergence.hpp"
 
 namespace masslab::fv {
@@ -35,6 +36,9 @@ class FusedRungeKutta {
   // Interior cell values, x fastest, and the accumulated outflow (FluxDivergence's extra entry).
   void load(std::span<const double> cells, double outflow);
   void store(std::span<double> cells) const;
+  // The exact sum of the interior cells (core::ExactSum), read in place: the same bits as summing store()'s
+  // copy, on any number of threads.
+  core::ExactSum interior_sum() const;
   double outflow() const { return y_.outflow; }
   // The rounding carried into the next step by the compensated update (core::add_compensated): interior cells
   // in load's order, then the outflow's. load() clears it; a checkpoint saves and restores it.

@@ -241,7 +241,10 @@ template <int D>
 double FvSolver<D>::mass() const {
   // Exact, so that the same profile along x, y or z, and any rank count, give bit-identical mass.
   core::ExactSum s;
-  s.add(density());
+  if (fused_ && y_stale_)
+    s = fused_->interior_sum();  // in place, threaded: no copy of the field for each row of the mass history
+  else
+    s.add(density());
   return (decomposition_ ? decomposition_->comm->exact_sum(s) : s.value()) * grid_.volume();
 }
 

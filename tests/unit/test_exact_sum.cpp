@@ -85,3 +85,38 @@ TEST_CASE("ExactSum's batched field sum agrees with term-by-term adds, at the la
   CHECK(a.value() == b.value());
   CHECK(a.value() == -3000 * (2.0 - std::ldexp(1.0, -52)));
 }
+
+TEST_CASE("ExactSumStream fed in pieces gives the bits of one span, across batch carries", "[unit][summation]") {
+  // Magnitudes over 600 binades and both signs, so that the per-exponent integers and the carries between
+  // batches (every 1024 terms) are exercised; pieces of 1 to 97 terms cut the batches anywhere.
+  std::mt19937_64 random(7);
+  std::uniform_real_distribution<double> mantissa(-1.0, 1.0);
+  std::uniform_int_distribution<int> exponent(-300, 300), piece(1, 97);
+  std::vector<double> xs(10000);
+  for (double& x : xs) x = std::ldexp(mantissa(random), exponent(random));
+  xs[5000] = 2.0 - std::ldexp(1.0, -52);
+  ExactSum whole;
+  whole.add(xs);
+  ExactSum pieces;
+  {
+    masslab::core::ExactSumStream stream(pieces);
+    for (std::size_t i = 0; i < xs.size();) {
+      const std::size_t n = std::min<std::size_t>(piece(random), xs.size() - i);
+      stream.add(std::span<const double>(xs.data() + i, n));
+      i += n;
+    }
+  }
+  ExactSum one_by_one;
+  for (double x : xs) one_by_one.add(x);
+  CHECK(pieces.words() == whole.words());
+  CHECK(pieces.words() == one_by_one.words());
+  // An infinity in a piece is counted, as by add(double).
+  ExactSum with_inf;
+  {
+    masslab::core::ExactSumStream stream(with_inf);
+    stream.add(std::span<const double>(xs.data(), 3));
+    const double inf = std::numeric_limits<double>::infinity();
+    stream.add(std::span<const double>(&inf, 1));
+  }
+  CHECK(with_inf.value() == std::numeric_limits<double>::infinity());
+}

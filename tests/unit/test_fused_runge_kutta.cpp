@@ -3,10 +3,13 @@
 // give the same bits, for every Butcher-form tableau, dense and sparse, periodic, inflow/outflow and wall
 // boundaries, in 1D, 2D and 3D. SSPRK2 and SSPRK3 step in their two-register Shu-Osher form: the same method,
 // other rounding.
+#include <omp.h>
+
 #include <catch2/catch.hpp>
 #include <cmath>
 
 #include "core/butcher_tableau.hpp"
+#include "core/exact_sum.hpp"
 #include "core/time_integrator.hpp"
 #include "fv/flux_divergence.hpp"
 #include "fv/fused_runge_kutta.hpp"
@@ -120,4 +123,28 @@ TEST_CASE("The Shu-Osher forms of SSPRK2 and SSPRK3 are their Butcher tableaux",
       for (int j = 0; j < s; ++j) CHECK(std::abs(A(i, j) - (i < s ? t.a(i, j) : 0.0)) <= 1e-15);
     for (int j = 0; j < s; ++j) CHECK(std::abs(A(s, j) - t.b[j]) <= 1e-15);
   }
+}
+
+TEST_CASE("The fused integrator's interior sum is the exact sum of its cells, on any number of threads",
+          "[unit][fused]") {
+  // 40^3 cells: above the size from which the sum is split over threads.
+  core::Index<3> n;
+  n.fill(40);
+  const core::Grid<3> grid(Vec<3>::Zero(), Vec<3>::Ones(), n);
+  core::Box<3> box;
+  for (int a = 0; a < 3; ++a) box.boundary[a] = {Boundary::kPeriodic, Boundary::kPeriodic};
+  fv::FluxDivergence<3> op(grid, box, compressible_field<3>(), fv::scheme_info("weno5z"), {}, false);
+  fv::FusedRungeKutta<3> fused(core::butcher_tableau("ssprk3"), op);
+  fused.load(bump(grid), 0.0);
+  fused.step(0.0, 1e-3);
+  std::vector<double> cells(grid.interior_size());
+  fused.store(cells);
+  core::ExactSum copied;
+  for (double v : cells) copied.add(v);
+  const int threads = omp_get_max_threads();
+  for (const int t : {1, 2}) {
+    omp_set_num_threads(t);
+    CHECK(fused.interior_sum().words() == copied.words());
+  }
+  omp_set_num_threads(threads);
 }
