@@ -145,6 +145,7 @@ class ExactSumStream {
     for (std::size_t i = 0; i < n;) {
       const std::size_t end = i + std::min<std::size_t>(n - i, kBatch - pending_);
       pending_ += static_cast<int>(end - i);
+      widen_range(xs.data() + i, end - i);
       if (odd_turn_ && i < end) put(odd_, xs[i++]), odd_turn_ = false;  // the tables take turns across pieces
       for (; i + 1 < end; i += 2) {
         put(even_, xs[i]);
@@ -171,20 +172,33 @@ class ExactSumStream {
   static constexpr int kExponents = 2048;
   static constexpr int kBatch = 1024;  // 512 a table: their sum stays below 2^63
 
+  // The exponents the terms can touch, in a pass of their own (min and max in the adding loop would chain it);
+  // zeros, subnormals (table entry 1), infinities and NaNs only widen the range.
+  void widen_range(const double* x, std::size_t n) {
+    auto lo = static_cast<std::uint32_t>(lo_), hi = static_cast<std::uint32_t>(std::max(hi_, 0));
+    for (std::size_t k = 0; k < n; ++k) {
+      const auto e = static_cast<std::uint32_t>(std::bit_cast<std::uint64_t>(x[k]) >> 52) & 0x7ffu;
+      lo = std::min(lo, e);
+      hi = std::max(hi, e);
+    }
+    if (lo == 0) lo = 1, hi = std::max(hi, 1u);  // zeros and subnormals: entry 1
+    lo_ = static_cast<int>(lo);
+    hi_ = static_cast<int>(hi);
+  }
+
   void put(std::array<std::int64_t, kExponents>& table, double x) {
     const std::uint64_t bits = std::bit_cast<std::uint64_t>(x);
-    const int biased = static_cast<int>((bits >> 52) & 0x7ff);
-    if (biased == 0x7ff) [[unlikely]] {
-      into_.add(x);
+    const auto biased = static_cast<std::uint32_t>(bits >> 52) & 0x7ffu;
+    if (biased - 1 >= 0x7fe) [[unlikely]] {  // zero, subnormal, infinity or NaN
+      if (biased == 0x7ff)
+        into_.add(x);
+      else if (const auto m = static_cast<std::int64_t>(bits & ExactSum::kFraction); m != 0)
+        table[1] += (bits >> 63) ? -m : m;  // the scale of the subnormals is the smallest normals'
       return;
     }
-    const auto m =
-        static_cast<std::int64_t>(biased ? (bits & ExactSum::kFraction) | (ExactSum::kFraction + 1)
-                                         : bits & ExactSum::kFraction);
-    const int e = biased ? biased : 1;  // the scale of the subnormals is the smallest normals'
-    table[e] += (bits >> 63) ? -m : m;
-    lo_ = std::min(lo_, e);
-    hi_ = std::max(hi_, e);
+    const auto m = static_cast<std::int64_t>((bits & ExactSum::kFraction) | (ExactSum::kFraction + 1));
+    const std::int64_t sign = static_cast<std::int64_t>(bits) >> 63;  // 0 or -1
+    table[biased] += (m ^ sign) - sign;
   }
 
   ExactSum& into_;
