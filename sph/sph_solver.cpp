@@ -157,6 +157,10 @@ SphSolver<D>::SphSolver(const core::Case<D>& c, SphRunOptions options)
   compute_output_density();
   particle_mass0_ = particle_mass();
   total_mass0_ = total_mass();
+  // A periodic axis never leaves a particle outside (inside()) and the masses never change: on an all-periodic
+  // box the sum just taken is the particle mass at any time, and the mass history reads it (a mask and a sum
+  // over all particles per row cost more than the step of a uniform translation).
+  all_inside_ = box_.all_periodic();
 }
 
 template <int D>
@@ -292,6 +296,14 @@ void SphSolver<D>::rhs(double t, std::span<const double> y, std::span<double> dy
   const Vec<D> uniform_u = velocity_.uniform ? velocity_.u(Vec<D>::Zero(), t) : Vec<D>::Zero();
   double* dlnj = dydt.data() + n_ * D;
   const bool light = velocity_.uniform && divergence_free_;
+  if (light && !keep) {  // nothing depends on the positions: the rates only, without reading y
+#pragma omp parallel for schedule(static) if (parallel_velocity_ && worth_threads_light(n))
+    for (long i = 0; i < n; ++i) {
+      for (int a = 0; a < D; ++a) dydt[i * D + a] = uniform_u[a];
+      dlnj[i] = 0.0;
+    }
+    return;
+  }
 #pragma omp parallel for schedule(static) if (parallel_velocity_ && (light ? worth_threads_light(n) : worth_threads(n)))
   for (long i = 0; i < n; ++i) {
     Vec<D> x;
@@ -484,6 +496,7 @@ double SphSolver<D>::mass() const {
 
 template <int D>
 double SphSolver<D>::particle_mass() const {
+  if (all_inside_) return particle_mass0_;
   const auto in = inside_mask();
   core::NeumaierSum s;
   for (std::size_t i = 0; i < n_; ++i)

@@ -139,6 +139,7 @@ class SphSolver final : public core::Solver<D> {
   std::unique_ptr<NeighbourList<D>> list_;
   std::unique_ptr<core::TimeIntegrator> integrator_;
   double t_ = 0, pairs_ = 0, pair_seconds_ = 0, particle_mass0_ = 0, total_mass0_ = 0;
+  bool all_inside_ = false;  // all-periodic box: particle_mass() is particle_mass0_ (set after it is taken)
   long steps_ = 0;
   long evaluations_offset_ = 0;  // right-hand-side evaluations before a restart
   core::SegmentPlan segment_;
