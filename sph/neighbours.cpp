@@ -1,5 +1,6 @@
 // Cell list (counting sort by cell), brute-force oracle and Verlet lists; OpenMP over particles in cell order.
 #include "sph/neighbours.hpp"
+#include "sph/cell_sort.hpp"
 #include "sph/parallel.hpp"
 
 #include <omp.h>
@@ -116,17 +117,13 @@ void CellList<D>::build(std::span<const Vec<D>> x) {
     }
     cell_of[i] = id;
   }
-  start_.assign(total + 1, 0);
-  for (int i = 0; i < n; ++i) ++start_[cell_of[i] + 1];
-  std::partial_sum(start_.begin(), start_.end(), start_.begin());
-  std::vector<int> fill(start_.begin(), start_.end() - 1);
-  order_.resize(n);
+  counting_sort(cell_of, total, start_, order_);
   cell_.resize(n);
   for (int a = 0; a < D; ++a) axis_[a].resize(n);
   // The wrap is recomputed here (the same value) rather than kept in a second array of positions.
-  for (int i = 0; i < n; ++i) {
-    const int k = fill[cell_of[i]]++;
-    order_[k] = i;
+#pragma omp parallel for schedule(static) if (worth_threads(n))
+  for (int k = 0; k < n; ++k) {
+    const int i = order_[k];
     cell_[k] = cell_of[i];
     const Vec<D> p = box_.wrap(x[i]);
     for (int a = 0; a < D; ++a) axis_[a][k] = p[a];

@@ -6,6 +6,9 @@
 #include <random>
 #include <stdexcept>
 
+#include <omp.h>
+
+#include "sph/cell_sort.hpp"
 #include "sph/neighbours.hpp"
 
 using namespace masslab;
@@ -162,4 +165,33 @@ TEMPLATE_TEST_CASE_SIG("A vanishing radius or far-off particles keep the cell co
       CHECK(sph::cell_list_neighbours(cells) == sph::brute_force_neighbours<D>(box, x, radius));
     }
   }
+}
+
+TEST_CASE("The cell lists' counting sort is stable and the same on 1 and 2 threads", "[unit][sph][neighbours]") {
+  // 50,000 items (above the threading threshold) in 3,000 cells, some empty, the keys in random order.
+  std::mt19937 random(11);
+  std::uniform_int_distribution<int> cell(0, 2999);
+  std::vector<int> key(50000);
+  for (int& k : key) k = cell(random) / 2 * 2;  // the odd cells stay empty
+  const int before = omp_get_max_threads();
+  std::vector<int> start1, order1, start2, order2;
+  omp_set_num_threads(1);
+  sph::counting_sort(key, 3000, start1, order1);
+  omp_set_num_threads(2);
+  sph::counting_sort(key, 3000, start2, order2);
+  omp_set_num_threads(before);
+  CHECK(start1 == start2);
+  CHECK(order1 == order2);
+  REQUIRE(start1.size() == 3001);
+  CHECK(start1.front() == 0);
+  CHECK(start1.back() == 50000);
+  // Every cell's items are its keys, in increasing index order.
+  bool grouped = true, increasing = true;
+  for (int c = 0; c < 3000; ++c)
+    for (int k = start1[c]; k < start1[c + 1]; ++k) {
+      grouped = grouped && key[order1[k]] == c;
+      increasing = increasing && (k == start1[c] || order1[k - 1] < order1[k]);
+    }
+  CHECK(grouped);
+  CHECK(increasing);
 }
