@@ -125,4 +125,70 @@ void ExplicitRungeKutta::step(std::span<double> y, double t, double dt) {
       y.data(), [&](int j) { return tableau_.b[j]; }, s, dt, y.data(), true);
 }
 
+void ExplicitRungeKutta::step_local(std::span<double> y, double t, double dt, const LocalRhsFunction& f, long block,
+                                    bool parallel, const std::function<void(long, std::span<double>)>& finish) {
+  const int s = tableau_.stages();
+  const long n = static_cast<long>(y.size());
+  if (static_cast<std::size_t>(n) != carry_.size())
+    throw std::invalid_argument("ExplicitRungeKutta::step_local: a state of another size");
+  // The nonzero weights of each stage's combination and of the update, as combine() picks them.
+  std::vector<std::vector<std::pair<int, double>>> weights(s + 1);
+  for (int i = 0; i <= s; ++i)
+    for (int j = 0; j < std::min(i, s); ++j)
+      if (const double w = dt * (i < s ? tableau_.a(i, j) : tableau_.b[j]); w != 0.0) weights[i].push_back({j, w});
+  const long blocks = (n + block - 1) / block;
+  struct Scratch {
+    std::vector<double> k, stage, inc;
+  };
+  auto run = [&](long b, Scratch& sc) {
+    const long lo = b * block, m = std::min(n, lo + block) - lo;
+    double* yb = y.data() + lo;
+    // The increment w_0 k_0 + w_1 k_1 + ... of stage or update i, left to right, term by term over the block
+    // (each unknown's operations in combine()'s order, in loops that vectorise); false when it has no term.
+    auto increment = [&](int i) {
+      double* inc = sc.inc.data();
+      for (std::size_t t = 0; t < weights[i].size(); ++t) {
+        const auto [j, w] = weights[i][t];
+        const double* kj = sc.k.data() + j * block;
+        if (t == 0)
+          for (long u = 0; u < m; ++u) inc[u] = w * kj[u];
+        else
+          for (long u = 0; u < m; ++u) inc[u] += w * kj[u];
+      }
+      return !weights[i].empty();
+    };
+    for (int i = 0; i < s; ++i) {
+      std::span<const double> input(yb, m);
+      if (i > 0) {
+        if (increment(i))
+          for (long u = 0; u < m; ++u) sc.stage[u] = yb[u] + sc.inc[u];
+        else
+          std::copy(yb, yb + m, sc.stage.begin());
+        input = std::span<const double>(sc.stage.data(), m);
+      }
+      f(t + tableau_.c[i] * dt, lo, input, std::span<double>(sc.k.data() + i * block, m));
+    }
+    double* e = carry_.data() + lo;
+    if (increment(s))
+      for (long u = 0; u < m; ++u) yb[u] = add_compensated(yb[u], sc.inc[u], e[u]);
+    else
+      for (long u = 0; u < m; ++u) yb[u] = add_compensated(yb[u], 0.0, e[u]);
+    if (finish) finish(lo, std::span<double>(yb, m));
+  };
+  auto scratch = [&] { return Scratch{std::vector<double>(static_cast<std::size_t>(s) * block),
+                                      std::vector<double>(block), std::vector<double>(block)}; };
+  if (parallel && n >= kParallelMinimumWork) {
+#pragma omp parallel
+    {
+      Scratch sc = scratch();
+#pragma omp for schedule(static)
+      for (long b = 0; b < blocks; ++b) run(b, sc);
+    }
+  } else {
+    Scratch sc = scratch();
+    for (long b = 0; b < blocks; ++b) run(b, sc);
+  }
+  evaluations_ += s;
+}
+
 }  // namespace masslab::core

@@ -32,10 +32,22 @@ class TimeIntegrator {
   virtual void set_carried_rounding(std::span<const double>) {}
 };
 
+// A right-hand side whose rates of the unknowns [lo, lo + y.size()) depend on those unknowns only (particles that
+// each follow a prescribed velocity field, say): y and dydt are that range.
+using LocalRhsFunction = std::function<void(double t, long lo, std::span<const double> y, std::span<double> dydt)>;
+
 class ExplicitRungeKutta final : public TimeIntegrator {
  public:
   ExplicitRungeKutta(ButcherTableau tableau, RhsFunction rhs, std::size_t size);
   void step(std::span<double> y, double t, double dt) override;
+  // step() for a local right-hand side: block by block of `block` unknowns (a multiple of whatever f needs
+  // together), every stage of a block while it is in cache, one pass over y instead of about 3 per stage. Each
+  // unknown sees the operations of step() in its order, so the bits are the same. Blocks run on threads when
+  // `parallel` (f must then be safe to call concurrently). Counts s evaluations, as step() does. `finish`, if
+  // given, then sees each block's new values (lo, y[lo, lo + size)) while they are in cache, and may change them
+  // (a periodic wrap).
+  void step_local(std::span<double> y, double t, double dt, const LocalRhsFunction& f, long block, bool parallel,
+                  const std::function<void(long lo, std::span<double> y)>& finish = {});
   std::string name() const override { return tableau_.name; }
   long rhs_evaluations() const override { return evaluations_; }
   const ButcherTableau& tableau() const { return tableau_; }

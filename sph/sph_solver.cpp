@@ -154,6 +154,8 @@ SphSolver<D>::SphSolver(const core::Case<D>& c, SphRunOptions options)
   } catch (const std::invalid_argument& e) {
     source_.fail("sph.integrator", e.what());
   }
+  if (method_ == DensityMethod::kSummation && divergence_free_)
+    local_rk_ = dynamic_cast<core::ExplicitRungeKutta*>(integrator_.get());
   compute_output_density();
   particle_mass0_ = particle_mass();
   total_mass0_ = total_mass();
@@ -340,6 +342,22 @@ void SphSolver<D>::rhs(double t, std::span<const double> y, std::span<double> dy
 }
 
 template <int D>
+void SphSolver<D>::local_rates(double t, long lo, std::span<const double> y, std::span<double> dydt) const {
+  // rhs() on the unknowns [lo, lo + y.size()), whole particles: dx/dt = u, then d ln J/dt = 0 (the field keeps
+  // volumes, so ln J stays 0).
+  const long m = static_cast<long>(y.size()), positions = static_cast<long>(n_) * D;
+  const Vec<D> uniform_u = velocity_.uniform ? velocity_.u(Vec<D>::Zero(), t) : Vec<D>::Zero();
+  long k = 0;
+  for (; k < m && lo + k < positions; k += D) {
+    Vec<D> x;
+    for (int a = 0; a < D; ++a) x[a] = y[k + a];
+    const Vec<D> u = velocity_.uniform ? uniform_u : velocity_.u(x, t);
+    for (int a = 0; a < D; ++a) dydt[k + a] = u[a];
+  }
+  for (; k < m; ++k) dydt[k] = 0.0;
+}
+
+template <int D>
 double SphSolver<D>::max_speed(double t) {
   std::vector<Vec<D>> x;
   unpack_positions(y_, x);
@@ -390,12 +408,29 @@ void SphSolver<D>::advance_to(double t_end) {
   while (!plan.done()) {
     const double t = plan.time();
     const double dt = plan.next(velocity_.steady ? 0.0 : cfl_dt(t));
-    integrator_->step(y_, t, dt);
+    if (local_rk_) {  // 512 particles a block: its stages stay in cache; wrapped there too
+      const long positions = static_cast<long>(n_) * D;
+      local_rk_->step_local(
+          y_, t, dt,
+          [this](double time, long lo, std::span<const double> y, std::span<double> dydt) {
+            local_rates(time, lo, y, dydt);
+          },
+          512L * D, parallel_velocity_ || velocity_.uniform, [this, positions](long lo, std::span<double> y) {
+            for (long k = 0; k < static_cast<long>(y.size()) && lo + k < positions; k += D) {
+              Vec<D> x;
+              for (int a = 0; a < D; ++a) x[a] = y[k + a];
+              x = box_.wrap(x);
+              for (int a = 0; a < D; ++a) y[k + a] = x[a];
+            }
+          });
+    } else {
+      integrator_->step(y_, t, dt);
+    }
     ++steps_;
     segment_.step_taken();
     density_current_ = false;
     t_ = plan.time();
-    wrap_positions();
+    if (!local_rk_) wrap_positions();
     if (continuity) {
       const std::span<const double> rho(y_.data() + n_ * (D + 1), n_);
       for (std::size_t i = 0; i < n_; ++i)

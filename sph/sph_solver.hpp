@@ -138,6 +138,10 @@ class SphSolver final : public core::Solver<D> {
   std::vector<double> h_scratch_;
   std::unique_ptr<NeighbourList<D>> list_;
   std::unique_ptr<core::TimeIntegrator> integrator_;
+  // Summation density under a volume-keeping field: each particle follows its own ODE, and the native Runge-Kutta
+  // steps block by block (step_local); null otherwise.
+  core::ExplicitRungeKutta* local_rk_ = nullptr;
+  void local_rates(double t, long lo, std::span<const double> y, std::span<double> dydt) const;
   double t_ = 0, pairs_ = 0, pair_seconds_ = 0, particle_mass0_ = 0, total_mass0_ = 0;
   bool all_inside_ = false;  // all-periodic box: particle_mass() is particle_mass0_ (set after it is taken)
   long steps_ = 0;
