@@ -129,8 +129,8 @@ void ExplicitRungeKutta::step_local(std::span<double> y, double t, double dt, co
                                     bool parallel, const std::function<void(long, std::span<double>)>& finish) {
   const int s = tableau_.stages();
   const long n = static_cast<long>(y.size());
-  if (static_cast<std::size_t>(n) != carry_.size())
-    throw std::invalid_argument("ExplicitRungeKutta::step_local: a state of another size");
+  if (static_cast<std::size_t>(n) > carry_.size())
+    throw std::invalid_argument("ExplicitRungeKutta::step_local: a state larger than the integrator's");
   // The nonzero weights of each stage's combination and of the update, as combine() picks them.
   std::vector<std::vector<std::pair<int, double>>> weights(s + 1);
   for (int i = 0; i <= s; ++i)

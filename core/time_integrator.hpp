@@ -45,7 +45,8 @@ class ExplicitRungeKutta final : public TimeIntegrator {
   // unknown sees the operations of step() in its order, so the bits are the same. Blocks run on threads when
   // `parallel` (f must then be safe to call concurrently). Counts s evaluations, as step() does. `finish`, if
   // given, then sees each block's new values (lo, y[lo, lo + size)) while they are in cache, and may change them
-  // (a periodic wrap).
+  // (a periodic wrap). y may be a leading part of the state: the unknowns after it, whose rates must be exactly 0
+  // and values 0 (so that step() leaves them and their carry at 0), are not touched.
   void step_local(std::span<double> y, double t, double dt, const LocalRhsFunction& f, long block, bool parallel,
                   const std::function<void(long lo, std::span<double> y)>& finish = {});
   std::string name() const override { return tableau_.name; }

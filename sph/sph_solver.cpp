@@ -411,7 +411,7 @@ void SphSolver<D>::advance_to(double t_end) {
     if (local_rk_) {  // 512 particles a block: its stages stay in cache; wrapped there too
       const long positions = static_cast<long>(n_) * D;
       local_rk_->step_local(
-          y_, t, dt,
+          std::span<double>(y_).first(positions), t, dt,  // ln J: rate 0, stays 0
           [this](double time, long lo, std::span<const double> y, std::span<double> dydt) {
             local_rates(time, lo, y, dydt);
           },
