@@ -59,3 +59,28 @@ TEST_CASE("The block-by-block Runge-Kutta step of a local right-hand side gives 
       omp_set_num_threads(threads);
     }
 }
+
+TEST_CASE("A local step of a leading part leaves the trailing unknowns of rate 0 as step() does",
+          "[unit][runge_kutta]") {
+  // 3000 unknowns with rates, then 500 that start at 0 with rate 0 (SPH's ln J under a volume-keeping field).
+  constexpr long kMoving = 3000, kAll = 3500;
+  auto whole = [](double t, std::span<const double> y, std::span<double> dydt) {
+    for (std::size_t m = 0; m < y.size(); ++m) dydt[m] = m < kMoving ? rate(t, y[m]) : 0.0;
+  };
+  auto local = [](double t, long, std::span<const double> y, std::span<double> dydt) {
+    for (std::size_t m = 0; m < y.size(); ++m) dydt[m] = rate(t, y[m]);
+  };
+  for (const auto& name : {"rk4", "ssprk3", "dormand-prince"}) {
+    INFO(name);
+    ExplicitRungeKutta plain(butcher_tableau(name), whole, kAll), part(butcher_tableau(name), whole, kAll);
+    std::vector<double> a(kAll, 0.0);
+    for (long m = 0; m < kMoving; ++m) a[m] = 0.5 + 0.4 * std::cos(0.02 * m);
+    std::vector<double> b = a;
+    for (int step = 0; step < 4; ++step) {
+      plain.step(a, 0.2 * step, 0.2);
+      part.step_local(std::span<double>(b).first(kMoving), 0.2 * step, 0.2, local, 128, false);
+    }
+    CHECK(std::memcmp(a.data(), b.data(), sizeof(double) * kAll) == 0);
+    CHECK(part.carried_rounding() == plain.carried_rounding());
+  }
+}
