@@ -40,7 +40,7 @@ class ExactSum {
     // The bit of 2^-1074 * m's lowest bit: subnormals and the smallest normals share the scale 2^-1074.
     add_scaled(static_cast<std::int64_t>(m), bits >> 63, biased ? biased - 1 : 0);
   }
-  // The terms of a field, through an ExactSumStream (below): about 1.8 ns a term here, against 4 to 5 for
+  // The terms of a field, through an ExactSumStream (below): about 1.3 ns a term here, against 4 to 5 for
   // add(double).
   void add(std::span<const double> xs);
   // Adds another sum exactly.

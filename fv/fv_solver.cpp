@@ -241,7 +241,7 @@ template <int D>
 double FvSolver<D>::mass() const {
   // Exact, so that the same profile along x, y or z, and any rank count, give bit-identical mass.
   core::ExactSum s;
-  if (fused_ && y_stale_)
+  if (fused_)
     s = fused_->interior_sum();  // in place, threaded: no copy of the field for each row of the mass history
   else
     s.add(density());

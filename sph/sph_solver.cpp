@@ -342,19 +342,27 @@ void SphSolver<D>::rhs(double t, std::span<const double> y, std::span<double> dy
 }
 
 template <int D>
-void SphSolver<D>::local_rates(double t, long lo, std::span<const double> y, std::span<double> dydt) const {
-  // rhs() on the unknowns [lo, lo + y.size()), whole particles: dx/dt = u, then d ln J/dt = 0 (the field keeps
-  // volumes, so ln J stays 0).
-  const long m = static_cast<long>(y.size()), positions = static_cast<long>(n_) * D;
+void SphSolver<D>::local_rates(double t, std::span<const double> y, std::span<double> dydt) const {
+  // rhs() on the positions of whole particles: dx/dt = u (ln J, of rate 0 under a field that
+  // keeps volumes, is not stepped).
+  const long m = static_cast<long>(y.size());
   const Vec<D> uniform_u = velocity_.uniform ? velocity_.u(Vec<D>::Zero(), t) : Vec<D>::Zero();
-  long k = 0;
-  for (; k < m && lo + k < positions; k += D) {
+  for (long k = 0; k < m; k += D) {
     Vec<D> x;
     for (int a = 0; a < D; ++a) x[a] = y[k + a];
     const Vec<D> u = velocity_.uniform ? uniform_u : velocity_.u(x, t);
     for (int a = 0; a < D; ++a) dydt[k + a] = u[a];
   }
-  for (; k < m; ++k) dydt[k] = 0.0;
+}
+
+template <int D>
+void SphSolver<D>::wrap_range(std::span<double> positions) const {
+  for (std::size_t k = 0; k < positions.size(); k += D) {
+    Vec<D> x;
+    for (int a = 0; a < D; ++a) x[a] = positions[k + a];
+    x = box_.wrap(x);
+    for (int a = 0; a < D; ++a) positions[k + a] = x[a];
+  }
 }
 
 template <int D>
@@ -374,12 +382,7 @@ void SphSolver<D>::wrap_positions() {
   if (!any_periodic) return;
   const long n = static_cast<long>(n_);
 #pragma omp parallel for schedule(static) if (worth_threads_light(n))
-  for (long i = 0; i < n; ++i) {
-    Vec<D> x;
-    for (int a = 0; a < D; ++a) x[a] = y_[i * D + a];
-    x = box_.wrap(x);
-    for (int a = 0; a < D; ++a) y_[i * D + a] = x[a];
-  }
+  for (long i = 0; i < n; ++i) wrap_range(std::span<double>(y_.data() + i * D, D));
 }
 
 template <int D>
@@ -412,17 +415,8 @@ void SphSolver<D>::advance_to(double t_end) {
       const long positions = static_cast<long>(n_) * D;
       local_rk_->step_local(
           std::span<double>(y_).first(positions), t, dt,  // ln J: rate 0, stays 0
-          [this](double time, long lo, std::span<const double> y, std::span<double> dydt) {
-            local_rates(time, lo, y, dydt);
-          },
-          512L * D, parallel_velocity_ || velocity_.uniform, [this, positions](long lo, std::span<double> y) {
-            for (long k = 0; k < static_cast<long>(y.size()) && lo + k < positions; k += D) {
-              Vec<D> x;
-              for (int a = 0; a < D; ++a) x[a] = y[k + a];
-              x = box_.wrap(x);
-              for (int a = 0; a < D; ++a) y[k + a] = x[a];
-            }
-          });
+          [this](double time, long, std::span<const double> y, std::span<double> dydt) { local_rates(time, y, dydt); },
+          512L * D, parallel_velocity_ || velocity_.uniform, [this](long, std::span<double> y) { wrap_range(y); });
     } else {
       integrator_->step(y_, t, dt);
     }

@@ -141,7 +141,8 @@ class SphSolver final : public core::Solver<D> {
   // Summation density under a volume-keeping field: each particle follows its own ODE, and the native Runge-Kutta
   // steps block by block (step_local); null otherwise.
   core::ExplicitRungeKutta* local_rk_ = nullptr;
-  void local_rates(double t, long lo, std::span<const double> y, std::span<double> dydt) const;
+  void local_rates(double t, std::span<const double> y, std::span<double> dydt) const;
+  void wrap_range(std::span<double> positions) const;  // whole particles, into the periodic box
   double t_ = 0, pairs_ = 0, pair_seconds_ = 0, particle_mass0_ = 0, total_mass0_ = 0;
   bool all_inside_ = false;  // all-periodic box: particle_mass() is particle_mass0_ (set after it is taken)
   long steps_ = 0;
