@@ -101,7 +101,16 @@ std::vector<double> ExactSolution<D>::cell_averages(const Grid<D>& grid, double 
     if (returns_home(t)) return initial_averages(grid, spec);
     if (separable_rule_applies<D>(spec))
       if (const auto form = separable_at(t)) return separable_cell_averages<D>(grid, *form, spec);
-    return core::cell_averages<D>(grid, [&](const Vec<D>& x) { return (*this)(x, t); }, spec);
+    // A uniform translation (X = x - U t, factor 1) moves where a compact profile is constant with it.
+    ConstantRegion<D> region;
+    if (use_closed_form_ && u_.u && u_.name == "uniform")
+      region = translated_region<D>(rho0_.value, box_, u_.u(centre, t) * t);
+    return core::cell_averages<D>(
+        grid,
+        PointBatch<D>([&](std::span<const Vec<D>> x, std::span<double> out) {
+          for (std::size_t k = 0; k < x.size(); ++k) out[k] = (*this)(x[k], t);
+        }),
+        spec, region);
   }
   if (D == 1 && box_.all_periodic()) return face_preimage_averages(grid, t, spec);
   const CharacteristicTracer<D> tracer(u_, box_);

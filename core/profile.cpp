@@ -6,6 +6,7 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "core/compact_support.hpp"
 #include "core/errors.hpp"
 #include "core/expression.hpp"
 #include "core/separable.hpp"
@@ -18,6 +19,16 @@ Vec<D> to_vec(const std::vector<double>& v) {
   Vec<D> x;
   for (int a = 0; a < D; ++a) x[a] = v[a];
   return x;
+}
+
+// The box around the ball |x - c| < r, off which the bell, sphere and disk profiles are their outside value.
+template <int D>
+Vec<D> ball_lo(const Vec<D>& c, double r) {
+  return c - Vec<D>::Constant(r);
+}
+template <int D>
+Vec<D> ball_hi(const Vec<D>& c, double r) {
+  return c + Vec<D>::Constant(r);
 }
 
 // Jiang & Shu (1996) eq. (4.3)-(4.5): Gaussians, a square, a triangle and a half ellipse on [-1, 1].
@@ -101,17 +112,22 @@ Profile<D> make_profile(const std::string& name, Params& p, const std::string& w
     const double radius = p.number("radius");
     if (!(radius > 0)) p.fail("radius", "must be > 0");
     const Vec<D> c = to_vec<D>(p.numbers("center", D));
-    out.value = [=](const Vec<D>& x) {
-      const double r = (x - c).norm();
-      return r < radius ? offset + amplitude * 0.5 * (1 + std::cos(std::numbers::pi * r / radius)) : offset;
-    };
+    out.value = CompactFunction<D>{[=](const Vec<D>& x) {
+                                     const double r = (x - c).norm();
+                                     return r < radius ? offset + amplitude * 0.5 *
+                                                                      (1 + std::cos(std::numbers::pi * r / radius))
+                                                       : offset;
+                                   },
+                                   ball_lo(c, radius), ball_hi(c, radius), offset};
   } else if (name == "sphere") {
     // inside for |x - c| < R (a disk in 2D), else outside
     const double radius = p.number("radius");
     if (!(radius > 0)) p.fail("radius", "must be > 0");
     const Vec<D> c = to_vec<D>(p.numbers("center", D));
     const double in = p.number("inside", 1.0), outside = p.number("outside", 0.0);
-    out.value = [=](const Vec<D>& x) { return (x - c).squaredNorm() < radius * radius ? in : outside; };
+    out.value = CompactFunction<D>{
+        [=](const Vec<D>& x) { return (x - c).squaredNorm() < radius * radius ? in : outside; }, ball_lo(c, radius),
+        ball_hi(c, radius), outside};
     out.discontinuous = true;
   } else if (name == "zalesak") {
     // Zalesak 1979 slotted disk: disk of radius R at c minus the slot |x - c_x| < w/2, y < c_y - R + length.
@@ -120,11 +136,14 @@ Profile<D> make_profile(const std::string& name, Params& p, const std::string& w
     const double radius = p.number("radius", 0.15), width = p.number("slot_width", 0.05);
     const double length = p.number("slot_length", 0.25);
     const double in = p.number("inside", 1.0), outside = p.number("outside", 0.0);
-    out.value = [=](const Vec<D>& x) {
-      if ((x - c).squaredNorm() >= radius * radius) return outside;
-      const bool slot = std::abs(x[0] - c[0]) < 0.5 * width && x[D > 1 ? 1 : 0] < c[D > 1 ? 1 : 0] - radius + length;
-      return slot ? outside : in;
-    };
+    out.value = CompactFunction<D>{
+        [=](const Vec<D>& x) {
+          if ((x - c).squaredNorm() >= radius * radius) return outside;
+          const bool slot =
+              std::abs(x[0] - c[0]) < 0.5 * width && x[D > 1 ? 1 : 0] < c[D > 1 ? 1 : 0] - radius + length;
+          return slot ? outside : in;
+        },
+        ball_lo(c, radius), ball_hi(c, radius), outside};
     out.discontinuous = true;
   } else if (name == "jiang_shu") {
     if constexpr (D != 1) throw InputError(where, "initial.profile", name, "is one-dimensional (dim = 1 only)");

@@ -242,7 +242,8 @@ std::vector<double> interval_averages(const std::function<double(double)>& f,
 }
 
 template <int D>
-std::vector<double> cell_averages(const Grid<D>& grid, const PointBatch<D>& f, const QuadratureSpec& spec) {
+std::vector<double> cell_averages(const Grid<D>& grid, const PointBatch<D>& f, const QuadratureSpec& spec,
+                                  const ConstantRegion<D>& region) {
   const long n = static_cast<long>(grid.interior_size());
   std::vector<double> out(n);
   auto cell_at = [&](long k) {
@@ -272,14 +273,38 @@ std::vector<double> cell_averages(const Grid<D>& grid, const PointBatch<D>& f, c
   std::vector<char> needs_adaptive(D == 1 ? n : 0, 0);
   const long blocks = (n + kBlockCells - 1) / kBlockCells;
   const long nodes = n * static_cast<long>(rules.main.xi.size());
+  // The average of a cell where f is region.value at every node: block_averages' sum, in its order. With the
+  // error-controlled rule such a cell passes every check (the rules and the interpolant agree on a constant to
+  // round-off), so that is its average there too; whole blocks only, since a block's checks share one scale.
+  double constant_average = 0.0;
+  for (double w : rules.main.w) constant_average += w * region.value;
+  constant_average /= (1 << D);
+  // Whole x-rows in the region first (one test a row), then the cells of the other rows one by one.
+  const long nx = grid.cells(0), rows = n / nx;
+  std::vector<char> row_constant(region.constant_on ? rows : 0, 0);
+  for (long r = 0; r < static_cast<long>(row_constant.size()); ++r) {
+    const Cell<D> first_cell = cell_at(r * nx), last_cell = cell_at(r * nx + nx - 1);
+    row_constant[r] = region.constant_on(first_cell.lo, last_cell.hi);
+  }
   std::exception_ptr error;
   // Over blocks in parallel (f must be safe to call from several OpenMP threads: profiles, exact solutions and
   // expressions are).
-#pragma omp parallel for schedule(dynamic) if (nodes >= 32768)
+#pragma omp parallel for schedule(dynamic, 16) if (nodes >= 32768)
   for (long b = 0; b < blocks; ++b) {
     const long first = b * kBlockCells, count = std::min(kBlockCells, n - first);
-    std::vector<Cell<D>> cells(count);
-    for (long k = 0; k < count; ++k) cells[k] = cell_at(first + k);
+    bool constant = static_cast<bool>(region.constant_on);
+    for (long k = 0; constant && k < count; ++k) {
+      if (row_constant[(first + k) / nx]) continue;
+      const Cell<D> cell = cell_at(first + k);
+      constant = region.constant_on(cell.lo, cell.hi);
+    }
+    if (constant) {
+      std::fill_n(out.begin() + first, count, constant_average);
+      continue;
+    }
+    Cell<D> cells_on_stack[kBlockCells];
+    for (long k = 0; k < count; ++k) cells_on_stack[k] = cell_at(first + k);
+    const std::span<const Cell<D>> cells(cells_on_stack, static_cast<std::size_t>(count));
     try {
       std::vector<char> flags(count, 0);
       block_averages<D>(cells, f, rules, spec.error_controlled, 0, std::span<double>(out).subspan(first, count),
@@ -312,7 +337,7 @@ std::vector<double> cell_averages(const Grid<D>& grid, const std::function<doubl
       PointBatch<D>([&f](std::span<const Vec<D>> x, std::span<double> out) {
         for (std::size_t k = 0; k < x.size(); ++k) out[k] = f(x[k]);
       }),
-      spec);
+      spec, constant_region<D>(f));
 }
 
 template double cell_average<1>(const std::function<double(const Vec<1>&)>&, const Vec<1>&, const Vec<1>&,
@@ -323,9 +348,12 @@ template double cell_average<3>(const std::function<double(const Vec<3>&)>&, con
                                 const GaussLegendre&);
 template std::vector<double> cell_averages<1>(const Grid<1>&, const std::function<double(const Vec<1>&)>&,
                                               const QuadratureSpec&);
-template std::vector<double> cell_averages<1>(const Grid<1>&, const PointBatch<1>&, const QuadratureSpec&);
-template std::vector<double> cell_averages<2>(const Grid<2>&, const PointBatch<2>&, const QuadratureSpec&);
-template std::vector<double> cell_averages<3>(const Grid<3>&, const PointBatch<3>&, const QuadratureSpec&);
+template std::vector<double> cell_averages<1>(const Grid<1>&, const PointBatch<1>&, const QuadratureSpec&,
+                                              const ConstantRegion<1>&);
+template std::vector<double> cell_averages<2>(const Grid<2>&, const PointBatch<2>&, const QuadratureSpec&,
+                                              const ConstantRegion<2>&);
+template std::vector<double> cell_averages<3>(const Grid<3>&, const PointBatch<3>&, const QuadratureSpec&,
+                                              const ConstantRegion<3>&);
 template std::vector<double> cell_averages<2>(const Grid<2>&, const std::function<double(const Vec<2>&)>&,
                                               const QuadratureSpec&);
 template std::vector<double> cell_averages<3>(const Grid<3>&, const std::function<double(const Vec<3>&)>&,

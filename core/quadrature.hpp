@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/compact_support.hpp"
 #include "core/grid.hpp"
 
 namespace masslab::core {
@@ -55,9 +56,12 @@ std::vector<double> interval_averages(const std::function<double(double)>& f,
 // Averages of f over every interior cell of the grid, x-fastest order. Blocks of cells are evaluated in
 // parallel; the result does not depend on the thread count. A profile that carries its separable form
 // (core/separable.hpp) is averaged, in 2D and 3D under the fixed tensor rule, by one-dimensional rows: the same
-// rule to round-off, n D evaluations per cell instead of n^D.
+// rule to round-off, n D evaluations per cell instead of n^D. A profile that knows where it is constant
+// (core/compact_support.hpp), or a `region` passed here, gives the cells of that region the rule's average of
+// the constant, computed once (the same bits as evaluating their nodes), in blocks of cells that lie in it whole.
 template <int D>
-std::vector<double> cell_averages(const Grid<D>& grid, const PointBatch<D>& f, const QuadratureSpec& spec);
+std::vector<double> cell_averages(const Grid<D>& grid, const PointBatch<D>& f, const QuadratureSpec& spec,
+                                  const ConstantRegion<D>& region = {});
 template <int D>
 std::vector<double> cell_averages(const Grid<D>& grid, const std::function<double(const Vec<D>&)>& f,
                                   const QuadratureSpec& spec);

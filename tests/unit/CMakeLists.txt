@@ -7,6 +7,7 @@ masslab_test_executable(masslab_unit_tests unit
   test_exact_solution.cpp
   test_traced_exact.cpp
   test_separable_averages.cpp
+  test_compact_averages.cpp
   test_case_loader.cpp
   test_reconstruction.cpp
   test_flux_divergence.cpp
