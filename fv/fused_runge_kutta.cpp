@@ -123,7 +123,9 @@ core::ExactSum FusedRungeKutta<D>::interior_sum() const {
   auto sum_rows = [&](core::ExactSum& into) {
     core::ExactSumStream stream(into);
 #pragma omp for schedule(static) nowait
-    for (long r = 0; r < rows; ++r) stream.add(std::span<const double>(y_.q.data() + rhs_.row_offset(r), nx_));
+    for (long r = 0; r < rows; ++r)
+      if (!sparse_ || y_.nonzero[rhs_.row_flag(r)])  // a zero row adds nothing (sparse mode knows them)
+        stream.add(std::span<const double>(y_.q.data() + rhs_.row_offset(r), nx_));
   };
   if (rows * nx_ < core::kParallelMinimumWork) {
     sum_rows(total);  // orphaned: this thread alone

@@ -133,18 +133,22 @@ TEST_CASE("The fused integrator's interior sum is the exact sum of its cells, on
   const core::Grid<3> grid(Vec<3>::Zero(), Vec<3>::Ones(), n);
   core::Box<3> box;
   for (int a = 0; a < 3; ++a) box.boundary[a] = {Boundary::kPeriodic, Boundary::kPeriodic};
-  fv::FluxDivergence<3> op(grid, box, compressible_field<3>(), fv::scheme_info("weno5z"), {}, false);
-  fv::FusedRungeKutta<3> fused(core::butcher_tableau("ssprk3"), op);
-  fused.load(bump(grid), 0.0);
-  fused.step(0.0, 1e-3);
-  std::vector<double> cells(grid.interior_size());
-  fused.store(cells);
-  core::ExactSum copied;
-  for (double v : cells) copied.add(v);
-  const int threads = omp_get_max_threads();
-  for (const int t : {1, 2}) {
-    omp_set_num_threads(t);
-    CHECK(fused.interior_sum().words() == copied.words());
+  // Sparse mode skips the rows it knows are zero (most of the bump's).
+  for (const bool sparse : {false, true}) {
+    fv::FluxDivergence<3> op(grid, box, compressible_field<3>(), fv::scheme_info("weno5z"), {}, sparse);
+    fv::FusedRungeKutta<3> fused(core::butcher_tableau("ssprk3"), op);
+    fused.load(bump(grid), 0.0);
+    fused.step(0.0, 1e-3);
+    std::vector<double> cells(grid.interior_size());
+    fused.store(cells);
+    core::ExactSum copied;
+    for (double v : cells) copied.add(v);
+    const int threads = omp_get_max_threads();
+    for (const int t : {1, 2}) {
+      INFO((sparse ? "sparse, " : "") << t << " threads");
+      omp_set_num_threads(t);
+      CHECK(fused.interior_sum().words() == copied.words());
+    }
+    omp_set_num_threads(threads);
   }
-  omp_set_num_threads(threads);
 }
