@@ -5,28 +5,83 @@
 #include <array>
 #include <limits>
 #include <cmath>
+#include <memory>
 #include <stdexcept>
+#include <vector>
 
+#include "core/exact_sum.hpp"
+#include "core/parallel_for.hpp"
 #include "core/summation.hpp"
 
 namespace masslab::compare {
+
+namespace {
+
+// Exact sums of K terms per cell over n cells (terms(first, count, out) writes out[k][0 .. count)), with their
+// maxima: the cells in pieces of kPiece, split over the threads from kParallelMinimumWork cells, each thread's
+// sums merged exactly. Exact sums and maxima do not depend on the order: the same bits on any thread count.
+template <int K, class Terms>
+void sums_and_maxima(std::size_t n, const Terms& terms, std::array<core::ExactSum, K>& sums,
+                     std::array<double, K>& maxima) {
+  constexpr std::size_t kPiece = 2048;
+  auto run = [&](std::array<core::ExactSum, K>& into, std::array<double, K>& top) {
+    std::array<std::vector<double>, K> buffer;
+    for (auto& b : buffer) b.resize(kPiece);
+    std::array<std::unique_ptr<core::ExactSumStream>, K> streams;
+    for (int k = 0; k < K; ++k) streams[k] = std::make_unique<core::ExactSumStream>(into[k]);
+    const long pieces = static_cast<long>((n + kPiece - 1) / kPiece);
+#pragma omp for schedule(static) nowait
+    for (long p = 0; p < pieces; ++p) {
+      const std::size_t first = static_cast<std::size_t>(p) * kPiece, count = std::min(kPiece, n - first);
+      std::array<double*, K> out;
+      for (int k = 0; k < K; ++k) out[k] = buffer[k].data();
+      terms(first, count, out);
+      for (int k = 0; k < K; ++k) {
+        streams[k]->add(std::span<const double>(out[k], count));
+        double m = top[k];
+        for (std::size_t i = 0; i < count; ++i) m = std::max(m, out[k][i]);
+        top[k] = m;
+      }
+    }
+  };
+  if (n < static_cast<std::size_t>(core::kParallelMinimumWork)) {
+    run(sums, maxima);  // orphaned: this thread alone
+    return;
+  }
+#pragma omp parallel
+  {
+    std::array<core::ExactSum, K> part;
+    std::array<double, K> top{};
+    run(part, top);
+#pragma omp critical(masslab_metrics_sums)
+    for (int k = 0; k < K; ++k) {
+      sums[k].add(part[k]);
+      maxima[k] = std::max(maxima[k], top[k]);
+    }
+  }
+}
+
+}  // namespace
 
 ErrorNorms error_norms(std::span<const double> numeric, std::span<const double> exact, double cell_volume,
                        double domain_volume, const core::Communicator* comm) {
   if (numeric.size() != exact.size()) throw std::invalid_argument("error_norms: sizes differ");
   std::array<core::ExactSum, 4> sums;  // |e|, e^2, |x|, x^2
-  std::array<double, 2> inf{};         // max |e|, max |x|
-  bool finite = true;
-  for (std::size_t i = 0; i < numeric.size(); ++i) {
-    const double e = std::abs(numeric[i] - exact[i]), x = std::abs(exact[i]);
-    sums[0].add(e);
-    sums[1].add(e * e);
-    sums[2].add(x);
-    sums[3].add(x * x);
-    inf[0] = std::max(inf[0], e);
-    inf[1] = std::max(inf[1], x);
-    finite = finite && std::isfinite(e);
-  }
+  std::array<double, 4> top{};         // their maxima: max |e| and max |x| are the first and the third
+  sums_and_maxima<4>(
+      numeric.size(),
+      [&](std::size_t first, std::size_t count, const std::array<double*, 4>& out) {
+        for (std::size_t i = 0; i < count; ++i) {
+          const double e = std::abs(numeric[first + i] - exact[first + i]), x = std::abs(exact[first + i]);
+          out[0][i] = e;
+          out[1][i] = e * e;
+          out[2][i] = x;
+          out[3][i] = x * x;
+        }
+      },
+      sums, top);
+  const bool finite = sums[0].terms_finite();  // every |e| finite
+  std::array<double, 2> inf{top[0], top[2]};  // max |e|, max |x|
   if (!finite) inf[0] = std::numeric_limits<double>::infinity();  // NaN or inf: the largest error is not finite
   if (comm) {
     comm->sum(sums);
@@ -47,10 +102,16 @@ ErrorNorms error_norms(std::span<const double> numeric, std::span<const double> 
 
 double mass_scale(std::span<const double> rho0, double cell_volume, const core::Communicator* comm) {
   std::array<core::ExactSum, 2> sums;  // rho0, |rho0|
-  for (double r : rho0) {
-    sums[0].add(r);
-    sums[1].add(std::abs(r));
-  }
+  std::array<double, 2> unused{};
+  sums_and_maxima<2>(
+      rho0.size(),
+      [&](std::size_t first, std::size_t count, const std::array<double*, 2>& out) {
+        for (std::size_t i = 0; i < count; ++i) {
+          out[0][i] = rho0[first + i];
+          out[1][i] = std::abs(rho0[first + i]);
+        }
+      },
+      sums, unused);
   if (comm) comm->sum(sums);
   const double s = std::max(std::abs(sums[0].value()), sums[1].value()) * cell_volume;
   return s > 0 ? s : 1.0;

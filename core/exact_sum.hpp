@@ -66,6 +66,9 @@ class ExactSum {
     return s;
   }
 
+  // No term was a NaN or an infinity (a finite total may still round to an infinity).
+  bool terms_finite() const { return w_[kDigits] == 0 && w_[kDigits + 1] == 0 && w_[kDigits + 2] == 0; }
+
   double value() const {
     if (w_[kDigits] > 0 || (w_[kDigits + 1] > 0 && w_[kDigits + 2] > 0))
       return std::numeric_limits<double>::quiet_NaN();

@@ -9,6 +9,9 @@
 #include <span>
 #include <vector>
 
+#include <omp.h>
+
+#include "compare/metrics.hpp"
 #include "core/exact_sum.hpp"
 #include "core/summation.hpp"
 
@@ -119,4 +122,44 @@ TEST_CASE("ExactSumStream fed in pieces gives the bits of one span, across batch
     stream.add(std::span<const double>(&inf, 1));
   }
   CHECK(with_inf.value() == std::numeric_limits<double>::infinity());
+}
+
+TEST_CASE("Error norms and the mass scale are the exact sums of their terms, on any number of threads",
+          "[unit][summation]") {
+  // 100,003 cells: split over threads, in pieces that do not divide them.
+  const std::size_t n = 100003;
+  std::vector<double> numeric(n), exact(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    exact[i] = std::sin(0.001 * i) * std::ldexp(1.0, static_cast<int>(i % 40) - 20);
+    numeric[i] = exact[i] * (1 + 1e-3 * std::cos(0.37 * i));
+  }
+  ExactSum e1, e2, x1, x2, s0, s1;
+  double einf = 0, xinf = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double e = std::abs(numeric[i] - exact[i]), x = std::abs(exact[i]);
+    e1.add(e), e2.add(e * e), x1.add(x), x2.add(x * x);
+    einf = std::max(einf, e), xinf = std::max(xinf, x);
+    s0.add(numeric[i]), s1.add(std::abs(numeric[i]));
+  }
+  const double w = 0.5 / 2.0;
+  const int threads = omp_get_max_threads();
+  for (const int t : {1, 2}) {
+    INFO(t << " threads");
+    omp_set_num_threads(t);
+    const masslab::compare::ErrorNorms norms = masslab::compare::error_norms(numeric, exact, 0.5, 2.0);
+    CHECK(norms.L1 == e1.value() * w);
+    CHECK(norms.L2 == std::sqrt(e2.value() * w));
+    CHECK(norms.Linf == einf);
+    CHECK(norms.rel_L1 == norms.L1 / (x1.value() * w));
+    CHECK(norms.rel_L2 == norms.L2 / std::sqrt(x2.value() * w));
+    CHECK(norms.rel_Linf == einf / xinf);
+    CHECK(masslab::compare::mass_scale(numeric, 0.5) == std::max(std::abs(s0.value()), s1.value()) * 0.5);
+    // A non-finite error anywhere: Linf says so (NaN for a NaN, inf for an infinity).
+    std::vector<double> bad = numeric;
+    bad[n / 2 + 17] = std::numeric_limits<double>::quiet_NaN();
+    CHECK(std::isnan(masslab::compare::error_norms(bad, exact, 0.5, 2.0).Linf));
+    bad[n / 2 + 17] = std::numeric_limits<double>::infinity();
+    CHECK(std::isinf(masslab::compare::error_norms(bad, exact, 0.5, 2.0).Linf));
+  }
+  omp_set_num_threads(threads);
 }
