@@ -338,9 +338,10 @@ int cmd_run(const Common& o, const std::string& out, const RestartOptions& ro) {
           }
         }
         const auto gnuplots = picture_processes(c, o.world->rank());
-        // One report, held in the vector the outputs take (a copy of its snapshots would cost 10 ms at 48^3).
-        const std::vector<ml::compare::SolverReport> reports{
-            ml::compare::measure(ml::compare::solver_entry(o.solver), c, mo)};
+        // One report, moved into the vector the outputs take: a braced list would copy it (its elements are
+        // const), fields and all (0.4 s at 256^3).
+        std::vector<ml::compare::SolverReport> reports;
+        reports.push_back(ml::compare::measure(ml::compare::solver_entry(o.solver), c, mo));
         const auto& report = reports.front();
         if (report.mass_series.empty()) {  // stopped during set-up: nothing was measured
           if (o.world->rank() == 0)
