@@ -66,6 +66,20 @@ char* base64_block(char* o, const unsigned char* b, std::size_t n) {
   return o;
 }
 
+// base64_block over n bytes in pieces of kBase64Piece (a multiple of 3) split over the threads: the same
+// characters (a 256^3 field is 179 MB of base64: 0.5 s on one thread).
+char* base64_parallel(char* o, const unsigned char* b, std::size_t n) {
+  constexpr std::size_t kBase64Piece = std::size_t{3} << 18;
+  constexpr std::size_t kPieceOut = kBase64Piece / 3 * 4;
+  const long whole = static_cast<long>(n / kBase64Piece);
+#pragma omp parallel for schedule(static) if (whole >= 2)
+  for (long p = 0; p < whole; ++p)
+    base64_block(o + static_cast<std::size_t>(p) * kPieceOut, b + static_cast<std::size_t>(p) * kBase64Piece,
+                 kBase64Piece);
+  const std::size_t done = static_cast<std::size_t>(whole) * kBase64Piece;
+  return base64_block(o + static_cast<std::size_t>(whole) * kPieceOut, b + done, n - done);
+}
+
 // Appends base64(head | data) to out, written in place (a 48^3 field is 1.2 MB of base64): head's bytes
 // and the first data bytes that complete its last group of three are encoded from a small buffer, the rest
 // of data straight from where it lies.
@@ -78,7 +92,7 @@ void append_base64(std::string& out, const unsigned char* head, std::size_t head
   std::memcpy(first, head, head_size);
   if (borrowed > 0) std::memcpy(first + head_size, data, borrowed);
   char* o = base64_block(out.data() + at, first, head_size + borrowed);
-  base64_block(o, data + borrowed, data_size - borrowed);
+  base64_parallel(o, data + borrowed, data_size - borrowed);
 }
 
 std::string format_value(double v) {
@@ -88,34 +102,33 @@ std::string format_value(std::int64_t v) {
   return fmt::format("{}", v);
 }
 
-// One inline <DataArray> element; `values` are tuples of `components` laid out contiguously.
+// Appends one inline <DataArray> element to out (in place: a 256^3 field's element is 179 MB); `values` are
+// tuples of `components` laid out contiguously.
 template <class T>
-std::string data_array(const char* type, const std::string& name, int components,
+void append_data_array(std::string& out, const char* type, const std::string& name, int components,
                        const std::vector<T>& values, VtkEncoding encoding, const std::string& indent,
                        bool number_of_tuples = false) {
-  std::string head = fmt::format("{}<DataArray type=\"{}\" Name=\"{}\"", indent, type, xml_escape(name));
-  if (components != 1) head += fmt::format(" NumberOfComponents=\"{}\"", components);
-  if (number_of_tuples) head += fmt::format(" NumberOfTuples=\"{}\"", values.size() / components);
-  std::string& body = head;  // the element is built in one string
+  out += fmt::format("{}<DataArray type=\"{}\" Name=\"{}\"", indent, type, xml_escape(name));
+  if (components != 1) out += fmt::format(" NumberOfComponents=\"{}\"", components);
+  if (number_of_tuples) out += fmt::format(" NumberOfTuples=\"{}\"", values.size() / components);
   if (encoding == VtkEncoding::kBinary) {
-    head += " format=\"binary\">\n" + indent + "  ";
+    out += " format=\"binary\">\n" + indent + "  ";
     const auto count = static_cast<std::uint64_t>(values.size() * sizeof(T));
     unsigned char count_bytes[sizeof count];
     std::memcpy(count_bytes, &count, sizeof count);
-    body.reserve(body.size() + (sizeof count + count + 2) / 3 * 4 + indent.size() + 16);
-    append_base64(body, count_bytes, sizeof count, reinterpret_cast<const unsigned char*>(values.data()), count);
-    body += '\n';
+    out.reserve(out.size() + (sizeof count + count + 2) / 3 * 4 + indent.size() + 16);
+    append_base64(out, count_bytes, sizeof count, reinterpret_cast<const unsigned char*>(values.data()), count);
+    out += '\n';
   } else {
-    head += " format=\"ascii\">\n";
+    out += " format=\"ascii\">\n";
     // Six values a line keeps the file readable and lines short.
     for (std::size_t i = 0; i < values.size(); ++i) {
-      body += (i % 6 == 0) ? indent + "  " : " ";
-      body += format_value(values[i]);
-      if (i % 6 == 5 || i + 1 == values.size()) body += '\n';
+      out += (i % 6 == 0) ? indent + "  " : " ";
+      out += format_value(values[i]);
+      if (i % 6 == 5 || i + 1 == values.size()) out += '\n';
     }
   }
-  body += indent + "</DataArray>\n";
-  return head;
+  out += indent + "</DataArray>\n";
 }
 
 std::string file_head(const char* type) {
@@ -125,10 +138,10 @@ std::string file_head(const char* type) {
       type, kByteOrder);
 }
 
-std::string time_field(double time, VtkEncoding encoding) {
-  return "    <FieldData>\n" +
-         data_array("Float64", "TimeValue", 1, std::vector<double>{time}, encoding, "      ", true) +
-         "    </FieldData>\n";
+void append_time_field(std::string& out, double time, VtkEncoding encoding) {
+  out += "    <FieldData>\n";
+  append_data_array(out, "Float64", "TimeValue", 1, std::vector<double>{time}, encoding, "      ", true);
+  out += "    </FieldData>\n";
 }
 
 void check_sizes(const std::vector<NamedField>& fields, std::size_t expected, const char* what) {
@@ -157,14 +170,14 @@ std::string vti_document(const core::Grid<D>& grid, const std::vector<NamedField
   doc.reserve(4096 + cell_fields.size() * ((grid.interior_size() * sizeof(double) + 10) / 3 * 4 + 256));
   doc +=
       fmt::format("  <ImageData WholeExtent=\"{}\" Origin=\"{}\" Spacing=\"{}\">\n", extent, origin, spacing);
-  doc += time_field(time, encoding);
+  append_time_field(doc, time, encoding);
   doc += fmt::format("    <Piece Extent=\"{}\">\n", extent);
   doc += "      <PointData>\n      </PointData>\n";
   doc += cell_fields.empty()
              ? "      <CellData>\n"
              : fmt::format("      <CellData Scalars=\"{}\">\n", xml_escape(cell_fields.front().first));
   for (const auto& [name, values] : cell_fields)
-    doc += data_array("Float64", name, 1, values, encoding, "        ");
+    append_data_array(doc, "Float64", name, 1, values, encoding, "        ");
   doc += "      </CellData>\n    </Piece>\n  </ImageData>\n</VTKFile>\n";
   return doc;
 }
@@ -185,7 +198,7 @@ std::string vtp_document(const std::vector<core::Vec<D>>& points, const std::vec
   }
   std::string doc = file_head("PolyData");
   doc += "  <PolyData>\n";
-  doc += time_field(time, encoding);
+  append_time_field(doc, time, encoding);
   doc += fmt::format(
       "    <Piece NumberOfPoints=\"{}\" NumberOfVerts=\"{}\" NumberOfLines=\"0\" NumberOfStrips=\"0\" "
       "NumberOfPolys=\"0\">\n",
@@ -194,12 +207,14 @@ std::string vtp_document(const std::vector<core::Vec<D>>& points, const std::vec
              ? "      <PointData>\n"
              : fmt::format("      <PointData Scalars=\"{}\">\n", xml_escape(point_fields.front().first));
   for (const auto& [name, values] : point_fields)
-    doc += data_array("Float64", name, 1, values, encoding, "        ");
+    append_data_array(doc, "Float64", name, 1, values, encoding, "        ");
   doc += "      </PointData>\n      <CellData>\n      </CellData>\n";
-  doc += "      <Points>\n" + data_array("Float64", "Points", 3, xyz, encoding, "        ") +
-         "      </Points>\n";
-  doc += "      <Verts>\n" + data_array("Int64", "connectivity", 1, connectivity, encoding, "        ") +
-         data_array("Int64", "offsets", 1, offsets, encoding, "        ") + "      </Verts>\n";
+  doc += "      <Points>\n";
+  append_data_array(doc, "Float64", "Points", 3, xyz, encoding, "        ");
+  doc += "      </Points>\n      <Verts>\n";
+  append_data_array(doc, "Int64", "connectivity", 1, connectivity, encoding, "        ");
+  append_data_array(doc, "Int64", "offsets", 1, offsets, encoding, "        ");
+  doc += "      </Verts>\n";
   doc += "    </Piece>\n  </PolyData>\n</VTKFile>\n";
   return doc;
 }

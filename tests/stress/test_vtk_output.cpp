@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include <sys/wait.h>
+#include <omp.h>
 #include <unistd.h>
 
 #include <array>
@@ -12,6 +13,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -385,4 +387,51 @@ TEST_CASE("VTK documents refuse a field whose length does not match the cells or
       std::invalid_argument);
   CHECK_THROWS_AS(masslab::compare::vtp_document<3>({Vec<3>::Zero()}, {{"rho", std::vector<double>(2)}}, 0.0),
                   std::invalid_argument);
+}
+
+TEST_CASE("A large binary field, encoded in pieces by several threads, decodes to its bytes", "[stress][vtk]") {
+  // 72^3 cells: 2.99 MB of values, three whole base64 pieces of 786,432 bytes and a rest.
+  Index<3> n;
+  n.fill(72);
+  const Grid<3> grid(Vec<3>::Zero(), Vec<3>::Ones(), n);
+  const std::vector<double> values = hard_values(grid.interior_size(), true);
+  const int threads = omp_get_max_threads();
+  std::vector<std::string> docs;
+  for (const int t : {1, 2}) {
+    omp_set_num_threads(t);
+    docs.push_back(masslab::compare::vti_document<3>(grid, {{"rho", values}}, 0.5, VtkEncoding::kBinary));
+  }
+  omp_set_num_threads(threads);
+  CHECK(docs[0] == docs[1]);
+  // The element's text: base64 of the UInt64 byte count, then the values.
+  const std::string& doc = docs[0];
+  const std::size_t tag = doc.find("Name=\"rho\" format=\"binary\">");
+  REQUIRE(tag != std::string::npos);
+  const std::size_t begin = doc.find_first_not_of(" \n", doc.find('>', tag) + 1);
+  const std::size_t end = doc.find('\n', begin);
+  const std::string text = doc.substr(begin, end - begin);
+  REQUIRE(text.size() % 4 == 0);
+  std::vector<unsigned char> bytes;
+  auto sextet = [](char c) -> int {
+    if (c >= 'A' && c <= 'Z') return c - 'A';
+    if (c >= 'a' && c <= 'z') return c - 'a' + 26;
+    if (c >= '0' && c <= '9') return c - '0' + 52;
+    return c == '+' ? 62 : (c == '/' ? 63 : -1);
+  };
+  long foreign = 0;  // characters outside the alphabet
+  for (std::size_t i = 0; i < text.size(); i += 4) {
+    std::uint32_t v = 0;
+    int pad = 0;
+    for (int k = 0; k < 4; ++k) {
+      const int s = text[i + k] == '=' ? (++pad, 0) : sextet(text[i + k]);
+      foreign += s < 0;
+      v = v << 6 | static_cast<std::uint32_t>(s < 0 ? 0 : s);
+    }
+    for (int k = 0; k < 3 - pad; ++k) bytes.push_back(static_cast<unsigned char>(v >> (16 - 8 * k)));
+  }
+  CHECK(foreign == 0);
+  const std::uint64_t count = values.size() * sizeof(double);
+  REQUIRE(bytes.size() == sizeof count + count);
+  CHECK(std::memcmp(bytes.data(), &count, sizeof count) == 0);
+  CHECK(std::memcmp(bytes.data() + sizeof count, values.data(), count) == 0);
 }
