@@ -7,6 +7,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -16,6 +17,8 @@
 
 namespace masslab::sph {
 namespace {
+
+constexpr std::size_t kLane = 4;  // doubles a SIMD register holds (AVX2); the lines of nodes are padded to it
 
 template <class S, int D>
 std::vector<double> project_impl(const core::Box<D>& box, const core::Grid<D>& grid,
@@ -51,6 +54,8 @@ std::vector<double> project_impl(const core::Box<D>& box, const core::Grid<D>& g
     }
   }
   const std::size_t cells = grid.interior_size();
+  std::array<long, D> grid_stride{};  // of the interior cells, x fastest
+  for (long st = 1, a = 0; a < D; st *= grid.cells(static_cast<int>(a)), ++a) grid_stride[a] = st;
   constexpr int kChunks = 8;  // at most this many threads share the work; memory: kChunks grids
   const int chunks = worth_threads(n) ? kChunks : 1;
   const int threads = std::min(chunks, std::max(1, omp_get_max_threads()));
@@ -61,11 +66,12 @@ std::vector<double> project_impl(const core::Box<D>& box, const core::Grid<D>& g
     // Per axis: the overlapped virtual cells and, for each, the nodes and weights inside the support.
     std::vector<std::vector<double>> node(D), weight(D);
     std::vector<std::vector<int>> cell_of(D);  // node -> virtual cell index along the axis
-    std::vector<double> fraction, inner, cuts;
+    std::vector<double> fraction, cuts, z2, w_last, lanes;
+    std::array<std::vector<long>, D> offset_of;
 #pragma omp for schedule(dynamic, 1)
     for (int chunk = 0; chunk < chunks; ++chunk) {
-      auto& acc = part[chunk];
-      acc.assign(cells, 0.0);
+      auto& acc_grid = part[chunk];
+      acc_grid.assign(cells, 0.0);
       const int j_end = static_cast<int>(static_cast<long>(n) * (chunk + 1) / chunks);
       for (int j = static_cast<int>(static_cast<long>(n) * chunk / chunks); j < j_end; ++j) {
         if (m[j] == 0) continue;  // adds exactly zero everywhere
@@ -116,39 +122,41 @@ std::vector<double> project_impl(const core::Box<D>& box, const core::Grid<D>& g
           }
         }
         // Integrals of f(r/h) over each virtual cell (the constant sigma h^-D cancels in the shares): tensor
-        // product of the per-axis nodes, the last axis innermost and vectorised with the outer r^2 hoisted.
+        // product of the per-axis nodes, the last axis innermost and vectorised. Each line of last-axis nodes
+        // (one per outer node pair) is added, node by node, into a row of `lanes` that belongs to the outer
+        // nodes' cell pair; the rows are summed into their cells at the end. Nodes past the support give f = 0
+        // exactly, so a line is cut to the nodes that may lie inside only for speed, at whole SIMD widths.
         std::size_t virtual_cells = 1, last_stride = 1;
         for (int a = 0; a < D; ++a) virtual_cells *= static_cast<std::size_t>(count[a]);
         for (int a = 0; a + 1 < D; ++a) last_stride *= static_cast<std::size_t>(count[a]);
-        fraction.assign(virtual_cells, 0.0);
-        const std::size_t nl = node[D - 1].size();
-        inner.resize(nl);
+        const std::size_t nl = node[D - 1].size(), row = (nl + kLane - 1) / kLane * kLane;
+        z2.assign(row, 0.0);
+        w_last.assign(row, 0.0);  // padding: weight 0
+        for (std::size_t i = 0; i < nl; ++i) {
+          z2[i] = node[D - 1][i] * node[D - 1][i];
+          w_last[i] = weight[D - 1][i];
+        }
+        lanes.assign(last_stride * row, 0.0);
         const double inv_h = 1.0 / hj;
         // Nodes at r^2 >= this lie past the support with a margin, where every kernel is exactly 0: they add
-        // exactly nothing, and are not evaluated (a 3D tensor of nodes is about half outside the ball).
+        // exactly nothing (a 3D tensor of nodes is about half outside the ball).
         const double s2_outside = (s * (1 + 1e-12)) * (s * (1 + 1e-12));
+        const double* zl = node[D - 1].data();
         auto sweep = [&](double r2_outer, double w_outer, std::size_t vc_outer) {
           if (r2_outer >= s2_outside) return;
-          const double* __restrict zl = node[D - 1].data();
-          const double* __restrict wl = weight[D - 1].data();
-          double* __restrict out = inner.data();
-          // The nodes that may lie inside: every node before `lo` and from `hi` on is outside.
+          // The nodes with z^2 < s2_outside - r2_outer, widened to whole lanes (the nodes ascend).
+          const double reach = std::sqrt(s2_outside - r2_outer) * (1 + 1e-12);
           std::size_t lo = 0, hi = nl;
-          while (lo < hi && r2_outer + zl[lo] * zl[lo] >= s2_outside) ++lo;
-          while (hi > lo && r2_outer + zl[hi - 1] * zl[hi - 1] >= s2_outside) --hi;
+          while (lo < hi && zl[lo] <= -reach) ++lo;
+          while (hi > lo && zl[hi - 1] >= reach) --hi;
+          lo = lo / kLane * kLane;
+          hi = std::min(row, (hi + kLane - 1) / kLane * kLane);
+          const double* __restrict zz = z2.data();
+          const double* __restrict wl = w_last.data();
+          double* __restrict acc = lanes.data() + vc_outer * row;
 #pragma omp simd
           for (std::size_t i = lo; i < hi; ++i)
-            out[i] = wl[i] * S::template f<D>(std::sqrt(r2_outer + zl[i] * zl[i]) * inv_h);
-          // The nodes of one cell are consecutive: its share is added in a register, in the same order as one
-          // += per node (the same bits), without a store and reload per node.
-          const int* cell_last = cell_of[D - 1].data();
-          for (std::size_t i = lo; i < hi;) {
-            const int c = cell_last[i];
-            double& target = fraction[vc_outer + last_stride * static_cast<std::size_t>(c)];
-            double sum = target;
-            for (; i < hi && cell_last[i] == c; ++i) sum += w_outer * out[i];
-            target = sum;
-          }
+            acc[i] += w_outer * (wl[i] * S::template f<D>(std::sqrt(r2_outer + zz[i]) * inv_h));
         };
         if constexpr (D == 1) {
           sweep(0.0, 1.0, 0);
@@ -162,26 +170,44 @@ std::vector<double> project_impl(const core::Box<D>& box, const core::Grid<D>& g
                     static_cast<std::size_t>(cell_of[0][i0]) +
                         static_cast<std::size_t>(count[0]) * static_cast<std::size_t>(cell_of[1][i1]));
         }
+        fraction.assign(virtual_cells, 0.0);
+        const int* cell_last = cell_of[D - 1].data();
+        for (std::size_t vc_outer = 0; vc_outer < last_stride; ++vc_outer) {
+          const double* acc = lanes.data() + vc_outer * row;
+          for (std::size_t i = 0; i < nl; ++i)
+            fraction[vc_outer + last_stride * static_cast<std::size_t>(cell_last[i])] += acc[i];
+        }
         double total = 0;
         for (double f : fraction) total += f;
         if (!(total > 0)) continue;
         const double share = m[j] / total;
-        for (std::size_t vc = 0; vc < virtual_cells; ++vc) {
-          if (fraction[vc] == 0) continue;
-          std::size_t rest = vc, offset = 0, stride = 1;
-          bool in = true;
-          for (int a = 0; a < D; ++a) {
-            int c = first[a] + static_cast<int>(rest % count[a]);
-            rest /= count[a];
-            const int nc = grid.cells(a);
+        // Per axis, the grid offset of each virtual cell (-1: off an open side), then the cells in x-fastest
+        // order with an index counter.
+        for (int a = 0; a < D; ++a) {
+          const int nc = grid.cells(a);
+          offset_of[a].resize(static_cast<std::size_t>(count[a]));
+          for (int k = 0; k < count[a]; ++k) {
+            int c = first[a] + k;
             if (box.periodic(a))
               c = ((c % nc) + nc) % nc;
             else if (c < 0 || c >= nc)
-              in = false;
-            offset += static_cast<std::size_t>(c) * stride;
-            stride *= static_cast<std::size_t>(nc);
+              c = -1;
+            offset_of[a][static_cast<std::size_t>(k)] = c < 0 ? -1 : static_cast<long>(c) * grid_stride[a];
           }
-          if (in) acc[offset] += share * fraction[vc];
+        }
+        std::array<int, D> k{};
+        for (std::size_t vc = 0; vc < virtual_cells; ++vc) {
+          if (fraction[vc] != 0) {
+            long offset = 0;
+            bool in = true;
+            for (int a = 0; a < D; ++a) {
+              const long o = offset_of[a][static_cast<std::size_t>(k[a])];
+              in = in && o >= 0;
+              offset += o;
+            }
+            if (in) acc_grid[static_cast<std::size_t>(offset)] += share * fraction[vc];
+          }
+          for (int a = 0; a < D && ++k[a] == count[a]; ++a) k[a] = 0;
         }
       }
     }
