@@ -53,7 +53,10 @@ FvThroughput fv_throughput(const core::Case<D>& c, long steps, int repeats,
   for (int a = 0; a < D; ++a) {
     t.face_rows[a] = (solver.counters().face_rows[a] - counters0.face_rows[a]) / repeats;
     t.skipped_rows[a] = (solver.counters().skipped_rows[a] - counters0.skipped_rows[a]) / repeats;
-    if (comm) t.face_rows[a] = comm->sum(t.face_rows[a]), t.skipped_rows[a] = comm->sum(t.skipped_rows[a]);
+    t.faces[a] = (solver.counters().faces[a] - counters0.faces[a]) / repeats;
+    if (comm)
+      t.face_rows[a] = comm->sum(t.face_rows[a]), t.skipped_rows[a] = comm->sum(t.skipped_rows[a]),
+      t.faces[a] = comm->sum(t.faces[a]);
     if (t.face_rows[a] > 0) ++t.active_axes;
   }
   if (const auto* halo = solver.halo()) {
@@ -108,6 +111,8 @@ std::string throughput_json(const std::string& case_name, const FvThroughput& t,
   for (long v : t.face_rows) w.value(v);
   w.end_array().key("skipped_rows").begin_array();
   for (long v : t.skipped_rows) w.value(v);
+  w.end_array().key("faces_computed").begin_array();
+  for (long v : t.faces) w.value(v);
   w.end_array().end_object().end_object();
   return w.str() + "\n";
 }

@@ -21,7 +21,7 @@ struct FvThroughput {
   int repeats = 1;
   double cells = 0, wall_s = 0, cell_stage_updates_per_s = 0;  // wall_s: the fastest repeat
   double bytes_per_cell_stage = 0;  // estimated memory traffic (see bench.cpp)
-  std::array<long, 3> face_rows{}, skipped_rows{};
+  std::array<long, 3> face_rows{}, skipped_rows{}, faces{};
   int active_axes = 0;
   // A distributed run: ranks, and what one halo exchange (one stage) sends from the busiest rank, measured on the
   // decomposition used.

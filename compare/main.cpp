@@ -584,8 +584,8 @@ int cmd_bench(const Common& o, const BenchOptions& b) {
               triad.threads == 1 ? "" : "s", triad.repeats);
           for (std::size_t a = 0; a < t.face_rows.size(); ++a)
             if (t.face_rows[a] || t.skipped_rows[a])
-              fmt::print("  axis {}: {} face rows computed, {} skipped as exactly zero\n", "xyz"[a],
-                         t.face_rows[a], t.skipped_rows[a]);
+              fmt::print("  axis {}: {} face rows computed ({} faces), {} skipped as exactly zero\n", "xyz"[a],
+                         t.face_rows[a], t.faces[a], t.skipped_rows[a]);
           if (o.world->rank() == 0)
             ml::compare::write_file_atomic(dir / "summary.json", ml::compare::throughput_json(c.name, t, triad));
           if constexpr (std::decay_t<decltype(c)>::kDim == 3) {

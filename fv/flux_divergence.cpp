@@ -6,6 +6,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -99,6 +100,7 @@ FluxDivergence<D>::FluxDivergence(const core::Grid<D>& grid, const core::Box<D>&
   x_bounds_ = split(nx, cx);
   units_ = cx * cy * cz;
   zeros_.assign(nx + 1, 0.0);
+  if (sparse_ && D >= 2) row_spans_.resize(layout_.flag_count());
   threaded_ = units_ > 1 && static_cast<long>(grid.interior_size()) * (1 + 2 * scheme.radius) >= kThreadedWork;
   tallies_.resize(units_);
   if (halo_) {
@@ -160,6 +162,23 @@ inline double row_sum(const double* F, int n) {
   return s;
 }
 
+// The first and last nonzero of the n values at p (lo > hi: none), eight values a test from each end.
+std::pair<int, int> nonzero_span(const double* p, int n) {
+  auto any8 = [](const double* v) {
+    // The bits without the sign: nonzero for every value but +-0 (NaN included); integer ORs vectorise.
+    std::uint64_t any = 0;
+    for (int k = 0; k < 8; ++k) any |= std::bit_cast<std::uint64_t>(v[k]) << 1;
+    return any != 0;
+  };
+  int lo = 0, hi = n;  // [lo, hi) still to look at
+  while (lo + 8 <= hi && !any8(p + lo)) lo += 8;
+  while (lo < hi && p[lo] == 0.0) ++lo;
+  if (lo == hi) return {0, -1};
+  while (hi - 8 > lo && !any8(p + hi - 8)) hi -= 8;
+  while (p[hi - 1] == 0.0) --hi;
+  return {lo, hi - 1};
+}
+
 }  // namespace
 
 template <int D>
@@ -195,6 +214,19 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
     return i;
   };
   auto flagged = [&](int y, int z) { return !row_nonzero || row_nonzero[layout_.row_index(cell(0, y, z))]; };
+  // Over the stencil rows of a y or z face row at f: the union of their nonzero x spans (row_spans_, made for
+  // this stage by sweep()), relative to x0.
+  auto stencil_span = [&](int axis, const Index<D>& f) {
+    int lo = nx, hi = -1;
+    for (int m = -kGhostLayers; m < kGhostLayers; ++m) {
+      Index<D> k = f;
+      k[axis] += m;
+      const auto [l, h] = row_spans_[layout_.row_index(k)];
+      lo = std::min(lo, l);
+      hi = std::max(hi, h);
+    }
+    return std::pair<int, int>(std::max(lo, x0) - x0, std::min(hi, x1 - 1) - x0);
+  };
   // Face fluxes of a row of faces of `axis` starting at face f; false (nothing computed) where the stencil of
   // every face is exactly zero. Stencils reach 3 cells below and 2 above a y or z face.
   auto faces = [&](int axis, const Index<D>& f, int count, double* F) {
@@ -212,9 +244,32 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
       }
     }
     const double* uf = faces_.uniform(axis) ? nullptr : faces_.row(axis, f);
-    scheme_.fluxes(q + grid_.offset(f), grid_.stride(axis), count, uf, faces_.uniform_value(axis), F);
-    if (zero_below_ > 0) zero_small_fluxes(F, count, uf, faces_.uniform_value(axis), zero_below_);
+    // Sparse mode: only the faces whose stencils reach a nonzero cell are computed; the others get the zero
+    // flux, as a skipped face row does (a bell crosses about a quarter of the rows it touches).
+    int first = 0, last = count - 1;
+    if (row_nonzero) {
+      const auto [lo, hi] =
+          axis == 0 ? nonzero_span(q + grid_.offset(cell(x0 - kGhostLayers, f[std::min(1, D - 1)],
+                                                          f[std::min(2, D - 1)])),
+                                   n + 2 * kGhostLayers)
+                    : (spans_ ? stencil_span(axis, f) : std::pair<int, int>(0, count - 1));
+      if (lo > hi) {
+        ++tally.skipped[axis];
+        return false;
+      }
+      // x faces: face m reads cells m - 3 .. m + 2 of the row (span indices m .. m + 5 with the ghosts);
+      // y and z faces: face m reads cell m of each stencil row.
+      first = std::max(0, axis == 0 ? lo - 2 * kGhostLayers + 1 : lo);
+      last = std::min(count - 1, axis == 0 ? hi : hi);
+      std::fill(F, F + first, 0.0);
+      std::fill(F + last + 1, F + count, 0.0);
+    }
+    const int computed = last - first + 1;
+    scheme_.fluxes(q + grid_.offset(f) + static_cast<std::ptrdiff_t>(first), grid_.stride(axis), computed,
+                   uf ? uf + first : nullptr, faces_.uniform_value(axis), F + first);
+    if (zero_below_ > 0) zero_small_fluxes(F + first, computed, uf ? uf + first : nullptr, faces_.uniform_value(axis), zero_below_);
     ++tally.computed[axis];
+    tally.faces[axis] += computed;
     return true;
   };
 
@@ -321,8 +376,33 @@ double FluxDivergence<D>::sweep(double t, double* q, unsigned char* row_nonzero,
     }
   };
   if (!ghosts_in_region) fill_ghosts();  // orphaned worksharing loops: this thread alone
+  // Sparse mode: the nonzero x span of every flagged row (ghost rows included), once a stage; a y or z face
+  // row reads six of them.
+  auto find_spans = [&] {
+    const long count = static_cast<long>(row_spans_.size());
+    const int ny = D >= 2 ? grid_.padded(std::min(1, D - 1)) : 1;
+#pragma omp for schedule(static)
+    for (long k = 0; k < count; ++k) {
+      if (!row_nonzero[k]) {
+        row_spans_[k] = {0, -1};
+        continue;
+      }
+      Index<D> i{};
+      if constexpr (D >= 2) i[1] = static_cast<int>(k % ny) - kGhostLayers;
+      if constexpr (D >= 3) i[2] = static_cast<int>(k / ny) - kGhostLayers;
+      row_spans_[k] = nonzero_span(q + grid_.offset(i), nx);
+    }  // implied barrier: the sweep reads them
+  };
+  // Where most rows hold data (a smooth field), the spans are whole rows and their pass costs a barrier for
+  // nothing: they are made when at most half the rows are flagged. Either way the same faces are zero.
+  spans_ = row_nonzero && !row_spans_.empty() &&
+           2 * std::count(row_nonzero, row_nonzero + row_spans_.size(), static_cast<unsigned char>(0)) >=
+               static_cast<long>(row_spans_.size());
+  const bool spans = spans_;
+  if (spans && !ghosts_in_region) find_spans();
   auto stage = [&] {
     if (ghosts_in_region) fill_ghosts();
+    if (spans && ghosts_in_region) find_spans();
     auto unit = [&](long u) {
       UnitTally tally;  // on this thread's stack: neighbouring units belong to other threads
       sweep_unit(u, q, row_nonzero, emit, tally);
@@ -358,6 +438,7 @@ double FluxDivergence<D>::sweep(double t, double* q, unsigned char* row_nonzero,
       axis.add(tally.outflow[a]);
       counters_.face_rows[a] += tally.computed[a];
       counters_.skipped_rows[a] += tally.skipped[a];
+      counters_.faces[a] += tally.faces[a];
     }
     outflow.add(axis.value() * grid_.face_area(a));
   }

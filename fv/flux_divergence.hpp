@@ -14,6 +14,7 @@
 #include <functional>
 #include <memory>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "core/box.hpp"
@@ -32,6 +33,8 @@ namespace masslab::fv {
 struct SweepCounters {
   std::array<long, 3> face_rows{};     // face rows computed per axis
   std::array<long, 3> skipped_rows{};  // face rows skipped as exactly zero (sparse mode)
+  std::array<long, 3> faces{};         // face fluxes computed per axis (sparse mode: the parts of rows that may
+                                       // be nonzero)
 };
 
 template <int D>
@@ -89,7 +92,7 @@ class FluxDivergence {
   void update_faces(double t);  // the face velocities at t, with the active axes of all ranks
   struct UnitTally {  // per block of rows, summed in block order: the same totals for any thread count
     std::array<double, 3> outflow{};
-    std::array<long, 3> computed{}, skipped{};
+    std::array<long, 3> computed{}, skipped{}, faces{};
   };
   void sweep_unit(long unit, double* q, unsigned char* row_nonzero, RowSink emit, UnitTally& tally);
 
@@ -113,6 +116,9 @@ class FluxDivergence {
   std::vector<double> zeros_;               // a face row of zeros: where a face row is skipped (sparse mode)
   std::vector<double> q_;                   // ghosted copy of y for operator()
   std::vector<unsigned char> row_nonzero_;  // its row flags, sparse mode only
+  std::vector<std::pair<int, int>> row_spans_;  // sparse mode, 2D and 3D: first and last nonzero x of each
+                                               // padded row in this stage (lo > hi: none)
+  bool spans_ = false;                         // row_spans_ made for this stage
   std::vector<double>
       scratch_;  // per thread: face rows and one row of L, scratch_stride_ apart from scratch_base_
   double* scratch_base_ = nullptr;

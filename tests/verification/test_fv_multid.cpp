@@ -169,6 +169,12 @@ TEST_CASE("The sparse sweep gives bit-identical fields and skips the empty rows"
     CHECK(dense.counters().skipped_rows[k] == 0);
   }
   CHECK(skipped > 2 * computed);  // a bell of radius 0.1: most rows are exactly zero
+  // ... and in the rows it crosses, only the faces whose stencils reach it are computed.
+  long faces = 0, dense_faces = 0;
+  for (int k = 0; k < 3; ++k) faces += sparse.counters().faces[k], dense_faces += dense.counters().faces[k];
+  INFO(faces << " faces computed in " << computed << " face rows of 48 or 49");
+  CHECK(faces * 4 < computed * 48 * 3);  // 58 % measured (WENO5 tails widen the rows at 48^3)
+  CHECK(dense_faces > 0);
 }
 
 TEST_CASE("fv.zero_below: sparse and dense keep the same bits, the mass is kept, the far tails stop spreading",
