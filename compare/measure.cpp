@@ -259,13 +259,10 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
   r.mass_drift = last.drift;
   r.outflow = last.outflow;
   r.mass_balance = last.balance;
-  const auto samples = solver->samples();
-  r.samples = static_cast<long>(samples.values.size());
-  if (!samples.values.empty()) {
-    const auto [lo, hi] = std::minmax_element(samples.values.begin(), samples.values.end());
-    r.min = *lo;
-    r.max = *hi;
-  }
+  const core::SampleRange range = solver->sample_range();
+  r.samples = range.count;
+  r.min = range.min;
+  r.max = range.max;
   if (comm) {
     r.samples = comm->sum(r.samples);
     std::array<double, 2> extrema{-r.min, r.max};  // every rank has cells: no empty block

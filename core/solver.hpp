@@ -4,12 +4,14 @@
 // through this interface sits inside a loop over cells or particles.
 #pragma once
 
+#include <algorithm>
 #include <functional>
 #include <istream>
 #include <memory>
 #include <optional>
 #include <stdexcept>
 #include <ostream>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -51,6 +53,22 @@ struct SolverExtra {
 // as point values at the sample positions (finite differences, particles).
 enum class SampleKind { kCellAverages, kPointValues };
 
+// The count and the range of a solver's sample values (min = max = 0 without samples).
+struct SampleRange {
+  long count = 0;
+  double min = 0, max = 0;
+  static SampleRange of(std::span<const double> values) {
+    SampleRange r;
+    r.count = static_cast<long>(values.size());
+    if (!values.empty()) {
+      const auto [lo, hi] = std::minmax_element(values.begin(), values.end());
+      r.min = *lo;
+      r.max = *hi;
+    }
+    return r;
+  }
+};
+
 template <int D>
 class Solver {
  public:
@@ -72,6 +90,9 @@ class Solver {
   // The solver's own samples (cells, points or particles inside the box) and how they compare with exact
   // values.
   virtual Samples<D> samples() const = 0;
+  // How many samples there are and their smallest and largest value (what a report shows of them), without
+  // samples()'s positions where the solver can (a finite-volume grid of 256^3 cells: 400 MB of centres).
+  virtual SampleRange sample_range() const { return SampleRange::of(samples().values); }
   virtual SampleKind sample_kind() const = 0;
   // Exact values at the samples where the solver knows them better than the case's exact solution (SPH: the
   // density along each trajectory); empty: compare/ evaluates the exact solution at the sample positions.

@@ -68,6 +68,7 @@ class FvSolver final : public core::Solver<D> {
   // The decomposition of a distributed run, or nullptr.
   const core::Decomposition<D>* decomposition() const { return decomposition_ ? &*decomposition_ : nullptr; }
   core::Samples<D> samples() const override;
+  core::SampleRange sample_range() const override { return core::SampleRange::of(density()); }
   core::SampleKind sample_kind() const override { return core::SampleKind::kCellAverages; }
   // The cell averages remapped conservatively onto the cells of any grid on the box (own grid: an exact copy).
   std::vector<double> cell_averages(const core::Grid<D>& grid) const override;
