@@ -214,6 +214,18 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
     return i;
   };
   auto flagged = [&](int y, int z) { return !row_nonzero || row_nonzero[layout_.row_index(cell(0, y, z))]; };
+  // The nonzero span of an x-row with its ghosts (index 0 is cell x0 - 3). On a periodic x axis it follows from
+  // the row's own span: the ghosts below copy its last three cells, those above its first three.
+  auto x_span = [&](const Index<D>& f) {
+    const int y = f[std::min(1, D - 1)], z = f[std::min(2, D - 1)];
+    if (spans_ && box_.periodic(0) && n == nx) {
+      const auto [l, h] = row_spans_[layout_.row_index(cell(0, y, z))];
+      if (l > h) return std::pair<int, int>(0, -1);
+      return std::pair<int, int>(h >= nx - kGhostLayers ? 0 : l + kGhostLayers,
+                                 l < kGhostLayers ? nx + 2 * kGhostLayers - 1 : h + kGhostLayers);
+    }
+    return nonzero_span(q + grid_.offset(cell(x0 - kGhostLayers, y, z)), n + 2 * kGhostLayers);
+  };
   // Over the stencil rows of a y or z face row at f: the union of their nonzero x spans (row_spans_, made for
   // this stage by sweep()), relative to x0.
   auto stencil_span = [&](int axis, const Index<D>& f) {
@@ -248,11 +260,7 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
     // flux, as a skipped face row does (a bell crosses about a quarter of the rows it touches).
     int first = 0, last = count - 1;
     if (row_nonzero) {
-      const auto [lo, hi] =
-          axis == 0 ? nonzero_span(q + grid_.offset(cell(x0 - kGhostLayers, f[std::min(1, D - 1)],
-                                                          f[std::min(2, D - 1)])),
-                                   n + 2 * kGhostLayers)
-                    : (spans_ ? stencil_span(axis, f) : std::pair<int, int>(0, count - 1));
+      const auto [lo, hi] = axis == 0 ? x_span(f) : (spans_ ? stencil_span(axis, f) : std::pair<int, int>(0, count - 1));
       if (lo > hi) {
         ++tally.skipped[axis];
         return false;
