@@ -403,7 +403,9 @@ double FluxDivergence<D>::sweep(double t, double* q, unsigned char* row_nonzero,
   };
   // Where most rows hold data (a smooth field), the spans are whole rows and their pass costs a barrier for
   // nothing: they are made when at most half the rows are flagged. Either way the same faces are zero.
-  spans_ = row_nonzero && !row_spans_.empty() &&
+  // Not in a distributed run: its exchanged ghost rows arrive after this pass, and its x ghosts may come from
+  // another rank rather than from the row's own ends.
+  spans_ = row_nonzero && !row_spans_.empty() && !halo_ &&
            2 * std::count(row_nonzero, row_nonzero + row_spans_.size(), static_cast<unsigned char>(0)) >=
                static_cast<long>(row_spans_.size());
   const bool spans = spans_;
