@@ -234,6 +234,7 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
       Index<D> k = f;
       k[axis] += m;
       const auto [l, h] = row_spans_[layout_.row_index(k)];
+      if (l > h) continue;  // a zero row
       lo = std::min(lo, l);
       hi = std::max(hi, h);
     }
