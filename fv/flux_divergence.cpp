@@ -258,10 +258,11 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
     }
     const double* uf = faces_.uniform(axis) ? nullptr : faces_.row(axis, f);
     // Sparse mode: only the faces whose stencils reach a nonzero cell are computed; the others get the zero
-    // flux, as a skipped face row does (a bell crosses about a quarter of the rows it touches).
+    // flux, as a skipped face row does (the bell of blob_sparse_3d covers about a fifth of a row it crosses).
     int first = 0, last = count - 1;
     if (row_nonzero) {
-      const auto [lo, hi] = axis == 0 ? x_span(f) : (spans_ ? stencil_span(axis, f) : std::pair<int, int>(0, count - 1));
+      const auto [lo, hi] =
+          axis == 0 ? x_span(f) : (spans_ ? stencil_span(axis, f) : std::pair<int, int>(0, count - 1));
       if (lo > hi) {
         ++tally.skipped[axis];
         return false;
@@ -269,14 +270,15 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
       // x faces: face m reads cells m - 3 .. m + 2 of the row (span indices m .. m + 5 with the ghosts);
       // y and z faces: face m reads cell m of each stencil row.
       first = std::max(0, axis == 0 ? lo - 2 * kGhostLayers + 1 : lo);
-      last = std::min(count - 1, axis == 0 ? hi : hi);
+      last = std::min(count - 1, hi);
       std::fill(F, F + first, 0.0);
       std::fill(F + last + 1, F + count, 0.0);
     }
     const int computed = last - first + 1;
     scheme_.fluxes(q + grid_.offset(f) + static_cast<std::ptrdiff_t>(first), grid_.stride(axis), computed,
                    uf ? uf + first : nullptr, faces_.uniform_value(axis), F + first);
-    if (zero_below_ > 0) zero_small_fluxes(F + first, computed, uf ? uf + first : nullptr, faces_.uniform_value(axis), zero_below_);
+    if (zero_below_ > 0)
+      zero_small_fluxes(F + first, computed, uf ? uf + first : nullptr, faces_.uniform_value(axis), zero_below_);
     ++tally.computed[axis];
     tally.faces[axis] += computed;
     return true;

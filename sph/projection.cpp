@@ -55,7 +55,7 @@ std::vector<double> project_impl(const core::Box<D>& box, const core::Grid<D>& g
   }
   const std::size_t cells = grid.interior_size();
   std::array<long, D> grid_stride{};  // of the interior cells, x fastest
-  for (long st = 1, a = 0; a < D; st *= grid.cells(static_cast<int>(a)), ++a) grid_stride[a] = st;
+  for (int a = 0; a < D; ++a) grid_stride[a] = a == 0 ? 1 : grid_stride[a - 1] * grid.cells(a - 1);
   constexpr int kChunks = 8;  // at most this many threads share the work; memory: kChunks grids
   const int chunks = worth_threads(n) ? kChunks : 1;
   const int threads = std::min(chunks, std::max(1, omp_get_max_threads()));
