@@ -5,12 +5,11 @@
 #include <array>
 #include <limits>
 #include <cmath>
-#include <memory>
 #include <stdexcept>
 #include <vector>
 
 #include "core/exact_sum.hpp"
-#include "core/parallel_for.hpp"
+#include "core/parallel_exact_sum.hpp"
 #include "core/summation.hpp"
 
 namespace masslab::compare {
@@ -18,47 +17,30 @@ namespace masslab::compare {
 namespace {
 
 // Exact sums of K terms per cell over n cells (terms(first, count, out) writes out[k][0 .. count)), with their
-// maxima: the cells in pieces of kPiece, split over the threads from kParallelMinimumWork cells, each thread's
-// sums merged exactly. Exact sums and maxima do not depend on the order: the same bits on any thread count.
+// maxima: the cells in pieces of kPiece (core::parallel_exact_sums), the maxima kept per piece and taken at the
+// end. Neither depends on the order: the same bits on any thread count.
 template <int K, class Terms>
 void sums_and_maxima(std::size_t n, const Terms& terms, std::array<core::ExactSum, K>& sums,
                      std::array<double, K>& maxima) {
   constexpr std::size_t kPiece = 2048;
-  auto run = [&](std::array<core::ExactSum, K>& into, std::array<double, K>& top) {
-    std::array<std::vector<double>, K> buffer;
-    for (auto& b : buffer) b.resize(kPiece);
-    std::array<std::unique_ptr<core::ExactSumStream>, K> streams;
-    for (int k = 0; k < K; ++k) streams[k] = std::make_unique<core::ExactSumStream>(into[k]);
-    const long pieces = static_cast<long>((n + kPiece - 1) / kPiece);
-#pragma omp for schedule(static) nowait
-    for (long p = 0; p < pieces; ++p) {
-      const std::size_t first = static_cast<std::size_t>(p) * kPiece, count = std::min(kPiece, n - first);
-      std::array<double*, K> out;
-      for (int k = 0; k < K; ++k) out[k] = buffer[k].data();
-      terms(first, count, out);
-      for (int k = 0; k < K; ++k) {
-        streams[k]->add(std::span<const double>(out[k], count));
-        double m = top[k];
-        for (std::size_t i = 0; i < count; ++i) m = std::max(m, out[k][i]);
-        top[k] = m;
-      }
-    }
-  };
-  if (n < static_cast<std::size_t>(core::kParallelMinimumWork)) {
-    run(sums, maxima);  // orphaned: this thread alone
-    return;
-  }
-#pragma omp parallel
-  {
-    std::array<core::ExactSum, K> part;
-    std::array<double, K> top{};
-    run(part, top);
-#pragma omp critical(masslab_metrics_sums)
+  const long pieces = static_cast<long>((n + kPiece - 1) / kPiece);
+  std::vector<std::array<double, K>> piece_max(static_cast<std::size_t>(pieces));
+  sums = core::parallel_exact_sums<K>(pieces, static_cast<long>(n), [&](long p, const auto& streams) {
+    std::array<std::array<double, kPiece>, K> buffer;  // this call's terms, on its thread's stack
+    const std::size_t first = static_cast<std::size_t>(p) * kPiece, count = std::min(kPiece, n - first);
+    std::array<double*, K> out;
+    for (int k = 0; k < K; ++k) out[k] = buffer[k].data();
+    terms(first, count, out);
     for (int k = 0; k < K; ++k) {
-      sums[k].add(part[k]);
-      maxima[k] = std::max(maxima[k], top[k]);
+      streams[k]->add(std::span<const double>(out[k], count));
+      double m = 0.0;
+      for (std::size_t i = 0; i < count; ++i) m = std::max(m, out[k][i]);
+      piece_max[static_cast<std::size_t>(p)][k] = m;
     }
-  }
+  });
+  maxima.fill(0.0);
+  for (const auto& m : piece_max)
+    for (int k = 0; k < K; ++k) maxima[k] = std::max(maxima[k], m[k]);
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "core/parallel_exact_sum.hpp"
 #include "core/parallel_for.hpp"
 #include "core/summation.hpp"
 
@@ -117,28 +118,11 @@ void FusedRungeKutta<D>::store(std::span<double> cells) const {
 
 template <int D>
 core::ExactSum FusedRungeKutta<D>::interior_sum() const {
-  // Partial sums per thread, merged exactly: their order and the split change no bit.
-  core::ExactSum total;
   const long rows = rhs_.rows();
-  auto sum_rows = [&](core::ExactSum& into) {
-    core::ExactSumStream stream(into);
-#pragma omp for schedule(static) nowait
-    for (long r = 0; r < rows; ++r)
-      if (!sparse_ || y_.nonzero[rhs_.row_flag(r)])  // a zero row adds nothing (sparse mode knows them)
-        stream.add(std::span<const double>(y_.q.data() + rhs_.row_offset(r), nx_));
-  };
-  if (rows * nx_ < core::kParallelMinimumWork) {
-    sum_rows(total);  // orphaned: this thread alone
-    return total;
-  }
-#pragma omp parallel
-  {
-    core::ExactSum part;
-    sum_rows(part);
-#pragma omp critical(masslab_fused_interior_sum)
-    total.add(part);
-  }
-  return total;
+  return core::parallel_exact_sums<1>(rows, rows * nx_, [&](long r, const auto& streams) {
+    if (!sparse_ || y_.nonzero[rhs_.row_flag(r)])  // a zero row adds nothing (sparse mode knows them)
+      streams[0]->add(std::span<const double>(y_.q.data() + rhs_.row_offset(r), nx_));
+  })[0];
 }
 
 template <int D>
