@@ -45,7 +45,7 @@ inline bool disjoint_with_margin(double a, double b, double lo, double hi) {
   return b < lo - m || a > hi + m;
 }
 
-// The region of f, or nullopt-like empty constant_on when f is not a CompactFunction.
+// The region of f; an empty one (no constant_on) when f is not a CompactFunction.
 template <int D>
 ConstantRegion<D> constant_region(const std::function<double(const Vec<D>&)>& f) {
   const auto* c = f.template target<CompactFunction<D>>();
