@@ -31,13 +31,18 @@ struct Box {
   }
 
   Vec<D> wrap(Vec<D> x) const {
-    for (int a = 0; a < D; ++a) {
-      if (!periodic(a)) continue;
-      const double l = length(a);
-      x[a] = lo[a] + (x[a] - lo[a]) - l * std::floor((x[a] - lo[a]) / l);
-      if (x[a] >= hi[a]) x[a] -= l;  // floor can round up to hi
-    }
+    for (int a = 0; a < D; ++a)
+      if (periodic(a)) x[a] = wrap_coordinate(a, x[a]);
     return x;
+  }
+
+  // lo + d - l floor(d / l) with d = x - lo, brought below hi. A point already inside (0 <= d < l, where the
+  // quotient stays below 1 after rounding, so the floor is 0) skips the division: the same bits.
+  double wrap_coordinate(int a, double x) const {
+    const double l = length(a), d = x - lo[a];
+    double w = d >= 0 && d < l ? lo[a] + d : lo[a] + d - l * std::floor(d / l);
+    if (w >= hi[a]) w -= l;  // the sum can round up to hi
+    return w;
   }
 
   Vec<D> minimum_image(Vec<D> d) const {

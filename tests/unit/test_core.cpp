@@ -4,6 +4,8 @@
 #include <omp.h>
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <numbers>
 #include <vector>
 
@@ -67,6 +69,41 @@ TEST_CASE("Periodic wrap and minimum image", "[unit][box]") {
   CHECK(w[0] == Approx(-0.75));
   CHECK(w[1] == 5.0);  // not periodic: untouched
   CHECK(b.minimum_image(Vec<2>(1.5, 0.5))[0] == Approx(-0.5));
+}
+
+TEST_CASE("wrap() of a point inside skips the division and gives the formula's bits", "[unit][box]") {
+  // wrap_coordinate takes lo + (x - lo) for 0 <= x - lo < L, where floor((x - lo) / L) is 0 after rounding: the
+  // same bits as the whole formula, for points inside, at the ends, outside and not finite, in boxes whose lo is
+  // 0, positive, negative and whose length is or is not a power of two.
+  auto formula = [](double lo, double hi, double x) {
+    const double l = hi - lo;
+    double w = lo + (x - lo) - l * std::floor((x - lo) / l);
+    if (w >= hi) w -= l;
+    return w;
+  };
+  std::uint64_t state = 12345;
+  auto uniform = [&] {  // a 64-bit LCG: the same numbers on every platform
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(state >> 11) * 0x1.0p-53;
+  };
+  const double boxes[][2] = {{0.0, 1.0}, {0.1, 0.7}, {-3.7, 2.2}, {2.0, 4.0}, {-1.0, 0.5}, {1e6, 1e6 + 1.5}};
+  for (const auto& [lo, hi] : boxes) {
+    Box<1> b;
+    b.lo[0] = lo;
+    b.hi[0] = hi;
+    const double l = hi - lo;
+    std::vector<double> xs = {lo, hi, std::nextafter(hi, lo), std::nextafter(lo, hi), std::nextafter(lo, lo - 1),
+                              -0.0, 0.0, hi + l, lo - l, lo - 0.5 * l, hi + 1e-17, INFINITY, -INFINITY, NAN};
+    for (int k = 0; k < 20000; ++k) xs.push_back(lo + (3 * uniform() - 1) * l);  // a third inside
+    for (int k = 0; k < 2000; ++k) xs.push_back(std::nextafter(hi, lo) - uniform() * 1e-12 * l);  // just below hi
+    long differ = 0;
+    for (double x : xs) {
+      const double want = formula(lo, hi, x), got = b.wrap_coordinate(0, x);
+      differ += std::memcmp(&want, &got, sizeof want) != 0;
+    }
+    INFO("box [" << lo << ", " << hi << ")");
+    CHECK(differ == 0);
+  }
 }
 
 TEST_CASE("Neumaier summation recovers what naive summation loses", "[unit][summation]") {
