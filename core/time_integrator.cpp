@@ -125,6 +125,67 @@ void ExplicitRungeKutta::step(std::span<double> y, double t, double dt) {
       y.data(), [&](int j) { return tableau_.b[j]; }, s, dt, y.data(), true);
 }
 
+namespace {
+
+// Calls use(u, inc_u) for u in [0, m), inc = w_0 k_0 + w_1 k_1 + ... of the nonzero weights (j, w), left to
+// right, each unknown's operations in combine()'s order (the same bits); false when there is no term. Up to 4
+// terms in one loop over the unknowns, so that a block's increment is never stored; more in passes over `inc`.
+template <class Scratch, class Use>
+bool for_increment(const std::vector<std::pair<int, double>>& weights, Scratch& sc, long block, long m, Use&& use) {
+  const std::size_t terms = weights.size();
+  if (terms == 0) return false;
+  std::array<const double*, 4> k{};
+  std::array<double, 4> w{};
+  for (std::size_t t = 0; t < std::min<std::size_t>(terms, 4); ++t) {
+    k[t] = sc.k.data() + weights[t].first * block;
+    w[t] = weights[t].second;
+  }
+  switch (terms) {
+    case 1:
+      for (long u = 0; u < m; ++u) use(u, w[0] * k[0][u]);
+      return true;
+    case 2:
+      for (long u = 0; u < m; ++u) {
+        double inc = w[0] * k[0][u];
+        inc += w[1] * k[1][u];
+        use(u, inc);
+      }
+      return true;
+    case 3:
+      for (long u = 0; u < m; ++u) {
+        double inc = w[0] * k[0][u];
+        inc += w[1] * k[1][u];
+        inc += w[2] * k[2][u];
+        use(u, inc);
+      }
+      return true;
+    case 4:
+      for (long u = 0; u < m; ++u) {
+        double inc = w[0] * k[0][u];
+        inc += w[1] * k[1][u];
+        inc += w[2] * k[2][u];
+        inc += w[3] * k[3][u];
+        use(u, inc);
+      }
+      return true;
+    default:
+      break;
+  }
+  double* inc = sc.inc.data();
+  for (std::size_t t = 0; t < terms; ++t) {
+    const auto [j, wj] = weights[t];
+    const double* kj = sc.k.data() + j * block;
+    if (t == 0)
+      for (long u = 0; u < m; ++u) inc[u] = wj * kj[u];
+    else
+      for (long u = 0; u < m; ++u) inc[u] += wj * kj[u];
+  }
+  for (long u = 0; u < m; ++u) use(u, inc[u]);
+  return true;
+}
+
+}  // namespace
+
 void ExplicitRungeKutta::step_local(std::span<double> y, double t, double dt, const LocalRhsFunction& f, long block,
                                     bool parallel, const std::function<void(long, std::span<double>)>& finish) {
   const int s = tableau_.stages();
@@ -143,35 +204,18 @@ void ExplicitRungeKutta::step_local(std::span<double> y, double t, double dt, co
   auto run = [&](long b, Scratch& sc) {
     const long lo = b * block, m = std::min(n, lo + block) - lo;
     double* yb = y.data() + lo;
-    // The increment w_0 k_0 + w_1 k_1 + ... of stage or update i, left to right, term by term over the block
-    // (each unknown's operations in combine()'s order, in loops that vectorise); false when it has no term.
-    auto increment = [&](int i) {
-      double* inc = sc.inc.data();
-      for (std::size_t t = 0; t < weights[i].size(); ++t) {
-        const auto [j, w] = weights[i][t];
-        const double* kj = sc.k.data() + j * block;
-        if (t == 0)
-          for (long u = 0; u < m; ++u) inc[u] = w * kj[u];
-        else
-          for (long u = 0; u < m; ++u) inc[u] += w * kj[u];
-      }
-      return !weights[i].empty();
-    };
     for (int i = 0; i < s; ++i) {
       std::span<const double> input(yb, m);
       if (i > 0) {
-        if (increment(i))
-          for (long u = 0; u < m; ++u) sc.stage[u] = yb[u] + sc.inc[u];
-        else
-          std::copy(yb, yb + m, sc.stage.begin());
-        input = std::span<const double>(sc.stage.data(), m);
+        double* stage = sc.stage.data();
+        if (!for_increment(weights[i], sc, block, m, [&](long u, double inc) { stage[u] = yb[u] + inc; }))
+          std::copy(yb, yb + m, stage);
+        input = std::span<const double>(stage, m);
       }
       f(t + tableau_.c[i] * dt, lo, input, std::span<double>(sc.k.data() + i * block, m));
     }
     double* e = carry_.data() + lo;
-    if (increment(s))
-      for (long u = 0; u < m; ++u) yb[u] = add_compensated(yb[u], sc.inc[u], e[u]);
-    else
+    if (!for_increment(weights[s], sc, block, m, [&](long u, double inc) { yb[u] = add_compensated(yb[u], inc, e[u]); }))
       for (long u = 0; u < m; ++u) yb[u] = add_compensated(yb[u], 0.0, e[u]);
     if (finish) finish(lo, std::span<double>(yb, m));
   };
