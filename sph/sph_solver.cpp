@@ -4,6 +4,7 @@
 #include "sph/parallel.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -346,28 +347,76 @@ void SphSolver<D>::local_rates(double t, std::span<const double> y, std::span<do
   // rhs() on the positions of whole particles: dx/dt = u (ln J, of rate 0 under a field that
   // keeps volumes, is not stepped).
   const long m = static_cast<long>(y.size());
-  const Vec<D> uniform_u = velocity_.uniform ? velocity_.u(Vec<D>::Zero(), t) : Vec<D>::Zero();
+  if (velocity_.uniform) {
+    // The same u for every particle: written 4 particles (4 D values) at a time from a pattern, in loops that
+    // vectorise.
+    const Vec<D> u = velocity_.u(Vec<D>::Zero(), t);
+    constexpr long kGroup = 4 * D;
+    std::array<double, kGroup> pattern;
+    for (long j = 0; j < kGroup; ++j) pattern[j] = u[j % D];
+    long k = 0;
+    for (; k + kGroup <= m; k += kGroup)
+      for (long j = 0; j < kGroup; ++j) dydt[k + j] = pattern[j];
+    for (; k < m; ++k) dydt[k] = pattern[k % D];
+    return;
+  }
   for (long k = 0; k < m; k += D) {
     Vec<D> x;
     for (int a = 0; a < D; ++a) x[a] = y[k + a];
-    const Vec<D> u = velocity_.uniform ? uniform_u : velocity_.u(x, t);
+    const Vec<D> u = velocity_.u(x, t);
     for (int a = 0; a < D; ++a) dydt[k + a] = u[a];
   }
 }
 
 template <int D>
 void SphSolver<D>::wrap_range(std::span<double> positions) const {
-  for (std::size_t k = 0; k < positions.size(); k += D) {
-    Vec<D> x;
-    for (int a = 0; a < D; ++a) x[a] = positions[k + a];
-    x = box_.wrap(x);
-    for (int a = 0; a < D; ++a) positions[k + a] = x[a];
+  // Box::wrap of every particle, 4 particles (4 D coordinates) at a time: a group whose periodic coordinates
+  // all lie inside the box (the usual case) takes wrap()'s fast path for each, lo + (x - lo) brought below hi,
+  // with the axis data in registers; any other group goes coordinate by coordinate. The same bits as wrap().
+  constexpr std::size_t kGroup = 4 * D;
+  std::array<double, kGroup> lo, length, hi;
+  std::array<bool, kGroup> periodic;
+  for (std::size_t j = 0; j < kGroup; ++j) {
+    const int a = static_cast<int>(j % D);
+    lo[j] = box_.lo[a];
+    length[j] = box_.length(a);
+    hi[j] = box_.hi[a];
+    periodic[j] = box_.periodic(a);
   }
+  double* p = positions.data();
+  const std::size_t n = positions.size();
+  auto one_by_one = [&](std::size_t k, std::size_t count) {
+    for (std::size_t j = 0; j < count; ++j) {
+      const int a = static_cast<int>((k + j) % D);
+      if (box_.periodic(a)) p[k + j] = box_.wrap_coordinate(a, p[k + j]);
+    }
+  };
+  std::size_t k = 0;
+  for (; k + kGroup <= n; k += kGroup) {
+    std::array<double, kGroup> w;
+    bool inside = true;
+    for (std::size_t j = 0; j < kGroup; ++j) {
+      const double d = p[k + j] - lo[j];
+      inside &= !periodic[j] || (d >= 0 && d < length[j]);
+      const double v = lo[j] + d;
+      w[j] = !periodic[j] ? p[k + j] : v >= hi[j] ? v - length[j] : v;
+    }
+    if (inside)
+      for (std::size_t j = 0; j < kGroup; ++j) p[k + j] = w[j];
+    else
+      one_by_one(k, kGroup);
+  }
+  one_by_one(k, n - k);
 }
 
 template <int D>
 double SphSolver<D>::max_speed(double t) {
-  std::vector<Vec<D>> x;
+  if (velocity_.uniform) {  // every particle has velocities()'s u at the first one: no pass over them
+    Vec<D> x0 = Vec<D>::Zero();
+    for (int a = 0; a < D && n_ > 0; ++a) x0[a] = y_[a];
+    return n_ > 0 ? velocity_.u(x0, t).norm() : 0.0;
+  }
+  std::vector<Vec<D>>& x = x_scratch_;  // rhs() fills it again before it reads it
   unpack_positions(y_, x);
   velocities(x, t);
   double v = 0;
@@ -411,12 +460,12 @@ void SphSolver<D>::advance_to(double t_end) {
   while (!plan.done()) {
     const double t = plan.time();
     const double dt = plan.next(velocity_.steady ? 0.0 : cfl_dt(t));
-    if (local_rk_) {  // 512 particles a block: its stages stay in cache; wrapped there too
+    if (local_rk_) {  // 64 particles a block: its stages stay in L1; wrapped there too
       const long positions = static_cast<long>(n_) * D;
       local_rk_->step_local(
           std::span<double>(y_).first(positions), t, dt,  // ln J: rate 0, stays 0
           [this](double time, long, std::span<const double> y, std::span<double> dydt) { local_rates(time, y, dydt); },
-          512L * D, parallel_velocity_ || velocity_.uniform, [this](long, std::span<double> y) { wrap_range(y); });
+          64L * D, parallel_velocity_ || velocity_.uniform, [this](long, std::span<double> y) { wrap_range(y); });
     } else {
       integrator_->step(y_, t, dt);
     }
@@ -441,9 +490,10 @@ template <int D>
 void SphSolver<D>::summation(const std::vector<Vec<D>>& x) {
   const double support_q = kernel_support(kernel_);
   if (!variable_h_) {
-    CellList<D> cells(box_, support_q * h0_);  // the constructor checked support <= L/2
-    cells.build(x);
-    pairs_ += static_cast<double>(summation_density<D>(kernel_, cells, m_, std::span<const double>(&h0_, 1), rho_));
+    // Kept between evaluations, so that its arrays are allocated once (the constructor checked support <= L/2).
+    if (!cells_) cells_ = std::make_unique<CellList<D>>(box_, support_q * h0_);
+    cells_->build(x);
+    pairs_ += static_cast<double>(summation_density<D>(kernel_, *cells_, m_, std::span<const double>(&h0_, 1), rho_));
   } else {
     const double skin = kSkinFraction * support_q * h0_;
     double reach = 1.25 * support_q * *std::max_element(h_.begin(), h_.end());
@@ -467,7 +517,7 @@ void SphSolver<D>::summation(const std::vector<Vec<D>>& x) {
 
 template <int D>
 void SphSolver<D>::compute_output_density() {
-  std::vector<Vec<D>> x;
+  std::vector<Vec<D>>& x = x_scratch_;  // rhs() fills it again before it reads it
   unpack_positions(y_, x);
   const auto start = Clock::now();
   if (method_ == DensityMethod::kSummation) {

@@ -137,6 +137,7 @@ class SphSolver final : public core::Solver<D> {
   std::vector<Vec<D>> x_scratch_, u_scratch_;
   std::vector<double> h_scratch_;
   std::unique_ptr<NeighbourList<D>> list_;
+  std::unique_ptr<CellList<D>> cells_;  // summation density with a fixed h
   std::unique_ptr<core::TimeIntegrator> integrator_;
   // Summation density under a volume-keeping field: each particle follows its own ODE, and the native Runge-Kutta
   // steps block by block (step_local); null otherwise.
