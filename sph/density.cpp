@@ -109,54 +109,56 @@ struct RowCandidates {
   void gather(const CellList<D>& cells, int row, const std::array<const double*, D>& axis, const double* mass) {
     const int reach = cells.reach_cells(), nx = cells.cells_along_x(), groups = nx + 2 * reach;
     const double lx = cells.box().length(0);
-    row_first_.clear();
+    const bool periodic_x = cells.periodic_x();
+    row_begins_.clear();
     row_shift_.clear();
     cells.for_each_neighbour_row(row, [&](int first, const Vec<D>& shift) {
-      row_first_.push_back(first);
+      row_begins_.push_back(cells.cell_begins() + first);  // x-cell cx of that row starts at [cx]
       row_shift_.push_back(shift);
     });
+    // Room for all of them at once: every neighbouring row's particles, and on a periodic x its R cells at
+    // each end once more (their images past the other end).
+    std::size_t needed = 0;
+    for (const int* b : row_begins_)
+      needed += static_cast<std::size_t>(b[nx] - b[0]) +
+                (periodic_x ? static_cast<std::size_t>((b[reach] - b[0]) + (b[nx] - b[nx - reach])) : 0);
+    if (m.size() < needed) {
+      for (auto& v : q) v.resize(needed + needed / 2);
+      m.resize(needed + needed / 2);
+    }
     group.resize(static_cast<std::size_t>(groups) + 1);
     size = 0;
     constexpr int a1 = D > 1 ? 1 : 0, a2 = D > 2 ? 2 : 0;
+    double* __restrict q0 = q[0].data();
+    double* __restrict q1 = q[a1].data();
+    double* __restrict q2 = q[a2].data();
+    double* __restrict mo = m.data();
     for (int g = 0; g < groups; ++g) {
       group[static_cast<std::size_t>(g)] = size;
       // Group g is x-cell g - R of every neighbouring row; past the ends of a periodic x its image (shift +L
       // below, -L above), past an open end nothing.
       const bool below = g < reach, above = g >= nx + reach;
-      if ((below || above) && !cells.periodic_x()) continue;
+      if ((below || above) && !periodic_x) continue;
       const int cx = below ? nx - reach + g : above ? g - nx - reach : g - reach;
       const double sx = below ? lx : above ? -lx : 0.0;
-      for (std::size_t r = 0; r < row_first_.size(); ++r) {
-        const int begin = cells.cell_begin(row_first_[r] + cx), end = cells.cell_begin(row_first_[r] + cx + 1);
-        const auto count = static_cast<std::size_t>(end - begin);
-        if (m.size() < size + count) {
-          for (auto& v : q) v.resize(2 * (size + count) + 256);
-          m.resize(2 * (size + count) + 256);
-        }
+      for (std::size_t r = 0; r < row_begins_.size(); ++r) {
         // One loop for the D coordinates and the mass: a cell holds a few particles, too few for four loops.
-        const double* __restrict x0 = axis[0] + begin;
-        const double* __restrict x1 = axis[a1] + begin;
-        const double* __restrict x2 = axis[a2] + begin;
-        const double* __restrict mj = mass + begin;
-        double* __restrict q0 = q[0].data() + size;
-        double* __restrict q1 = q[a1].data() + size;
-        double* __restrict q2 = q[a2].data() + size;
-        double* __restrict mo = m.data() + size;
+        const int begin = row_begins_[r][cx], count = row_begins_[r][cx + 1] - begin;
         const Vec<D>& shift = row_shift_[r];
-        for (std::size_t j = 0; j < count; ++j) {
-          q0[j] = x0[j] - sx;
-          if constexpr (D > 1) q1[j] = x1[j] - shift[a1];
-          if constexpr (D > 2) q2[j] = x2[j] - shift[a2];
-          mo[j] = mj[j];
+        for (int j = 0; j < count; ++j) {
+          q0[size + j] = axis[0][begin + j] - sx;
+          if constexpr (D > 1) q1[size + j] = axis[a1][begin + j] - shift[a1];
+          if constexpr (D > 2) q2[size + j] = axis[a2][begin + j] - shift[a2];
+          mo[size + j] = mass[begin + j];
         }
-        size += count;
+        size += static_cast<std::size_t>(count);
       }
     }
     group[static_cast<std::size_t>(groups)] = size;
   }
 
  private:
-  std::vector<int> row_first_;  // the neighbouring rows' first cells and image shifts
+  std::vector<const int*> row_begins_;  // the neighbouring rows' cell starts and image shifts
   std::vector<Vec<D>> row_shift_;
 };
 

@@ -90,6 +90,8 @@ class CellList {
   }
   // The particles of cell `cell` are the sorted positions [cell_begin(cell), cell_begin(cell + 1)).
   int cell_begin(int cell) const { return start_[cell]; }
+  // cell_begin of every cell, in cell order (one past the last cell at cell_count()).
+  const int* cell_begins() const { return start_.data(); }
 
   // Rows of cells along x: row r is the cells r n_x ... (r + 1) n_x - 1.
   int cells_along_x() const { return n_[0]; }
