@@ -64,6 +64,13 @@ SphSolver<D>::SphSolver(const core::Case<D>& c, SphRunOptions options)
       grid_(projection_grid(c, sph_)), options_(std::move(options)) {
   kernel_ = sph_.kernel_kind;
   method_ = sph_.method;
+  for (std::size_t j = 0; j < wrap_pattern_[0].size(); ++j) {
+    const int a = static_cast<int>(j % D);
+    wrap_pattern_[0][j] = box_.lo[a];
+    wrap_pattern_[1][j] = box_.length(a);
+    wrap_pattern_[2][j] = box_.hi[a];
+    wrap_pattern_[3][j] = box_.periodic(a) ? 1.0 : 0.0;
+  }
   variable_h_ = sph_.variable_h;
   shepard_ = sph_.shepard;
   dehnen_aly_ = sph_.dehnen_aly;
@@ -370,43 +377,29 @@ void SphSolver<D>::local_rates(double t, std::span<const double> y, std::span<do
 
 template <int D>
 void SphSolver<D>::wrap_range(std::span<double> positions) const {
-  // Box::wrap of every particle, 4 particles (4 D coordinates) at a time: a group whose periodic coordinates
-  // all lie inside the box (the usual case) takes wrap()'s fast path for each, lo + (x - lo) brought below hi,
-  // with the axis data in registers; any other group goes coordinate by coordinate. The same bits as wrap().
-  constexpr std::size_t kGroup = 4 * D;
-  std::array<double, kGroup> lo, length, hi;
-  std::array<bool, kGroup> periodic;
-  for (std::size_t j = 0; j < kGroup; ++j) {
-    const int a = static_cast<int>(j % D);
-    lo[j] = box_.lo[a];
-    length[j] = box_.length(a);
-    hi[j] = box_.hi[a];
-    periodic[j] = box_.periodic(a);
-  }
-  double* p = positions.data();
-  const std::size_t n = positions.size();
-  auto one_by_one = [&](std::size_t k, std::size_t count) {
-    for (std::size_t j = 0; j < count; ++j) {
-      const int a = static_cast<int>((k + j) % D);
-      if (box_.periodic(a)) p[k + j] = box_.wrap_coordinate(a, p[k + j]);
+  // Box::wrap of every particle, a block's coordinates in one loop that vectorises: a periodic coordinate inside
+  // its box takes wrap()'s fast path there (lo + (x - lo), brought below hi); one outside is left and flagged,
+  // and wrap_coordinate() takes it after the loop. The same bits as wrap().
+  const auto& [lo, length, hi, periodic] = wrap_pattern_;
+  constexpr std::size_t kChunk = kBlockParticles * D;
+  std::array<double, kChunk> flagged;
+  for (std::size_t k = 0; k < positions.size(); k += kChunk) {
+    const std::size_t m = std::min(kChunk, positions.size() - k);
+    double* __restrict x = positions.data() + k;
+    double outside = 0;
+#pragma omp simd reduction(+ : outside)
+    for (std::size_t j = 0; j < m; ++j) {
+      // Every operand loaded and every value formed, then selected: no masked loads.
+      const double v = x[j], l = length[j], d = v - lo[j], w = lo[j] + d, below_hi = w >= hi[j] ? w - l : w;
+      const bool wrapped = periodic[j] != 0, inside = (d >= 0) & (d < l);
+      flagged[j] = wrapped & !inside ? 1.0 : 0.0;
+      outside += flagged[j];
+      x[j] = wrapped & inside ? below_hi : v;
     }
-  };
-  std::size_t k = 0;
-  for (; k + kGroup <= n; k += kGroup) {
-    std::array<double, kGroup> w;
-    bool inside = true;
-    for (std::size_t j = 0; j < kGroup; ++j) {
-      const double d = p[k + j] - lo[j];
-      inside &= !periodic[j] || (d >= 0 && d < length[j]);
-      const double v = lo[j] + d;
-      w[j] = !periodic[j] ? p[k + j] : v >= hi[j] ? v - length[j] : v;
-    }
-    if (inside)
-      for (std::size_t j = 0; j < kGroup; ++j) p[k + j] = w[j];
-    else
-      one_by_one(k, kGroup);
+    if (outside != 0)
+      for (std::size_t j = 0; j < m; ++j)
+        if (flagged[j] != 0) x[j] = box_.wrap_coordinate(static_cast<int>(j % D), x[j]);
   }
-  one_by_one(k, n - k);
 }
 
 template <int D>
@@ -460,12 +453,12 @@ void SphSolver<D>::advance_to(double t_end) {
   while (!plan.done()) {
     const double t = plan.time();
     const double dt = plan.next(velocity_.steady ? 0.0 : cfl_dt(t));
-    if (local_rk_) {  // 64 particles a block: its stages stay in L1; wrapped there too
+    if (local_rk_) {  // kBlockParticles a block, wrapped there too
       const long positions = static_cast<long>(n_) * D;
       local_rk_->step_local(
           std::span<double>(y_).first(positions), t, dt,  // ln J: rate 0, stays 0
           [this](double time, long, std::span<const double> y, std::span<double> dydt) { local_rates(time, y, dydt); },
-          64L * D, parallel_velocity_ || velocity_.uniform, [this](long, std::span<double> y) { wrap_range(y); });
+          kBlockParticles * D, parallel_velocity_ || velocity_.uniform, [this](long, std::span<double> y) { wrap_range(y); });
     } else {
       integrator_->step(y_, t, dt);
     }

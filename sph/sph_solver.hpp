@@ -5,6 +5,7 @@
 #pragma once
 
 #include <functional>
+#include <array>
 #include <memory>
 #include <optional>
 #include <span>
@@ -144,6 +145,9 @@ class SphSolver final : public core::Solver<D> {
   core::ExplicitRungeKutta* local_rk_ = nullptr;
   void local_rates(double t, std::span<const double> y, std::span<double> dydt) const;
   void wrap_range(std::span<double> positions) const;  // whole particles, into the periodic box
+  static constexpr long kBlockParticles = 64;  // step_local's block: its stages stay in L1
+  // Per coordinate of a block (axis j % D): the box's lo, length, hi and 1 where the axis is periodic.
+  std::array<std::array<double, kBlockParticles * D>, 4> wrap_pattern_{};
   double t_ = 0, pairs_ = 0, pair_seconds_ = 0, particle_mass0_ = 0, total_mass0_ = 0;
   bool all_inside_ = false;  // all-periodic box: particle_mass() is particle_mass0_ (set after it is taken)
   long steps_ = 0;
