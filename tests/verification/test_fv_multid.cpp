@@ -187,7 +187,7 @@ TEST_CASE("fv.zero_below: sparse and dense keep the same bits, the mass is kept,
     sets.insert(sets.end(), extra.begin(), extra.end());
     return tests::load<3>("blob_sparse_3d", sets);
   };
-  const auto plain_case = with({}), floor_case = with({"fv.zero_below=1e-14"}),
+  const auto plain_case = with({"fv.zero_below=0"}), floor_case = with({"fv.zero_below=1e-14"}),
              dense_case = with({"fv.zero_below=1e-14", "fv.sparse=false"});
   fv::FvSolver<3> plain(plain_case), floored(floor_case), dense(dense_case);
   plain.advance_to(plain_case.t_end);
