@@ -127,6 +127,16 @@ void ExplicitRungeKutta::step(std::span<double> y, double t, double dt) {
 
 namespace {
 
+// use(u, w_0 k_0[u] + w_1 k_1[u] + ... + w_{T-1} k_{T-1}[u]) for u in [0, m), the terms added left to right.
+template <int T, class Use>
+void increment_loop(const std::array<const double*, 4>& k, const std::array<double, 4>& w, long m, Use& use) {
+  for (long u = 0; u < m; ++u) {
+    double inc = w[0] * k[0][u];
+    for (int t = 1; t < T; ++t) inc += w[t] * k[t][u];  // T is a constant: unrolled
+    use(u, inc);
+  }
+}
+
 // Calls use(u, inc_u) for u in [0, m), inc = w_0 k_0 + w_1 k_1 + ... of the nonzero weights (j, w), left to
 // right, each unknown's operations in combine()'s order (the same bits); false when there is no term. Up to 4
 // terms in one loop over the unknowns, so that a block's increment is never stored; more in passes over `inc`.
@@ -141,35 +151,11 @@ bool for_increment(const std::vector<std::pair<int, double>>& weights, Scratch& 
     w[t] = weights[t].second;
   }
   switch (terms) {
-    case 1:
-      for (long u = 0; u < m; ++u) use(u, w[0] * k[0][u]);
-      return true;
-    case 2:
-      for (long u = 0; u < m; ++u) {
-        double inc = w[0] * k[0][u];
-        inc += w[1] * k[1][u];
-        use(u, inc);
-      }
-      return true;
-    case 3:
-      for (long u = 0; u < m; ++u) {
-        double inc = w[0] * k[0][u];
-        inc += w[1] * k[1][u];
-        inc += w[2] * k[2][u];
-        use(u, inc);
-      }
-      return true;
-    case 4:
-      for (long u = 0; u < m; ++u) {
-        double inc = w[0] * k[0][u];
-        inc += w[1] * k[1][u];
-        inc += w[2] * k[2][u];
-        inc += w[3] * k[3][u];
-        use(u, inc);
-      }
-      return true;
-    default:
-      break;
+    case 1: increment_loop<1>(k, w, m, use); return true;
+    case 2: increment_loop<2>(k, w, m, use); return true;
+    case 3: increment_loop<3>(k, w, m, use); return true;
+    case 4: increment_loop<4>(k, w, m, use); return true;
+    default: break;
   }
   double* inc = sc.inc.data();
   for (std::size_t t = 0; t < terms; ++t) {
