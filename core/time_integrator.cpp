@@ -201,7 +201,8 @@ void ExplicitRungeKutta::step_local(std::span<double> y, double t, double dt, co
       f(t + tableau_.c[i] * dt, lo, input, std::span<double>(sc.k.data() + i * block, m));
     }
     double* e = carry_.data() + lo;
-    if (!for_increment(weights[s], sc, block, m, [&](long u, double inc) { yb[u] = add_compensated(yb[u], inc, e[u]); }))
+    auto update = [&](long u, double inc) { yb[u] = add_compensated(yb[u], inc, e[u]); };
+    if (!for_increment(weights[s], sc, block, m, update))
       for (long u = 0; u < m; ++u) yb[u] = add_compensated(yb[u], 0.0, e[u]);
     if (finish) finish(lo, std::span<double>(yb, m));
   };

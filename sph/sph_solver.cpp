@@ -458,7 +458,8 @@ void SphSolver<D>::advance_to(double t_end) {
       local_rk_->step_local(
           std::span<double>(y_).first(positions), t, dt,  // ln J: rate 0, stays 0
           [this](double time, long, std::span<const double> y, std::span<double> dydt) { local_rates(time, y, dydt); },
-          kBlockParticles * D, parallel_velocity_ || velocity_.uniform, [this](long, std::span<double> y) { wrap_range(y); });
+          kBlockParticles * D, parallel_velocity_ || velocity_.uniform,
+          [this](long, std::span<double> y) { wrap_range(y); });
     } else {
       integrator_->step(y_, t, dt);
     }

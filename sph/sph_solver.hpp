@@ -4,8 +4,8 @@
 // continuity estimate (Price 2012, JCP 231:759). The solver surface of DESIGN.md section 3.
 #pragma once
 
-#include <functional>
 #include <array>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <span>
