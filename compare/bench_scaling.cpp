@@ -36,6 +36,19 @@ std::optional<std::pair<double, double>> log_log_slope(const std::vector<double>
   return std::pair{c1, std::sqrt(cov11)};
 }
 
+std::optional<std::pair<double, double>> relative_linear_fit(const std::vector<double>& x,
+                                                             const std::vector<double>& y) {
+  if (x.size() < 2 || x.size() != y.size()) return std::nullopt;
+  std::vector<double> w;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    if (!(y[i] > 0 && std::isfinite(x[i]) && std::isfinite(y[i]))) return std::nullopt;
+    w.push_back(1.0 / (y[i] * y[i]));
+  }
+  double c0 = 0, c1 = 0, cov00 = 0, cov01 = 0, cov11 = 0, chisq = 0;
+  gsl_fit_wlinear(x.data(), 1, w.data(), 1, y.data(), 1, x.size(), &c0, &c1, &cov00, &cov01, &cov11, &chisq);
+  return std::pair{c0, c1};
+}
+
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -132,6 +145,10 @@ ScalingStudy scaling_study(const SolverEntry& e,
     s.exponent = fit->first;
     if (x.size() >= 3) s.exponent_stderr = fit->second;
   }
+  if (const auto model = relative_linear_fit(x, y)) {
+    s.fixed_s = model->first;
+    s.per_unit_s = model->second;
+  }
   return s;
 }
 
@@ -157,11 +174,14 @@ std::string scaling_text(const ScalingStudy& s) {
   std::string out =
       fmt::format("Scaling of {} on {} ({}, {} thread{}): wall time per step against {}\n", s.solver,
                   s.case_name, s.settings, s.threads, s.threads == 1 ? "" : "s", s.unit);
+  const std::string one = s.unit == "particles" ? "particle" : "cell";
   out += fmt::format(
-      "| N | {} | s per step | steps timed | s the level |\n| ---: | ---: | ---: | ---: | ---: |\n", s.unit);
+      "| N | {} | s per step | steps timed | s the level | ns per {} and step |\n"
+      "| ---: | ---: | ---: | ---: | ---: | ---: |\n",
+      s.unit, one);
   for (const auto& l : s.levels)
-    out +=
-        fmt::format("| {} | {:.4g} | {:.4e} | {} | {:.3g} |\n", l.N, l.count, l.step_s, l.steps, l.level_s);
+    out += fmt::format("| {} | {:.4g} | {:.4e} | {} | {:.3g} | {:.4g} |\n", l.N, l.count, l.step_s, l.steps,
+                       l.level_s, 1e9 * l.step_s / l.count);
   if (s.exponent)
     out += fmt::format(
         "fitted exponent {:.3f}{} (t_step ~ {}^p, log-log least squares over {} levels; target "
@@ -170,6 +190,11 @@ std::string scaling_text(const ScalingStudy& s) {
         s.levels.size());
   else
     out += "fitted exponent: needs two levels timed\n";
+  if (s.fixed_s && s.per_unit_s)
+    out += fmt::format(
+        "cost model t_step = a + b {0}: a = {1:.4g} us a step, b = {2:.4g} ns a {3} (least squares weighted by "
+        "1/t_step^2)\n",
+        s.unit, 1e6 * *s.fixed_s, 1e9 * *s.per_unit_s, one);
   if (!s.stopped_by_budget.empty()) out += "stopped by the budget " + s.stopped_by_budget + "\n";
   if (s.interrupted) out += "interrupted: the levels above were measured\n";
   return out;
@@ -189,6 +214,7 @@ std::string scaling_json(const ScalingStudy& s) {
         .field("level_s", l.level_s)
         .end_object();
   w.end_array().field("exponent", s.exponent).field("exponent_stderr", s.exponent_stderr);
+  w.field("fixed_s_per_step", s.fixed_s).field("s_per_unit_and_step", s.per_unit_s);
   w.field("stopped_by_budget", s.stopped_by_budget).field("interrupted", s.interrupted);
   w.end_object().end_object();
   return w.str() + "\n";

@@ -1,11 +1,13 @@
 // `masslab bench CASE --scaling --levels 32,64,128,256` (issue 10): wall time per time step against the
 // number of cells (FV, strong form) or particles (SPH), N per axis, and the exponent p of t_step ~ count^p
 // fitted by least squares on log-log (GSL gsl_fit_linear), with its standard error; an operator whose work is
-// linear in the count shows p = 1 (target 1.00 +- 0.05 for FV and SPH). Each level is a case with `TABLE.KEY
-// = N` set (fv.cells, strong.cells, sph.particles), so that the solver's own memory check
-// (core::check_memory) refuses a level that does not fit before anything runs; the sweep stops after a level
-// that took longer than the budget, or before one that would, its time predicted from the last level's in
-// proportion to the count.
+// linear in the count shows p = 1 (target 1.00 +- 0.05 for FV and SPH). Beside it, the cost model
+// t_step = a + b count (GSL gsl_fit_wlinear, weights 1 / t_step^2) separates what a step costs whatever its size
+// (thread start-ups, per-row and per-stage work on small grids) from the cost per cell or particle. Each level
+// is a case with `TABLE.KEY = N` set (fv.cells, strong.cells, sph.particles), so that the solver's own memory
+// check (core::check_memory) refuses a level that does not fit before anything runs; the sweep stops after a
+// level that took longer than the budget, or before one that would, its time predicted from the last level's
+// in proportion to the count.
 #pragma once
 
 #include <filesystem>
@@ -34,6 +36,9 @@ struct ScalingStudy {
   double budget_s = 0;
   std::vector<ScalingLevel> levels;
   std::optional<double> exponent, exponent_stderr;  // stderr: with three levels or more
+  // t_step = fixed_s + per_unit_s count, least squares with weights 1 / t_step^2 (every level's relative
+  // error counts alike): what makes the exponent of small levels fall below 1.
+  std::optional<double> fixed_s, per_unit_s;
   std::string stopped_by_budget;                    // "before N = 256 (predicted 140 s)", empty if not
   bool interrupted = false;
 };
@@ -59,6 +64,10 @@ ScalingStudy scaling_study(const SolverEntry& e,
 // The slope of log y against log x and its standard error (empty with fewer than two points or a value <= 0).
 std::optional<std::pair<double, double>> log_log_slope(const std::vector<double>& x,
                                                        const std::vector<double>& y);
+
+// a and b of y = a + b x, least squares weighted by 1 / y^2 (empty with fewer than two points or a y <= 0).
+std::optional<std::pair<double, double>> relative_linear_fit(const std::vector<double>& x,
+                                                             const std::vector<double>& y);
 
 // The same for the case file with the command line's --set overrides and --max-steps.
 template <int D>

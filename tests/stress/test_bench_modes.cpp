@@ -150,13 +150,18 @@ TEST_CASE("bench --scaling prints a row per level and the least-squares exponent
         dir);
     INFO(solver << "\n" << r.out << r.err);
     REQUIRE(r.code == 0);
-    const std::regex row("\\| ([0-9]+) \\| ([0-9.e+]+) \\| ([0-9.e+-]+) \\| ([0-9]+) \\|");
-    std::vector<double> x, y;
+    const std::regex row(
+        "\\| ([0-9]+) \\| ([0-9.e+]+) \\| ([0-9.e+-]+) \\| ([0-9]+) \\| [0-9.e+-]+ \\| ([0-9.e+-]+) \\|");
+    std::vector<double> x, y, count, step;
     for (std::sregex_iterator it(r.out.begin(), r.out.end(), row), end; it != end; ++it) {
       const int n = std::stoi((*it)[1].str());
       CHECK(std::stod((*it)[2].str()) == Approx(std::pow(n, 3)).epsilon(1e-3));
       x.push_back(std::log(std::pow(n, 3)));
       y.push_back(std::log(std::stod((*it)[3].str())));
+      count.push_back(std::pow(n, 3));
+      step.push_back(std::stod((*it)[3].str()));
+      // The per-cell (per-particle) time of the row: its time per step over its count, in ns.
+      CHECK(std::stod((*it)[5].str()) == Approx(1e9 * step.back() / count.back()).epsilon(2e-3));
     }
     REQUIRE(x.size() == 3);
     double mx = 0, my = 0, sxy = 0, sxx = 0;
@@ -173,6 +178,25 @@ TEST_CASE("bench --scaling prints a row per level and the least-squares exponent
     REQUIRE(p);
     CHECK(*p == Approx(std::stod(m[1].str())).margin(1e-3));
     CHECK(read(dir / "scaling.csv").rfind("N,count,step_s,steps,level_s\n", 0) == 0);
+    // The cost model a + b count, least squares weighted by 1/t^2, against the same fit of the printed rows.
+    double sw = 0, swx = 0, swy = 0, swxx = 0, swxy = 0;
+    for (std::size_t i = 0; i < count.size(); ++i) {
+      const double w = 1 / (step[i] * step[i]);
+      sw += w, swx += w * count[i], swy += w * step[i], swxx += w * count[i] * count[i];
+      swxy += w * count[i] * step[i];
+    }
+    const double b = (sw * swxy - swx * swy) / (sw * swxx - swx * swx), a = (swy - b * swx) / sw;
+    std::smatch model;
+    REQUIRE(std::regex_search(r.out, model,
+                              std::regex("cost model t_step = a \\+ b (cells|particles): a = (-?[0-9.e+-]+) us a "
+                                         "step, b = (-?[0-9.e+-]+) ns a (cell|particle)")));
+    CHECK(1e-9 * std::stod(model[3].str()) == Approx(b).epsilon(1e-2));
+    CHECK(1e-6 * std::stod(model[2].str()) == Approx(a).margin(1e-2 * step.back()));
+    const auto fixed = json_number(json, "fixed_s_per_step"), per = json_number(json, "s_per_unit_and_step");
+    REQUIRE(fixed);
+    REQUIRE(per);
+    CHECK(*per == Approx(1e-9 * std::stod(model[3].str())).epsilon(1e-3));
+    CHECK(*fixed == Approx(1e-6 * std::stod(model[2].str())).margin(1e-9 + 1e-3 * std::abs(*fixed)));
   }
 }
 
