@@ -213,7 +213,9 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
     if constexpr (D >= 3) i[2] = z;
     return i;
   };
-  auto flagged = [&](int y, int z) { return !row_nonzero || row_nonzero[layout_.row_index(cell(0, y, z))]; };
+  // The flags that decide which faces are computed: none where every row is flagged (dense_faces_, sweep()).
+  const unsigned char* face_flags = dense_faces_ ? nullptr : row_nonzero;
+  auto flagged = [&](int y, int z) { return !face_flags || face_flags[layout_.row_index(cell(0, y, z))]; };
   // The nonzero span of an x-row with its ghosts (index 0 is cell x0 - 3). On a periodic x axis it follows from
   // the row's own span: the ghosts below copy its last three cells, those above its first three.
   auto x_span = [&](const Index<D>& f) {
@@ -243,13 +245,13 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
   // Face fluxes of a row of faces of `axis` starting at face f; false (nothing computed) where the stencil of
   // every face is exactly zero. Stencils reach 3 cells below and 2 above a y or z face.
   auto faces = [&](int axis, const Index<D>& f, int count, double* F) {
-    if (row_nonzero) {
+    if (face_flags) {
       bool any = false;
       if (axis == 0) any = flagged(D >= 2 ? f[std::min(1, D - 1)] : 0, D >= 3 ? f[std::min(2, D - 1)] : 0);
       for (int m = -kGhostLayers; axis > 0 && m < kGhostLayers && !any; ++m) {
         Index<D> k = f;
         k[axis] += m;
-        any = row_nonzero[layout_.row_index(k)];
+        any = face_flags[layout_.row_index(k)];
       }
       if (!any) {
         ++tally.skipped[axis];
@@ -260,7 +262,7 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
     // Sparse mode: only the faces whose stencils reach a nonzero cell are computed; the others get the zero
     // flux, as a skipped face row does (the bell of blob_sparse_3d covers about a fifth of a row it crosses).
     int first = 0, last = count - 1;
-    if (row_nonzero) {
+    if (face_flags) {
       const auto [lo, hi] =
           axis == 0 ? x_span(f) : (spans_ ? stencil_span(axis, f) : std::pair<int, int>(0, count - 1));
       if (lo > hi) {
@@ -408,9 +410,24 @@ double FluxDivergence<D>::sweep(double t, double* q, unsigned char* row_nonzero,
   // nothing: they are made when at most half the rows are flagged. Either way the same faces are zero.
   // Not in a distributed run: its exchanged ghost rows arrive after this pass, and its x ghosts may come from
   // another rank rather than from the row's own ends.
-  spans_ = row_nonzero && !row_spans_.empty() && !halo_ &&
-           2 * std::count(row_nonzero, row_nonzero + row_spans_.size(), static_cast<unsigned char>(0)) >=
-               static_cast<long>(row_spans_.size());
+  const long flags = row_nonzero ? static_cast<long>(layout_.flag_count()) : 0;
+  const long zero_rows = row_nonzero ? std::count(row_nonzero, row_nonzero + flags, static_cast<unsigned char>(0)) : 0;
+  spans_ = row_nonzero && !row_spans_.empty() && !halo_ && 2 * zero_rows >= flags;
+  // Where every row is flagged (a smooth field, no exact zeros) the faces are chosen as in dense mode, without
+  // the flag lookups and x-span scans (15 % of a 32^3 donor step). The same bits: the faces a flagged row would
+  // skip have all-zero stencils, whose fluxes are +-0, and a zero flux adds nothing to a cell.
+  dense_faces_ = row_nonzero && zero_rows == 0;
+  if (row_nonzero && !dense_faces_) {  // the ghost rows' flags aside: the interior rows alone decide
+    dense_faces_ = true;
+    const int ny = D >= 2 ? grid_.cells(std::min(1, D - 1)) : 1, nz = D >= 3 ? grid_.cells(std::min(2, D - 1)) : 1;
+    for (int z = 0; z < nz && dense_faces_; ++z)
+      for (int y = 0; y < ny && dense_faces_; ++y) {
+        Index<D> i{};
+        if constexpr (D >= 2) i[1] = y;
+        if constexpr (D >= 3) i[2] = z;
+        dense_faces_ = row_nonzero[layout_.row_index(i)] != 0;
+      }
+  }
   const bool spans = spans_;
   if (spans && !ghosts_in_region) find_spans();
   auto stage = [&] {

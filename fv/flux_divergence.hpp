@@ -119,6 +119,7 @@ class FluxDivergence {
   std::vector<std::pair<int, int>> row_spans_;  // sparse mode, 2D and 3D: first and last nonzero x of each
                                                // padded row in this stage (lo > hi: none)
   bool spans_ = false;                         // row_spans_ made for this stage
+  bool dense_faces_ = false;                   // every row flagged this stage: faces chosen as in dense mode
   std::vector<double>
       scratch_;  // per thread: face rows and one row of L, scratch_stride_ apart from scratch_base_
   double* scratch_base_ = nullptr;

@@ -188,14 +188,21 @@ TEST_CASE("fv.zero_below: sparse and dense keep the same bits, the mass is kept,
     return tests::load<3>("blob_sparse_3d", sets);
   };
   const auto plain_case = with({"fv.zero_below=0"}), floor_case = with({"fv.zero_below=1e-14"}),
-             dense_case = with({"fv.zero_below=1e-14", "fv.sparse=false"});
-  fv::FvSolver<3> plain(plain_case), floored(floor_case), dense(dense_case);
+             dense_case = with({"fv.zero_below=1e-14", "fv.sparse=false"}),
+             plain_dense_case = with({"fv.zero_below=0", "fv.sparse=false"});
+  fv::FvSolver<3> plain(plain_case), floored(floor_case), dense(dense_case), plain_dense(plain_dense_case);
   plain.advance_to(plain_case.t_end);
   floored.advance_to(floor_case.t_end);
   dense.advance_to(dense_case.t_end);
+  plain_dense.advance_to(plain_dense_case.t_end);
   const auto a = floored.density(), b = dense.density(), p = plain.density();
   REQUIRE(a.size() == b.size());
   CHECK(std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
+  // Without the floor the tails reach every row within a few steps, and from then on the sparse sweep chooses
+  // its faces as dense mode does (every interior row flagged): the same bits as dense mode all along.
+  const auto pd = plain_dense.density();
+  REQUIRE(p.size() == pd.size());
+  CHECK(std::memcmp(p.data(), pd.data(), p.size() * sizeof(double)) == 0);
   // Conservative: the mass is the initial one to round-off, as without the floor.
   CHECK(std::abs(floored.mass() - plain.mass()) <= 1e-13 * std::abs(plain.mass()));
   // Each stage drops at most the floor's flux on each of a cell's 6 faces (times CFL 0.4 and the stage weight),
