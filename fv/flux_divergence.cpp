@@ -411,23 +411,22 @@ double FluxDivergence<D>::sweep(double t, double* q, unsigned char* row_nonzero,
   // Not in a distributed run: its exchanged ghost rows arrive after this pass, and its x ghosts may come from
   // another rank rather than from the row's own ends.
   const long flags = row_nonzero ? static_cast<long>(layout_.flag_count()) : 0;
-  const long zero_rows = row_nonzero ? std::count(row_nonzero, row_nonzero + flags, static_cast<unsigned char>(0)) : 0;
+  const long zero_rows =
+      row_nonzero ? std::count(row_nonzero, row_nonzero + flags, static_cast<unsigned char>(0)) : 0;
   spans_ = row_nonzero && !row_spans_.empty() && !halo_ && 2 * zero_rows >= flags;
-  // Where every row is flagged (a smooth field, no exact zeros) the faces are chosen as in dense mode, without
-  // the flag lookups and x-span scans (15 % of a 32^3 donor step). The same bits: the faces a flagged row would
-  // skip have all-zero stencils, whose fluxes are +-0, and a zero flux adds nothing to a cell.
-  dense_faces_ = row_nonzero && zero_rows == 0;
-  if (row_nonzero && !dense_faces_) {  // the ghost rows' flags aside: the interior rows alone decide
-    dense_faces_ = true;
-    const int ny = D >= 2 ? grid_.cells(std::min(1, D - 1)) : 1, nz = D >= 3 ? grid_.cells(std::min(2, D - 1)) : 1;
-    for (int z = 0; z < nz && dense_faces_; ++z)
-      for (int y = 0; y < ny && dense_faces_; ++y) {
-        Index<D> i{};
-        if constexpr (D >= 2) i[1] = y;
-        if constexpr (D >= 3) i[2] = z;
-        dense_faces_ = row_nonzero[layout_.row_index(i)] != 0;
-      }
-  }
+  // Where every interior row is flagged (a smooth field, no exact zeros; the ghost rows' flags aside) the faces
+  // are chosen as in dense mode, without the flag lookups and x-span scans (15 % of a 32^3 donor step). The
+  // same bits: the faces a flagged row would skip have all-zero stencils, whose fluxes are +-0, and a zero flux
+  // adds nothing to a cell.
+  dense_faces_ = row_nonzero != nullptr;
+  const int ny = D >= 2 ? grid_.cells(std::min(1, D - 1)) : 1, nz = D >= 3 ? grid_.cells(std::min(2, D - 1)) : 1;
+  for (int z = 0; z < nz && dense_faces_; ++z)
+    for (int y = 0; y < ny && dense_faces_; ++y) {
+      Index<D> i{};
+      if constexpr (D >= 2) i[1] = y;
+      if constexpr (D >= 3) i[2] = z;
+      dense_faces_ = row_nonzero[layout_.row_index(i)] != 0;
+    }
   const bool spans = spans_;
   if (spans && !ghosts_in_region) find_spans();
   auto stage = [&] {
