@@ -66,9 +66,10 @@ FvSolver<D>::FvSolver(const core::Case<D>& c, FvRunOptions options)
   if (!adaptive) {
     try {
       const auto& tableau = core::butcher_tableau(fv_.integrator);
-      stability_limit_ = max_stable_cfl(scheme->name, tableau);
-      linear_limit_ = linear_cfl_limit(linear_counterpart(scheme->name), tableau);
-      tvd_bound_ = tvd_cfl_limit(scheme->name, tableau);
+      const CflLimits limits = cfl_limits(scheme->name, tableau);
+      stability_limit_ = limits.max_stable;
+      linear_limit_ = limits.linear;
+      tvd_bound_ = limits.tvd;
     } catch (const std::out_of_range&) {
       source_.fail("fv.integrator", "unknown integrator (known: euler, ssprk2, ssprk3, rk4, arkode)");
     }

@@ -102,13 +102,35 @@ class AmplificationScan {
     return pr * pr + pi * pi;
   }
 
+  // |R(nu lambda(theta_k))|^2 at every sample. For an explicit tableau each Horner step runs over all samples
+  // (loops that vectorise; one loop over the degree inside did not), every sample with the operations of
+  // amplification_squared in their order: the same bits.
+  std::vector<double> sampled_amplification_squared(double nu) const {
+    const std::size_t n = theta_.size();
+    std::vector<double> squared(n);
+    if (!explicit_) {
+      for (std::size_t k = 0; k < n; ++k) squared[k] = amplification_squared(nu * lambda_re_[k], nu * lambda_im_[k]);
+      return squared;
+    }
+    std::vector<double> pr(n, r_[degree_]), pi(n, 0.0);
+    for (int d = degree_ - 1; d >= 0; --d) {
+      const double rd = r_[d];
+      for (std::size_t k = 0; k < n; ++k) {
+        const double x = nu * lambda_re_[k], y = nu * lambda_im_[k];
+        const double qr = pr[k] * x - pi[k] * y + rd;
+        pi[k] = pr[k] * y + pi[k] * x;
+        pr[k] = qr;
+      }
+    }
+    for (std::size_t k = 0; k < n; ++k) squared[k] = pr[k] * pr[k] + pi[k] * pi[k];
+    return squared;
+  }
+
   // max_theta |R(nu lambda(theta))| - 1, with +1 (a plain "unstable") when the theta -> 0 limit grows.
   double excess(double nu) const {
     if (grows_as_theta_to_zero(nu)) return 1.0;
-    // |R|^2 at every sample (a loop that vectorises), then the largest: one square root, not one per sample.
-    std::vector<double> squared(theta_.size());
-    for (std::size_t k = 0; k < theta_.size(); ++k)
-      squared[k] = amplification_squared(nu * lambda_re_[k], nu * lambda_im_[k]);
+    // |R|^2 at every sample, then the largest: one square root, not one per sample.
+    const std::vector<double> squared = sampled_amplification_squared(nu);
     const auto worst = static_cast<std::size_t>(std::max_element(squared.begin(), squared.end()) - squared.begin());
     const double worst_value = std::sqrt(squared[worst]);
     // Golden-section search for the maximum between the neighbours of the worst sample.
@@ -278,15 +300,23 @@ double tvd_cfl_limit(const std::string& scheme, const core::ButcherTableau& tabl
   return tableau.ssp_coefficient / (1 + *phi_max / 2);
 }
 
-double scheme_linear_cfl_limit(const std::string& scheme, const core::ButcherTableau& tableau) {
+CflLimits cfl_limits(const std::string& scheme, const core::ButcherTableau& tableau) {
   const SchemeInfo& info = scheme_info(scheme);
-  double limit = linear_cfl_limit(info.linear_face, tableau);
-  for (const auto& f : info.fallback_faces) limit = std::min(limit, linear_cfl_limit(f, tableau));
-  return limit;
+  CflLimits l;
+  l.linear = linear_cfl_limit(info.linear_face, tableau);
+  l.scheme_linear = l.linear;
+  for (const auto& f : info.fallback_faces) l.scheme_linear = std::min(l.scheme_linear, linear_cfl_limit(f, tableau));
+  l.tvd = tvd_cfl_limit(scheme, tableau);
+  l.max_stable = std::max(l.scheme_linear, l.tvd);
+  return l;
+}
+
+double scheme_linear_cfl_limit(const std::string& scheme, const core::ButcherTableau& tableau) {
+  return cfl_limits(scheme, tableau).scheme_linear;
 }
 
 double max_stable_cfl(const std::string& scheme, const core::ButcherTableau& tableau) {
-  return std::max(scheme_linear_cfl_limit(scheme, tableau), tvd_cfl_limit(scheme, tableau));
+  return cfl_limits(scheme, tableau).max_stable;
 }
 
 }  // namespace masslab::fv

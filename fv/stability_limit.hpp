@@ -66,4 +66,11 @@ double scheme_linear_cfl_limit(const std::string& scheme, const core::ButcherTab
 // like its linear counterpart.
 double max_stable_cfl(const std::string& scheme, const core::ButcherTableau& tableau);
 
+// The limits above of one scheme and tableau, each linear_cfl_limit evaluated once (a solver's set-up wants them
+// all): linear (its linear counterpart's), scheme_linear, tvd and max_stable.
+struct CflLimits {
+  double linear = 0, scheme_linear = 0, tvd = 0, max_stable = 0;
+};
+CflLimits cfl_limits(const std::string& scheme, const core::ButcherTableau& tableau);
+
 }  // namespace masslab::fv

@@ -3,6 +3,7 @@
 // forms for PPM's non-dissipative symbol, and brute-force theta scans of |R(nu lambda)| with the symbols
 // written out here.
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <functional>
@@ -281,4 +282,21 @@ TEST_CASE("Fallback stencils are what the reconstruction returns at an extremum 
   // Fromm's 1.1758.
   CHECK(scheme_linear_cfl_limit("plm-mc", butcher_tableau("ssprk3")) ==
         linear_cfl_limit(linear_counterpart("plm-fromm"), butcher_tableau("ssprk3")));
+}
+
+TEST_CASE("cfl_limits gives each limit of a scheme as the functions above do, bit for bit", "[stability]") {
+  for (const char* scheme : {"donor", "plm-mc", "ppm", "weno5z"})
+    for (const char* integrator : {"euler", "ssprk3", "rk4"}) {
+      INFO(scheme << " with " << integrator);
+      const auto& t = butcher_tableau(integrator);
+      const auto& info = masslab::fv::scheme_info(scheme);
+      const CflLimits l = cfl_limits(scheme, t);
+      const double linear = linear_cfl_limit(info.linear_face, t);
+      double with_fallbacks = linear;
+      for (const auto& f : info.fallback_faces) with_fallbacks = std::min(with_fallbacks, linear_cfl_limit(f, t));
+      CHECK(l.linear == linear);
+      CHECK(l.scheme_linear == with_fallbacks);
+      CHECK(l.tvd == tvd_cfl_limit(scheme, t));
+      CHECK(l.max_stable == std::max(with_fallbacks, l.tvd));
+    }
 }
