@@ -12,6 +12,8 @@
 
 #include <cerrno>
 #include <cstdlib>
+#include <fstream>
+#include <iterator>
 #include <sstream>
 #include <system_error>
 
@@ -36,9 +38,14 @@ constexpr int kBackgroundNice = 19;  // a gnuplot started ahead: the lowest prio
 
 // The cairo terminal drawn once into /dev/null: its fonts are loaded before the real picture is asked for. On
 // 8 x 8 pixels: most of a 640 x 480 warm-up went into encoding the PNG (12 ms of CPU of 36, while the run steps);
-// the pictures drawn after it take as long either way.
-constexpr char kWarmUp[] =
+// the pictures drawn after it take as long either way. The SVG terminal loads no fonts: choosing it is all.
+constexpr char kPngWarmUp[] =
     "set terminal pngcairo size 8,8 noenhanced font ',10'\nset output '/dev/null'\nplot x\nset output\n";
+constexpr char kSvgWarmUp[] = "set terminal svg\n";
+
+// Embedded bitmaps scaled without smoothing (CSS image-rendering), placed as the first child of the <svg>
+// element.
+constexpr char kCrispImages[] = "\n<style>image { image-rendering: pixelated; }</style>";
 
 bool send_all(int fd, const std::string& text) {
   for (std::size_t sent = 0; sent < text.size();) {
@@ -52,7 +59,8 @@ bool send_all(int fd, const std::string& text) {
 
 }  // namespace
 
-std::unique_ptr<GnuplotProcess> GnuplotProcess::start(const std::filesystem::path& dir, bool background) {
+std::unique_ptr<GnuplotProcess> GnuplotProcess::start(const std::filesystem::path& dir, bool background,
+                                                      PictureFormat format) {
   int ends[2];
   if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, ends) != 0) return nullptr;
   posix_spawn_file_actions_t actions;
@@ -88,7 +96,7 @@ std::unique_ptr<GnuplotProcess> GnuplotProcess::start(const std::filesystem::pat
     // left 48^3 at 0.41 s and 24^3 at 0.122 s, 19 at 0.40 s and 0.119 s).
     ::setpriority(PRIO_PROCESS, static_cast<id_t>(pid), kBackgroundNice);
   }
-  send_all(p->input_, kWarmUp);  // a failure shows in draw()'s exit status
+  send_all(p->input_, format == PictureFormat::kSvg ? kSvgWarmUp : kPngWarmUp);  // a failure shows in draw()
   return p;
 }
 
@@ -114,10 +122,10 @@ bool GnuplotProcess::draw(const std::string& script, const std::filesystem::path
   return sent && waited > 0 && WIFEXITED(status) && WEXITSTATUS(status) == 0;
 }
 
-GnuplotPool::GnuplotPool(int processes) {
+GnuplotPool::GnuplotPool(int processes, PictureFormat format) {
   if (!gnuplot_available()) return;
   for (int k = 0; k < processes; ++k)
-    if (auto p = GnuplotProcess::start({}, true)) ready_.push_back(std::move(p));
+    if (auto p = GnuplotProcess::start({}, true, format)) ready_.push_back(std::move(p));
 }
 
 std::unique_ptr<GnuplotProcess> GnuplotPool::take() {
@@ -139,24 +147,56 @@ std::string gnuplot_quote(const std::string& s) {
   return q;
 }
 
-std::string gnuplot_temporary(const std::string& stem) {
-  return fmt::format("{}.png.tmp{}", stem, static_cast<long>(::getpid()));
+std::string picture_extension(PictureFormat format) {
+  return format == PictureFormat::kSvg ? ".svg" : ".png";
 }
 
-std::filesystem::path plot_png(const std::filesystem::path& dir, const std::string& stem,
-                               const std::string& script, GnuplotPool* pool) {
+std::string picture_terminal(PictureFormat format, int width, int height, const std::string& font) {
+  return format == PictureFormat::kSvg
+             ? fmt::format("set terminal svg size {},{} noenhanced font {} background '#ffffff'\n", width, height,
+                           gnuplot_quote(font))
+             : fmt::format("set terminal pngcairo size {},{} noenhanced font {}\n", width, height, gnuplot_quote(font));
+}
+
+std::string gnuplot_temporary(const std::string& stem, PictureFormat format) {
+  return fmt::format("{}{}.tmp{}", stem, picture_extension(format), static_cast<long>(::getpid()));
+}
+
+namespace {
+
+// The SVG at `path` with kCrispImages inside its <svg> element, when it embeds a bitmap; false when it cannot
+// be read or written.
+bool mark_crisp_images(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string svg((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (!in.good() && !in.eof()) return false;
+  if (svg.find("<image") == std::string::npos) return true;
+  const std::size_t root = svg.find("<svg");
+  const std::size_t end = root == std::string::npos ? root : svg.find('>', root);
+  if (end == std::string::npos) return false;
+  svg.insert(end + 1, kCrispImages);
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << svg;
+  return static_cast<bool>(out.flush());
+}
+
+}  // namespace
+
+std::filesystem::path plot_picture(const std::filesystem::path& dir, const std::string& stem,
+                                   const std::string& script, PictureFormat format, GnuplotPool* pool) {
   write_file_atomic(dir / (stem + ".gp"), script);
   if (!gnuplot_available()) return {};
   const std::string name = dir.string();
   auto ready = pool && name.find_first_of("\r\n") == std::string::npos ? pool->take() : nullptr;
   const bool started_ahead = ready != nullptr;  // in masslab's working directory: it changes to dir
-  const auto gnuplot = started_ahead ? std::move(ready) : GnuplotProcess::start(dir);
-  const std::filesystem::path tmp = dir / gnuplot_temporary(stem), png = dir / (stem + ".png");
+  const auto gnuplot = started_ahead ? std::move(ready) : GnuplotProcess::start(dir, false, format);
+  const std::filesystem::path tmp = dir / gnuplot_temporary(stem, format),
+                              picture = dir / (stem + picture_extension(format));
   std::error_code ec;
   if (gnuplot && gnuplot->draw(stem + ".gp", started_ahead ? dir : std::filesystem::path()) &&
-      std::filesystem::exists(tmp)) {
-    std::filesystem::rename(tmp, png, ec);
-    if (!ec) return png;
+      std::filesystem::exists(tmp) && (format != PictureFormat::kSvg || mark_crisp_images(tmp))) {
+    std::filesystem::rename(tmp, picture, ec);
+    if (!ec) return picture;
   }
   std::filesystem::remove(tmp, ec);
   return {};

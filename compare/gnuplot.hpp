@@ -10,7 +10,11 @@
 #include <string>
 #include <vector>
 
+#include "core/picture_format.hpp"
+
 namespace masslab::compare {
+
+using core::PictureFormat;
 
 // True when a gnuplot executable is on PATH (searched directly, no shell).
 bool gnuplot_available();
@@ -24,7 +28,9 @@ class GnuplotProcess {
   // Started in dir, or in masslab's working directory when dir is empty; nullptr when gnuplot cannot be
   // started. background: started ahead of its script, at the lowest priority (niceness 19) so that its start-up
   // runs on cores the run leaves idle; it keeps that priority while it draws.
-  static std::unique_ptr<GnuplotProcess> start(const std::filesystem::path& dir = {}, bool background = false);
+  // format: the terminal whose start-up (pngcairo's fonts; SVG has next to none) is done ahead.
+  static std::unique_ptr<GnuplotProcess> start(const std::filesystem::path& dir = {}, bool background = false,
+                                               PictureFormat format = PictureFormat::kPng);
   GnuplotProcess(const GnuplotProcess&) = delete;
   GnuplotProcess& operator=(const GnuplotProcess&) = delete;
   // A process never asked to draw is stopped and waited for.
@@ -44,8 +50,8 @@ class GnuplotProcess {
 // taken; safe from several threads.
 class GnuplotPool {
  public:
-  // Starts `processes` of them when gnuplot is on PATH (none otherwise).
-  explicit GnuplotPool(int processes);
+  // Starts `processes` of them, for pictures in `format`, when gnuplot is on PATH (none otherwise).
+  GnuplotPool(int processes, PictureFormat format);
   std::unique_ptr<GnuplotProcess> take();
 
  private:
@@ -57,13 +63,21 @@ class GnuplotPool {
 // line).
 std::string gnuplot_quote(const std::string& s);
 
+// ".svg" or ".png".
+std::string picture_extension(PictureFormat format);
+// A script's first line: the terminal of `format` at width x height pixels, text without enhanced markup in the
+// given font ("name,size"; ",10" is the default face at 10 pt). SVG: a white background (gnuplot's is none,
+// which a dark viewer shows as black behind black text).
+std::string picture_terminal(PictureFormat format, int width, int height, const std::string& font = ",10");
+
 // Writes `script` to dir/<stem>.gp and runs it; the script must write its picture to the name returned by
-// gnuplot_temporary(stem), which is renamed to dir/<stem>.png once gnuplot succeeds (no half picture is
-// left). Returns the picture's path, or an empty path when gnuplot is missing or failed. pool: processes
-// started ahead (used unless dir's name holds a line break, which a gnuplot string cannot), or nullptr to
-// start one now.
-std::filesystem::path plot_png(const std::filesystem::path& dir, const std::string& stem,
-                               const std::string& script, GnuplotPool* pool = nullptr);
-std::string gnuplot_temporary(const std::string& stem);
+// gnuplot_temporary(stem, format), which is renamed to dir/<stem> + picture_extension(format) once gnuplot
+// succeeds (no half picture is left). An SVG's embedded bitmaps (`with image`: one pixel a cell) are marked
+// to be scaled without smoothing, so that cells show as cells. Returns the picture's path, or an empty path
+// when gnuplot is missing or failed. pool: processes started ahead (used unless dir's name holds a line break,
+// which a gnuplot string cannot), or nullptr to start one now.
+std::filesystem::path plot_picture(const std::filesystem::path& dir, const std::string& stem,
+                                   const std::string& script, PictureFormat format, GnuplotPool* pool = nullptr);
+std::string gnuplot_temporary(const std::string& stem, PictureFormat format);
 
 }  // namespace masslab::compare

@@ -151,7 +151,7 @@ std::string curves_script(int d) {
       "set xlabel {}\nset key top right box opaque\nset ylabel {}\nset title {}\n{}"
       "set xzeroaxis lt -1\nset key bottom right box opaque\nset ylabel {}\nset title {}\n{}"
       "unset multiplot\n",
-      gnuplot_quote(gnuplot_temporary("kernels_W")), kCurvesMaxR, gnuplot_quote("r (h = 1)"),
+      gnuplot_quote(gnuplot_temporary("kernels_W", PictureFormat::kPng)), kCurvesMaxR, gnuplot_quote("r (h = 1)"),
       gnuplot_quote("W(r)"), gnuplot_quote("W(r, h=1), " + dim_label(d)), plot(2), gnuplot_quote("dW/dr"),
       gnuplot_quote("dW/dr (r, h=1), " + dim_label(d)), plot(2 + n));
 }
@@ -172,14 +172,14 @@ std::string chunks_script(sph::KernelKind kernel, double h, double peak) {
       "set title {}\n"
       "plot {} using 1:2 with filledcurves y1=0 title {}, '' using 1:3 with filledcurves y1=0 title {}, "
       "'' using 1:4 with filledcurves y1=0 title {}, '' using 1:5 with lines lw 3 lc 'black' title {}\n",
-      gnuplot_quote(gnuplot_temporary("kernels_figure2")), lo, hi, 1.5 * peak,
+      gnuplot_quote(gnuplot_temporary("kernels_figure2", PictureFormat::kPng)), lo, hi, 1.5 * peak,
       gnuplot_quote(fmt::format(
           "rho(x) = sum_j m_j W(x - x_j, h): three chunks and their sum ({} kernel, h = {:g})", name, h)),
       csv, chunk(0), chunk(1), chunk(2), gnuplot_quote(fmt::format("sum = rho(x) ({}, h = {:g})", name, h)));
 }
 
 void plot_or_say(const std::filesystem::path& dir, const std::string& stem, const std::string& script) {
-  if (const auto png = plot_png(dir, stem, script); !png.empty()) {
+  if (const auto png = plot_picture(dir, stem, script, PictureFormat::kPng); !png.empty()) {
     std::fprintf(stdout, "plot: %s\n", png.string().c_str());
   } else {
     std::fputs("gnuplot failed: wrote the CSV only\n", stdout);

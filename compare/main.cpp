@@ -287,7 +287,7 @@ std::string case_file_bytes(const Common& o) {
 template <int D>
 std::unique_ptr<ml::compare::GnuplotPool> picture_processes(const ml::core::Case<D>& c, int rank) {
   if (!c.output.pictures || rank != 0) return nullptr;
-  return std::make_unique<ml::compare::GnuplotPool>(2);
+  return std::make_unique<ml::compare::GnuplotPool>(2, c.output.picture_format);
 }
 
 int cmd_run(const Common& o, const std::string& out, const RestartOptions& ro) {
@@ -426,7 +426,7 @@ int cmd_compare(const Common& o, const std::string& out) {
 // A log-log picture of error against N for every table, with the fitted slopes in the legend.
 void write_convergence_plot(const std::string& case_name,
                             const std::vector<ml::compare::ConvergenceTable>& tables,
-                            const std::filesystem::path& dir) {
+                            const std::filesystem::path& dir, ml::core::PictureFormat format) {
   // "strong advective upwind3, ssprk3": the table's settings up to the CFL number.
   auto method_of = [](const ml::compare::ConvergenceTable& t) {
     const auto cut = t.settings.find(", CFL");
@@ -451,15 +451,16 @@ void write_convergence_plot(const std::string& case_name,
     }
   }
   const std::string script = fmt::format(
-      "set terminal pngcairo size 1000,750 noenhanced font ',10'\nset output {}\nset datafile separator ','\n"
+      "{}set output {}\nset datafile separator ','\n"
       "set xrange [{}:{}]\nset xtics ({})\n"
       "set logscale xy\nset format y '%.0e'\nset key below left vertical\nset grid\nset xlabel 'N (cells or "
       "particles per "
       "axis)'\nset ylabel 'L1 error'\nset title {}\nplot {}\n",
-      ml::compare::gnuplot_quote(ml::compare::gnuplot_temporary("convergence")), n_lo / 1.25, n_hi * 1.25,
+      ml::compare::picture_terminal(format, 1000, 750),
+      ml::compare::gnuplot_quote(ml::compare::gnuplot_temporary("convergence", format)), n_lo / 1.25, n_hi * 1.25,
       tics.empty() ? std::string("1") : tics.substr(0, tics.size() - 1),
       ml::compare::gnuplot_quote(case_name + ": L1 error against resolution"), curves);
-  ml::compare::plot_png(dir, "convergence", script);
+  ml::compare::plot_picture(dir, "convergence", script, format);
 }
 
 int cmd_converge(const Common& o, const std::vector<int>& levels, std::optional<double> dt_power,
@@ -479,7 +480,7 @@ int cmd_converge(const Common& o, const std::vector<int>& levels, std::optional<
         if (o.world->rank() != 0) return 0;  // a distributed study: the tables are rank 0's to write
         for (const std::string f : {"md", "csv", "json", "tex"})
           ml::compare::write_file_atomic(dir / ("convergence." + f), ml::compare::format_tables(tables, f));
-        write_convergence_plot(c.name, tables, dir);
+        write_convergence_plot(c.name, tables, dir, c.output.picture_format);
         return 0;
       },
       any);
@@ -632,10 +633,11 @@ int cmd_bench(const Common& o, const BenchOptions& b) {
         ml::compare::write_file_atomic(dir / "work_precision.md", md);
         ml::compare::write_file_atomic(dir / "work_precision.csv", ml::compare::work_precision_csv(study));
         ml::compare::write_file_atomic(dir / "work_precision.json", ml::compare::work_precision_json(study));
-        const auto png =
-            ml::compare::plot_png(dir, "work_precision", ml::compare::work_precision_gnuplot(study));
-        fmt::print("\nwrote work_precision.md, .csv, .json{} to {}\n", png.empty() ? "" : ", .png",
-                   dir.string());
+        const auto format = c.output.picture_format;
+        const auto picture = ml::compare::plot_picture(dir, "work_precision",
+                                                       ml::compare::work_precision_gnuplot(study, format), format);
+        fmt::print("\nwrote work_precision.md, .csv, .json{} to {}\n",
+                   picture.empty() ? "" : ", " + ml::compare::picture_extension(format), dir.string());
         return 0;
       },
       any);
@@ -655,7 +657,8 @@ int cmd_stability(const Common& o, const ml::compare::StabilityOptions& so, cons
         std::filesystem::create_directories(dir);
         ml::compare::write_file_atomic(dir / "stability.md", md);
         ml::compare::write_file_atomic(dir / "stability.json", ml::compare::stability_json(study));
-        const auto png = ml::compare::plot_png(dir, "stability", ml::compare::stability_gnuplot(study, dir));
+        const auto png = ml::compare::plot_picture(dir, "stability", ml::compare::stability_gnuplot(study, dir),
+                                                   ml::core::PictureFormat::kPng);
         fmt::print("\nwrote stability.md, .json{} to {}\n", png.empty() ? "" : ", .png", dir.string());
         return 0;
       },

@@ -107,11 +107,13 @@ std::string summary_json(const std::string& case_name, const std::vector<SolverR
 
 namespace {
 
-// gnuplot preamble: PNG of the given size written to the temporary name of `stem`.
-std::string png_header(const std::string& stem, int width, int height) {
-  return fmt::format(
-      "set terminal pngcairo size {},{} noenhanced font ',10'\nset output {}\nset datafile separator ','\n",
-      width, height, gnuplot_quote(gnuplot_temporary(stem)));
+// The largest slice drawn cell by cell in an SVG (see the slices below).
+constexpr std::size_t kSvgRectangleCells = 64 * 64;
+
+// gnuplot preamble: a picture in `format` of the given size written to the temporary name of `stem`.
+std::string picture_header(PictureFormat format, const std::string& stem, int width, int height) {
+  return picture_terminal(format, width, height) +
+         fmt::format("set output {}\nset datafile separator ','\n", gnuplot_quote(gnuplot_temporary(stem, format)));
 }
 
 // The mid-plane of a field on a grid with cells n (z = n_z / 2 in 3D, the grid itself in 2D), x fastest.
@@ -251,13 +253,15 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
   // Pictures: each gnuplot (about 50 ms of start-up and drawing) runs beside the rest of the output and the other
   // pictures; the report and the list of files take a picture's lines, where it was asked for, once it exists.
   struct Picture {
-    std::future<std::filesystem::path> png;
+    std::future<std::filesystem::path> picture;
     std::size_t report_at, written_at;
     std::string text;  // the report's lines about it
   };
   std::vector<Picture> pictures;
   std::future<std::vector<std::filesystem::path>> vtk_files;  // 2D and 3D fields, written by a task of their own
   std::string report;
+  const PictureFormat format = c.output.picture_format;
+  const std::string ext = picture_extension(format);
   auto plot = [&](const std::string& stem, const std::string& script, std::string text) {
     written.push_back(dir / (stem + ".gp"));
     if (!c.output.pictures) {  // the script only: gnuplot (about 60 ms a picture here) is not run
@@ -265,7 +269,9 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
       return;
     }
     pictures.push_back({std::async(std::launch::async,
-                                   [dir, stem, script, gnuplots] { return plot_png(dir, stem, script, gnuplots); }),
+                                   [dir, stem, script, format, gnuplots] {
+                                     return plot_picture(dir, stem, script, format, gnuplots);
+                                   }),
                         report.size(), written.size(), std::move(text)});
   };
   std::vector<int> ref_cells;
@@ -348,13 +354,13 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
                             gnuplot_quote(name), gnuplot_quote(r.solver + " (" + r.settings + ")"));
     }
     const std::string script =
-        png_header("mass_drift", 1000, 600) +
+        picture_header(format, "mass_drift", 1000, 600) +
         fmt::format(
             "set logscale y\nset format y '%.0e'\nset key outside below left vertical\nset bmargin 9\n"
             "set xlabel 't'\nset ylabel '|M(t) - M(0)| / M(0)'\n"
             "set title {}\nset yrange [3e-18:*]\nplot {}\n",
             gnuplot_quote(c.name + ": mass drift of each method (1e-17 = exact)"), curves);
-    plot("mass_drift", script, "\n![mass drift](mass_drift.png)\n");
+    plot("mass_drift", script, fmt::format("\n![mass drift](mass_drift{})\n", ext));
   }
 
   if constexpr (D == 1) {
@@ -385,13 +391,13 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
     }
     if (!top.empty()) {
       const std::string script =
-          png_header("profiles", 1000, 800) +
+          picture_header(format, "profiles", 1000, 800) +
           fmt::format(
               "set multiplot layout 2,1 title {}\nset key outside right\nset xlabel 'x'\nset ylabel 'rho'\n"
               "set title 'density at t = {:g}'\nplot {}\nset ylabel 'rho - rho_exact'\n"
               "set title 'error (each against the exact value of its own kind)'\nplot {}\nunset multiplot\n",
               gnuplot_quote(c.name), c.t_end, top, bottom);
-      plot("profiles", script, "\n![profiles](profiles.png)\n");
+      plot("profiles", script, fmt::format("\n![profiles](profiles{})\n", ext));
     }
   } else {
     // VTK per solver on its own grid (written beside the slices and their picture: at 48^3 each snapshot is
@@ -458,6 +464,10 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
       const auto [rlo, rhi] = std::minmax_element(rho.begin(), rho.end());
       const auto [xlo, xhi] = std::minmax_element(exact.begin(), exact.end());
       const double lo = std::min(*rlo, *xlo), hi = std::max({*rhi, *xhi, lo + 1e-300});
+      // An SVG embeds `with image` as a bitmap of one pixel a cell, which viewers may scale smoothly (librsvg
+      // does): up to 64 x 64 cells, where a cell spans 4 screen pixels or more, each cell is drawn as its own
+      // rectangle (`pixels`, about 150 bytes a cell) instead.
+      const char* cells_as = format == PictureFormat::kSvg && rho.size() <= kSvgRectangleCells ? " pixels" : "";
       const std::string base = fmt::format("slice_{}", r.solver);
       put(base + "_rho.csv", slice_csv<D>(cells, c.box, rho));
       put(base + "_exact.csv", slice_csv<D>(cells, c.box, exact));
@@ -465,27 +475,27 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
       for (const auto& [what, label] :
            {std::pair<std::string, std::string>{"rho", "density"}, {"exact", "exact"}, {"error", "error"}})
         panels += fmt::format(
-            "set title {}\n{}plot {} using 1:2:3 with image notitle\n",
+            "set title {}\n{}plot {} using 1:2:3 with image{} notitle\n",
             gnuplot_quote(fmt::format("{}: {}{}", r.solver, label, what == "error" ? " (rho - exact)" : "")),
             what == "error" ? fmt::format("set palette defined (-1 'blue', 0 'white', 1 'red')\n"
                                           "set cbrange [{:.6e}:{:.6e}]\n",
                                           -emax, emax)
                             : fmt::format("set palette rgbformulae 33,13,10\nset cbrange [{:.6e}:{:.6e}]\n", lo, hi),
-            gnuplot_quote(base + "_" + what + ".csv"));
+            gnuplot_quote(base + "_" + what + ".csv"), cells_as);
       ++rows;
     }
     if (rows > 0) {
       const std::string where = D == 3 ? "mid-plane z slice" : "the plane";
       const std::string script =
-          png_header("slices", 1200, 380 * rows) +
+          picture_header(format, "slices", 1200, 380 * rows) +
           fmt::format(
               "set size ratio -1\nset xlabel 'x'\nset ylabel 'y'\nunset key\nset autoscale xfix\nset autoscale yfix\n"
               "set multiplot layout {},3 title {}\n{}unset multiplot\n",
               rows, gnuplot_quote(fmt::format("{}: {} at t = {:g}", c.name, where, c.t_end)), panels);
       plot("slices", script,
-           fmt::format("\n![slices](slices.png)\n\nSlices: {} at t = {:g}; one row per method: its density, the "
+           fmt::format("\n![slices](slices{})\n\nSlices: {} at t = {:g}; one row per method: its density, the "
                        "exact cell averages, the error.\n",
-                       where, c.t_end));
+                       ext, where, c.t_end));
     }
   }
 
@@ -493,10 +503,10 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
     for (auto& f : vtk_files.get()) written.push_back(std::move(f));
   // The pictures' lines, last first so that the earlier places stay where they were.
   for (auto p = pictures.rbegin(); p != pictures.rend(); ++p) {
-    const std::filesystem::path png = p->png.get();
-    if (png.empty()) continue;
+    const std::filesystem::path picture = p->picture.get();
+    if (picture.empty()) continue;
     report.insert(p->report_at, p->text);
-    written.insert(written.begin() + static_cast<std::ptrdiff_t>(p->written_at), png);
+    written.insert(written.begin() + static_cast<std::ptrdiff_t>(p->written_at), picture);
   }
   if (!c.output.pictures)
     report += "\nPictures not drawn (`output.pictures = false`): `gnuplot NAME.gp` in this folder draws each one.\n";

@@ -194,7 +194,7 @@ std::string stability_gnuplot(const StabilityStudy& s, const std::filesystem::pa
       "title {}\n"
       "set size ratio -1\nset grid\nset xlabel 'Re z'\nset ylabel 'Im z'\nset key below vertical\n"
       "set xrange [-3.5:1]\nset yrange [-3.2:3.2]\n",
-      560 * columns, 600 * rows, gnuplot_quote(gnuplot_temporary("stability")), rows, columns,
+      560 * columns, 600 * rows, gnuplot_quote(gnuplot_temporary("stability", PictureFormat::kPng)), rows, columns,
       gnuplot_quote(s.case_name + ": |R(z)| <= 1 and the scaled spectra nu* lambda(theta)"));
   for (const auto& name : s.options.integrators) {
     const auto& t = core::butcher_tableau(name);

@@ -187,7 +187,7 @@ std::string work_precision_json(const WorkPrecisionStudy& s) {
   return w.str() + "\n";
 }
 
-std::string work_precision_gnuplot(const WorkPrecisionStudy& s) {
+std::string work_precision_gnuplot(const WorkPrecisionStudy& s, PictureFormat format) {
   // The data inline, one block per method and one for the front (sorted by time): no CSV parsing in gnuplot.
   std::string data, curves;
   for (std::size_t m = 0; m < s.methods.size(); ++m) {
@@ -206,11 +206,11 @@ std::string work_precision_gnuplot(const WorkPrecisionStudy& s) {
   for (const auto* p : front) data += fmt::format("{:.6g} {:.6e}\n", p->wall_s, p->rel_L1);
   data += "EOD\n";
   return fmt::format(
-      "set terminal pngcairo size 1100,700 noenhanced font ',10'\nset output {}\n{}"
+      "{}set output {}\n{}"
       "set logscale xy\nset format y '%.0e'\nset grid\nset key outside right\n"
       "set xlabel 'wall time of the whole run (s)'\nset ylabel 'relative L1 error'\n"
       "set title {}\nplot {}, $front using 1:2 with lines lw 4 lc 'black' dt 3 title 'Pareto front'\n",
-      gnuplot_quote(gnuplot_temporary("work_precision")), data,
+      picture_terminal(format, 1100, 700), gnuplot_quote(gnuplot_temporary("work_precision", format)), data,
       gnuplot_quote(s.case_name + ": error against run time (fastest of " + std::to_string(s.repeats) +
                     " repeats)"),
       curves);

@@ -57,7 +57,7 @@ std::string work_precision_markdown(const WorkPrecisionStudy& s);
 std::string work_precision_csv(const WorkPrecisionStudy& s);
 std::string work_precision_json(const WorkPrecisionStudy& s);
 // gnuplot script (data inline): rel L1 against wall time, log-log, one line per method, the Pareto front
-// drawn over them; writes the temporary PNG of plot_png(dir, "work_precision").
-std::string work_precision_gnuplot(const WorkPrecisionStudy& s);
+// drawn over them; writes the temporary picture of plot_picture(dir, "work_precision", script, format).
+std::string work_precision_gnuplot(const WorkPrecisionStudy& s, core::PictureFormat format);
 
 }  // namespace masslab::compare

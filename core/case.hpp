@@ -15,6 +15,7 @@
 #include "core/box.hpp"
 #include "core/errors.hpp"
 #include "core/exact_solution.hpp"
+#include "core/picture_format.hpp"
 #include "core/profile.hpp"
 #include "core/quadrature.hpp"
 #include "core/settings_reader.hpp"
@@ -26,6 +27,7 @@ struct OutputSettings {
   std::string dir;
   std::vector<double> snapshots;
   bool pictures = true;  // output.pictures: false writes the gnuplot scripts but does not run gnuplot
+  PictureFormat picture_format = PictureFormat::kSvg;
 };
 
 template <int D>

@@ -298,6 +298,14 @@ Case<D> build_case(const std::shared_ptr<const toml::table>& root, SettingsReade
       c.output.snapshots = *s;
     }
     if (auto pictures = out->boolean("pictures")) c.output.pictures = *pictures;
+    if (auto format = out->text("picture_format")) {
+      if (*format == "svg")
+        c.output.picture_format = PictureFormat::kSvg;
+      else if (*format == "png")
+        c.output.picture_format = PictureFormat::kPng;
+      else
+        out->fail("picture_format", "must be \"svg\" or \"png\"");
+    }
     out->finish();
   }
   // Solver tables: every other top-level table, kept raw for its solver.

@@ -152,14 +152,14 @@ TEST_CASE("A quote in the output folder or the case name runs no command (gnuplo
   // A line break, which no gnuplot string can hold: the picture is drawn by a gnuplot started in the folder
   // rather than by one started ahead and told to change to it (compare/gnuplot.hpp).
   const auto out3 = base / "line\nbreak";
-  const auto r3 = run("run " + masslab::tests::case_path("sine_1d") + " --set fv.cells=[40] --out \"" + out3.string() +
-                      "\"");
+  const auto r3 = run("run " + masslab::tests::case_path("sine_1d") +
+                      " --set fv.cells=[40] --set output.picture_format=png --out \"" + out3.string() + "\"");
   INFO(r3.output);
   CHECK(r3.code == 0);
   if (masslab::compare::gnuplot_available()) {
-    CHECK(std::filesystem::exists(out / "profiles.png"));
-    CHECK(std::filesystem::exists(out / "mass_drift.png"));
-    CHECK(std::filesystem::exists(out3 / "profiles.png"));
+    CHECK(std::filesystem::exists(out / "profiles.svg"));
+    CHECK(std::filesystem::exists(out / "mass_drift.svg"));
+    CHECK(std::filesystem::exists(out3 / "profiles.png"));  // the PNG terminal, by a gnuplot started there
   }
 }
 

@@ -365,7 +365,45 @@ TEST_CASE("The JSON reader of the layout test refuses what is not JSON", "[stres
   CHECK(j.object().at("a").array()[1].number() == -2.5e-3);
 }
 
-TEST_CASE("output.pictures = false writes the gnuplot scripts and no PNG, and the report says so",
+TEST_CASE("Pictures are SVG unless output.picture_format = \"png\"; an SVG slice draws up to 64 x 64 cells one "
+          "by one, a larger one embeds a bitmap marked to scale without smoothing",
+          "[stress][output]") {
+  const std::string swirl = std::string(MASSLAB_CASES_DIR) + "/swirl_2d.toml --set t_end=0.01 --set 'output.snapshots=[0.01]' ";
+  const auto log = fs::temp_directory_path() / ("masslab_layout_format_" + std::to_string(::getpid()) + ".log");
+  const auto bad = scratch("format_bad");
+  CHECK(masslab("run " + swirl + "--set output.picture_format=gif --out " + bad.string(), log) == 2);
+  CHECK_THAT(slurp(log), Catch::Contains("output.picture_format = \"gif\": must be \"svg\" or \"png\""));
+  CHECK_FALSE(fs::exists(bad));
+  if (std::system("command -v gnuplot > /dev/null 2>&1") != 0) {
+    WARN("gnuplot is not on PATH: no picture to check");
+    return;
+  }
+  auto count = [](const std::string& text, const std::string& what) {
+    long n = 0;
+    for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+    return n;
+  };
+  const auto small = scratch("format_small"), large = scratch("format_large"), png = scratch("format_png");
+  REQUIRE(masslab("run " + swirl + "--set fv.cells=[24,24] --out " + small.string(), log) == 0);
+  const std::string svg = slurp(small / "slices.svg");
+  CHECK(count(svg, "<image") == 0);
+  CHECK(count(svg, "<path") + count(svg, "<rect") + count(svg, "<polygon") >= 3 * 24 * 24);  // 3 panels
+  CHECK(fs::exists(small / "mass_drift.svg"));
+  CHECK_THAT(slurp(small / "report.md"), Catch::Contains("](slices.svg)") && Catch::Contains("](mass_drift.svg)"));
+  REQUIRE(masslab("run " + swirl + "--set fv.cells=[72,72] --out " + large.string(), log) == 0);
+  const std::string bitmap = slurp(large / "slices.svg");
+  CHECK(count(bitmap, "<image") == 3);
+  CHECK_THAT(bitmap, Catch::Contains("<style>image { image-rendering: pixelated; }</style>"));
+  REQUIRE(masslab("run " + swirl + "--set fv.cells=[24,24] --set output.picture_format=png --out " + png.string(),
+                  log) == 0);
+  for (const char* name : {"slices.png", "mass_drift.png"}) CHECK(fs::exists(png / name));
+  for (const auto& e : fs::directory_iterator(png)) CHECK(e.path().extension() != ".svg");
+  CHECK_THAT(slurp(png / "report.md"), Catch::Contains("](slices.png)") && Catch::Contains("](mass_drift.png)"));
+  for (const auto& d : {small, large, png}) fs::remove_all(d);
+  fs::remove(log);
+}
+
+TEST_CASE("output.pictures = false writes the gnuplot scripts and no picture, and the report says so",
           "[stress][output]") {
   const auto dir = scratch("no_pictures");
   const auto log = fs::temp_directory_path() / ("masslab_layout_pictures_" + std::to_string(::getpid()) + ".log");
@@ -376,6 +414,7 @@ TEST_CASE("output.pictures = false writes the gnuplot scripts and no PNG, and th
   int scripts = 0;
   for (const auto& e : fs::directory_iterator(dir)) {
     CHECK(e.path().extension() != ".png");
+    CHECK(e.path().extension() != ".svg");
     scripts += e.path().extension() == ".gp";
   }
   CHECK(scripts >= 2);  // profiles.gp and mass_drift.gp

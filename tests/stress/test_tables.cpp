@@ -92,7 +92,7 @@ TEST_CASE("bench --levels writes the work-precision study and its Pareto front",
   }
   CHECK(front >= 1);
   CHECK_THAT(read(dir / "work_precision.json"), Catch::Contains("\"time_to_eps\""));
-  if (masslab::compare::gnuplot_available()) CHECK(std::filesystem::exists(dir / "work_precision.png"));
+  if (masslab::compare::gnuplot_available()) CHECK(std::filesystem::exists(dir / "work_precision.svg"));
 
   // A budget of a nanosecond stops every sweep after its first level, and only that sweep.
   const auto tight = scratch("budget");

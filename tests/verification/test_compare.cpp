@@ -47,7 +47,7 @@ TEST_CASE("compare on compressible_sine_1d writes fv, strong and sph side by sid
   for (std::string line; std::getline(mass, line);) rows += line.rfind("0", 0) == 0 || std::isdigit(line[0]);
   CHECK(rows >= 3 * 200);  // a history per solver, not only the snapshot times
   if (compare::gnuplot_available())
-    for (const char* png : {"profiles.png", "mass_drift.png"}) CHECK(std::filesystem::exists(dir / png));
+    for (const char* picture : {"profiles.svg", "mass_drift.svg"}) CHECK(std::filesystem::exists(dir / picture));
   std::filesystem::remove_all(dir);
 }
 
@@ -91,8 +91,8 @@ TEST_CASE("run and compare in 2D write mid-plane slices, VTK per solver and the 
   CHECK(std::filesystem::exists(dir / "run" / "fv.pvd"));
   for (const char* s : {"fv.pvd", "strong.pvd", "sph.pvd"}) CHECK(std::filesystem::exists(dir / "compare" / s));
   if (compare::gnuplot_available())
-    for (const char* png : {"run/slices.png", "run/mass_drift.png", "compare/slices.png", "compare/mass_drift.png"})
-      CHECK(std::filesystem::exists(dir / png));
+    for (const char* picture : {"run/slices.svg", "run/mass_drift.svg", "compare/slices.svg", "compare/mass_drift.svg"})
+      CHECK(std::filesystem::exists(dir / picture));
   std::filesystem::remove_all(dir);
 }
 
