@@ -6,6 +6,12 @@ set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# One RPATH for the build tree and the installed programs: the directories of the libraries linked from outside
+# the system's default ones (Debian's Open MPI). Left to itself CMake pads the build tree's RPATH with an empty
+# entry for the install step to rewrite, and the dynamic loader reads an empty entry as the current directory:
+# build/masslab looked for its libraries in whatever folder it was started from.
+set(CMAKE_BUILD_WITH_INSTALL_RPATH ON)
+set(CMAKE_INSTALL_RPATH_USE_LINK_PATH ON)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()

@@ -30,8 +30,10 @@ target_link_libraries(masslab_core
   PRIVATE muparser::muparser masslab_warnings)
 if(MASSLAB_HAVE_MPI)
   target_sources(masslab_core PRIVATE mpi_communicator.cpp)
-  target_compile_definitions(masslab_core PRIVATE MASSLAB_HAVE_MPI)
-  target_link_libraries(masslab_core PRIVATE MPI::MPI_CXX SUNDIALS::nvecmpiplusx)
+  # The C API only: without the skip macros Open MPI's and MPICH's mpi.h pull in the deprecated C++ bindings,
+  # and with them a library (libmpi_cxx) every start of every program would load for nothing.
+  target_compile_definitions(masslab_core PRIVATE MASSLAB_HAVE_MPI OMPI_SKIP_MPICXX MPICH_SKIP_MPICXX)
+  target_link_libraries(masslab_core PRIVATE MPI::MPI_C SUNDIALS::nvecmpiplusx)
 endif()
 # The tuning flags (-march=native) are PUBLIC: Eigen's alignment, and so the layout of our types, depends on them,
 # so everything linking masslab must be compiled the same way.
