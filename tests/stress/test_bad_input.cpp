@@ -163,6 +163,26 @@ TEST_CASE("A quote in the output folder or the case name runs no command (gnuplo
   }
 }
 
+TEST_CASE("masslab started in a folder holding a broken libgomp.so.1 runs: no library is looked for there",
+          "[stress][input]") {
+  // CMake's padded build RPATH once ended in an empty entry, which the dynamic loader reads as the current
+  // directory: there this start failed with "libgomp.so.1: file too short".
+  const auto dir = scratch() / "library_in_cwd";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "libgomp.so.1").put('\0');
+  const std::string cmd = "cd '" + dir.string() + "' && '" + MASSLAB_EXECUTABLE + "' cases --dir '" +
+                          MASSLAB_CASES_DIR + "' > stdout.txt 2>&1";
+  const int status = std::system(cmd.c_str());
+  std::ifstream log(dir / "stdout.txt");
+  std::stringstream text;
+  text << log.rdbuf();
+  INFO(text.str());
+  REQUIRE(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 0);
+  CHECK_THAT(text.str(), Catch::Contains("gaussian_3d"));
+  std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("A run above the TVD bound or the stability limit says so on stderr and in summary.json", "[stress][input]") {
   // PLM-MC + SSPRK3: linear limit 1.176 (Fromm), TVD bound 0.5. At CFL 0.95 the square wave undershoots.
   const auto read = [](const std::filesystem::path& p) {
