@@ -108,7 +108,7 @@ std::string summary_json(const std::string& case_name, const std::vector<SolverR
 namespace {
 
 // The largest slice drawn cell by cell in an SVG (see the slices below).
-constexpr std::size_t kSvgRectangleCells = 64 * 64;
+constexpr std::size_t kSvgRectangleCells = 32 * 32;
 
 // gnuplot preamble: a picture in `format` of the given size written to the temporary name of `stem`.
 std::string picture_header(PictureFormat format, const std::string& stem, int width, int height) {
@@ -464,9 +464,10 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
       const auto [rlo, rhi] = std::minmax_element(rho.begin(), rho.end());
       const auto [xlo, xhi] = std::minmax_element(exact.begin(), exact.end());
       const double lo = std::min(*rlo, *xlo), hi = std::max({*rhi, *xhi, lo + 1e-300});
-      // An SVG embeds `with image` as a bitmap of one pixel a cell, which viewers may scale smoothly (librsvg
-      // does): up to 64 x 64 cells, where a cell spans 4 screen pixels or more, each cell is drawn as its own
-      // rectangle (`pixels`, about 150 bytes a cell) instead.
+      // An SVG embeds `with image` as a bitmap of one pixel a cell, marked for browsers to scale it without
+      // smoothing (compare/gnuplot.hpp); other viewers may smooth it anyway (librsvg does). Up to 32 x 32 cells,
+      // where a cell spans 8 screen pixels or more, each cell is drawn as its own rectangle (`pixels`, about
+      // 150 bytes a cell) instead; at 48 x 48 that cost gnuplot 20 to 30 ms more than the bitmap.
       const char* cells_as = format == PictureFormat::kSvg && rho.size() <= kSvgRectangleCells ? " pixels" : "";
       const std::string base = fmt::format("slice_{}", r.solver);
       put(base + "_rho.csv", slice_csv<D>(cells, c.box, rho));

@@ -365,7 +365,7 @@ TEST_CASE("The JSON reader of the layout test refuses what is not JSON", "[stres
   CHECK(j.object().at("a").array()[1].number() == -2.5e-3);
 }
 
-TEST_CASE("Pictures are SVG unless output.picture_format = \"png\"; an SVG slice draws up to 64 x 64 cells one "
+TEST_CASE("Pictures are SVG unless output.picture_format = \"png\"; an SVG slice draws up to 32 x 32 cells one "
           "by one, a larger one embeds a bitmap marked to scale without smoothing",
           "[stress][output]") {
   const std::string swirl = std::string(MASSLAB_CASES_DIR) + "/swirl_2d.toml --set t_end=0.01 --set 'output.snapshots=[0.01]' ";
@@ -390,7 +390,7 @@ TEST_CASE("Pictures are SVG unless output.picture_format = \"png\"; an SVG slice
   CHECK(count(svg, "<path") + count(svg, "<rect") + count(svg, "<polygon") >= 3 * 24 * 24);  // 3 panels
   CHECK(fs::exists(small / "mass_drift.svg"));
   CHECK_THAT(slurp(small / "report.md"), Catch::Contains("](slices.svg)") && Catch::Contains("](mass_drift.svg)"));
-  REQUIRE(masslab("run " + swirl + "--set fv.cells=[72,72] --out " + large.string(), log) == 0);
+  REQUIRE(masslab("run " + swirl + "--set fv.cells=[40,40] --out " + large.string(), log) == 0);
   const std::string bitmap = slurp(large / "slices.svg");
   CHECK(count(bitmap, "<image") == 3);
   CHECK_THAT(bitmap, Catch::Contains("<style>image { image-rendering: pixelated; }</style>"));
