@@ -20,8 +20,8 @@ using core::PictureFormat;
 bool gnuplot_available();
 
 // One gnuplot child reading its commands from a socket, started before its script exists: the exec, the
-// libraries and the cairo terminal's fonts (about 50 of the 60 to 90 ms a picture takes here) are loaded while
-// the run is stepping, and draw() is left with the drawing. It runs in a process group of its own (a Ctrl-C at
+// libraries and, for PNG, the cairo terminal's fonts (about 50 of the 60 to 90 ms a PNG picture takes here) are
+// loaded while the run is stepping, and draw() is left with the drawing. It runs in a process group of its own (a Ctrl-C at
 // the terminal stops masslab, which still writes its pictures, and not gnuplot), its output discarded.
 class GnuplotProcess {
  public:

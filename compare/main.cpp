@@ -757,7 +757,7 @@ int main(int argc, char** argv) {
   add_common(converge);
   converge->add_option("--solvers", common.solvers, "several solvers, comma-separated: one table each")
       ->delimiter(',');
-  converge->add_option("--out", out, "where the PNG goes (default: the case's output.dir/converge)");
+  converge->add_option("--out", out, "where the tables and the picture go (default: the case's output.dir/converge)");
   converge->add_option("--levels", levels, "cells per axis at each level, e.g. 40,80,160")
       ->delimiter(',')
       ->required();
