@@ -309,19 +309,40 @@ TEST_CASE("Ctrl-C with --checkpoint-every, then --restart, gives the uninterrupt
 
 namespace {
 
-// Starts masslab with `args` into `out`, sends SIGINT 100 ms later (during the set-up of deformation_3d on a
-// 64^3 grid: the sphere's cell averages by 6^3-point rules and adaptive cells on its surface, about a second
-// here; gaussian_3d's separable averages now take under 0.1 s), and checks the exit 130 within 20 s and a
-// summary.json, the only file, marked interrupted and not measured.
+// True once process `pid` catches `signal` (its SigCgt mask in /proc), polled every millisecond for up to
+// `timeout`; false if it never does or the process is gone.
+bool catches(pid_t pid, int signal, std::chrono::milliseconds timeout) {
+  const auto until = std::chrono::steady_clock::now() + timeout;
+  const std::string status = "/proc/" + std::to_string(pid) + "/status";
+  while (std::chrono::steady_clock::now() < until) {
+    std::ifstream in(status);
+    if (!in) return false;
+    for (std::string line; std::getline(in, line);)
+      if (line.rfind("SigCgt:", 0) == 0 && (std::stoull(line.substr(7), nullptr, 16) >> (signal - 1) & 1u)) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return false;
+}
+
+// Starts masslab with `args` into `out`, waits until it catches SIGINT (its handler is installed after the
+// command line is read: a fixed delay from the fork was once too short for a sanitizer build on a loaded
+// machine, whose start-up, executed twice for the OpenMP wait policy, outlasted it, and the default action
+// killed the program), then sends SIGINT 100 ms later, during the set-up of deformation_3d on a 64^3 grid (the
+// sphere's cell averages by 6^3-point rules and adaptive cells on its surface, about a second here;
+// gaussian_3d's separable averages take under 0.1 s), and checks the exit 130 within 20 s and a summary.json,
+// the only file, marked interrupted and not measured.
 Exit stop_during_setup(std::vector<std::string> args, const fs::path& out) {
   fs::remove_all(out);
   args.insert(args.end(), {"--set", "fv.cells=[64,64,64]", "--set", "t_end=3.0", "--set",
                            "output.snapshots=[0.0,3.0]", "--out", out.string()});
   const auto start = std::chrono::steady_clock::now();
-  const Exit r = run_masslab(args, [](pid_t pid) {
+  bool caught = false;
+  const Exit r = run_masslab(args, [&caught](pid_t pid) {
+    caught = catches(pid, SIGINT, std::chrono::milliseconds(10000));
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
     ::kill(pid, SIGINT);
   });
+  CHECK(caught);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   INFO(r.err);
   CHECK(r.code == 130);
