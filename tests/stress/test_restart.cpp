@@ -309,25 +309,32 @@ TEST_CASE("Ctrl-C with --checkpoint-every, then --restart, gives the uninterrupt
 
 namespace {
 
-// True once process `pid` catches `signal` (its SigCgt mask in /proc), polled every millisecond for up to
-// `timeout`; false if it never does or the process is gone.
-bool catches(pid_t pid, int signal, std::chrono::milliseconds timeout) {
+// True once process `pid` runs the masslab executable and catches `signal` (its SigCgt mask in /proc), polled
+// every millisecond for up to `timeout`; false if it never does or the process is gone. The executable first:
+// the forked child catches what this test program catches (Catch2 handles SIGINT) until it executes masslab.
+bool masslab_catches(pid_t pid, int signal, std::chrono::milliseconds timeout) {
   const auto until = std::chrono::steady_clock::now() + timeout;
-  const std::string status = "/proc/" + std::to_string(pid) + "/status";
+  const fs::path proc = fs::path("/proc") / std::to_string(pid);
+  const fs::path masslab = fs::canonical(MASSLAB_EXECUTABLE);
   while (std::chrono::steady_clock::now() < until) {
-    std::ifstream in(status);
-    if (!in) return false;
-    for (std::string line; std::getline(in, line);)
-      if (line.rfind("SigCgt:", 0) == 0 && (std::stoull(line.substr(7), nullptr, 16) >> (signal - 1) & 1u)) return true;
+    std::error_code ec;
+    if (fs::read_symlink(proc / "exe", ec) == masslab) {
+      std::ifstream in(proc / "status");
+      if (!in) return false;
+      for (std::string line; std::getline(in, line);)
+        if (line.rfind("SigCgt:", 0) == 0 && (std::stoull(line.substr(7), nullptr, 16) >> (signal - 1) & 1u))
+          return true;
+    } else if (!fs::exists(proc)) {
+      return false;
+    }
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
   return false;
 }
 
 // Starts masslab with `args` into `out`, waits until it catches SIGINT (its handler is installed after the
-// command line is read: a fixed delay from the fork was once too short for a sanitizer build on a loaded
-// machine, whose start-up, executed twice for the OpenMP wait policy, outlasted it, and the default action
-// killed the program), then sends SIGINT 100 ms later, during the set-up of deformation_3d on a 64^3 grid (the
+// command line is read: 100 ms from the fork were too short for the sanitizer build, whose start-up outlasted
+// them, and SIGINT's default action killed the program), then sends SIGINT 100 ms later, during the set-up of deformation_3d on a 64^3 grid (the
 // sphere's cell averages by 6^3-point rules and adaptive cells on its surface, about a second here;
 // gaussian_3d's separable averages take under 0.1 s), and checks the exit 130 within 20 s and a summary.json,
 // the only file, marked interrupted and not measured.
@@ -338,7 +345,7 @@ Exit stop_during_setup(std::vector<std::string> args, const fs::path& out) {
   const auto start = std::chrono::steady_clock::now();
   bool caught = false;
   const Exit r = run_masslab(args, [&caught](pid_t pid) {
-    caught = catches(pid, SIGINT, std::chrono::milliseconds(10000));
+    caught = masslab_catches(pid, SIGINT, std::chrono::milliseconds(10000));
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
     ::kill(pid, SIGINT);
   });
