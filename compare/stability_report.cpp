@@ -189,12 +189,12 @@ std::string stability_gnuplot(const StabilityStudy& s, const std::filesystem::pa
   const auto families = linear_families(s.options.schemes);
   const int panels = static_cast<int>(s.options.integrators.size());
   const int columns = panels > 1 ? 2 : 1, rows = (panels + columns - 1) / columns;
-  std::string script = fmt::format(
-      "set terminal pngcairo size {},{} noenhanced font ',9'\nset output {}\nset multiplot layout {},{} "
+  std::string script = picture_terminal(PictureFormat::kPng, 560 * columns, 600 * rows, ",9") + fmt::format(
+      "set output {}\nset multiplot layout {},{} "
       "title {}\n"
       "set size ratio -1\nset grid\nset xlabel 'Re z'\nset ylabel 'Im z'\nset key below vertical\n"
       "set xrange [-3.5:1]\nset yrange [-3.2:3.2]\n",
-      560 * columns, 600 * rows, gnuplot_quote(gnuplot_temporary("stability", PictureFormat::kPng)), rows, columns,
+      gnuplot_quote(gnuplot_temporary("stability", PictureFormat::kPng)), rows, columns,
       gnuplot_quote(s.case_name + ": |R(z)| <= 1 and the scaled spectra nu* lambda(theta)"));
   for (const auto& name : s.options.integrators) {
     const auto& t = core::butcher_tableau(name);
