@@ -2,9 +2,19 @@
 # conservation; minutes), stress (bad input, NaN, long runs). The README's test command runs all three.
 include(Catch)
 
+# Catch2's implementation, compiled once for every test executable (it took 21 to 26 s of compiler time in each
+# of five), and the main of those that need no MPI.
+add_library(masslab_catch_session OBJECT catch_session.cpp)
+target_include_directories(masslab_catch_session PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(masslab_catch_session PRIVATE Catch2::Catch2 masslab_tuning)
+add_library(masslab_test_main OBJECT main.cpp)
+target_include_directories(masslab_test_main PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(masslab_test_main PRIVATE GSL::gsl masslab_warnings masslab_tuning)
+
 function(masslab_test_executable target label)
-  add_executable(${target} ${PROJECT_SOURCE_DIR}/tests/main.cpp ${ARGN})
-  target_link_libraries(${target} PRIVATE masslab_compare Catch2::Catch2 masslab_warnings masslab_tuning)
+  add_executable(${target} ${ARGN})
+  target_link_libraries(${target} PRIVATE masslab_test_main masslab_catch_session masslab_compare Catch2::Catch2
+                                          masslab_warnings masslab_tuning)
   target_compile_definitions(${target} PRIVATE MASSLAB_CASES_DIR="${MASSLAB_CASES_DIR}"
                                                MASSLAB_EXECUTABLE="$<TARGET_FILE:masslab>")
   # One OpenMP thread per test: ctest runs tests side by side, and oversubscribed OpenMP spins badly.

@@ -8,7 +8,7 @@ set(masslab_mpi_environment
     "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1;OMP_NUM_THREADS=1")
 
 add_executable(masslab_halo_tests test_halo_exchange.cpp)
-target_link_libraries(masslab_halo_tests PRIVATE masslab_fv Catch2::Catch2 masslab_warnings masslab_tuning)
+target_link_libraries(masslab_halo_tests PRIVATE masslab_catch_session masslab_fv Catch2::Catch2 masslab_warnings masslab_tuning)
 foreach(n 2 3 4)
   set(name "Halo exchange on ${n} ranks: every ghost of every exchanged side holds its neighbour's cell")
   add_test(NAME "${name}" COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${n} ${MPIEXEC_PREFLAGS}

@@ -4,7 +4,6 @@
 // axes); sides on the box's open boundary and on a periodic axis held by one rank are GhostFill's and stay
 // untouched. Each axis is split alone and all are split together, on periodic, open and mixed boxes. Sparse
 // mode: the row flags of received ghost rows say whether they hold a nonzero value.
-#define CATCH_CONFIG_RUNNER
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
@@ -13,6 +12,7 @@
 #include "core/decomposition.hpp"
 #include "core/mpi_communicator.hpp"
 #include "fv/halo_exchange.hpp"
+#include "tests/catch_session.hpp"
 
 namespace {
 
@@ -111,7 +111,7 @@ TEST_CASE("Every exchanged ghost holds the value of the neighbour's cell it stan
 
 int main(int argc, char* argv[]) {
   world = masslab::core::mpi_world_communicator(&argc, &argv);
-  const int result = Catch::Session().run(argc, argv);
+  const int result = masslab::testing::run_catch_session(argc, argv);
   world.reset();
   return result;
 }
