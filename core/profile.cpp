@@ -14,13 +14,6 @@
 namespace masslab::core {
 namespace {
 
-template <int D>
-Vec<D> to_vec(const std::vector<double>& v) {
-  Vec<D> x;
-  for (int a = 0; a < D; ++a) x[a] = v[a];
-  return x;
-}
-
 // The box around the ball |x - c| < r, off which the bell, sphere and disk profiles are their outside value.
 template <int D>
 Vec<D> ball_lo(const Vec<D>& c, double r) {

@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <span>
 
 namespace masslab::core {
 
@@ -17,6 +18,12 @@ using Index = std::array<int, D>;
 template <int D>
 double component(const Vec<D>& x, int a) {
   return a < D ? x[a] : 0.0;
+}
+
+// The first D numbers of v (a case's list of D coordinates) as a point.
+template <int D>
+Vec<D> to_vec(std::span<const double> v) {
+  return Eigen::Map<const Vec<D>>(v.data());
 }
 
 }  // namespace masslab::core

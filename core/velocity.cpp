@@ -21,13 +21,6 @@
 namespace masslab::core {
 namespace {
 
-template <int D>
-Vec<D> to_vec(const std::vector<double>& v) {
-  Vec<D> x;
-  for (int a = 0; a < D; ++a) x[a] = v[a];
-  return x;
-}
-
 constexpr double kPi = std::numbers::pi;
 
 // tau for a > |b| >= 0: (2 / (kappa s)) (atan((a tan(theta) + b) / s) + n pi), kappa x / 2 = n pi + theta,
