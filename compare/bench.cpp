@@ -1,14 +1,13 @@
 // fv_throughput and work_precision.
 #include "compare/bench.hpp"
 
+#include <fmt/format.h>
 #include <omp.h>
 
 #include <chrono>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
-
-#include <fmt/format.h>
 
 #include "compare/json_writer.hpp"
 
@@ -20,8 +19,10 @@ FvThroughput fv_throughput(const core::Case<D>& c, long steps, int repeats,
   // steps * repeats in double: a long product could overflow, and a zero count would divide by zero below.
   if (steps < 1 || repeats < 1) throw std::invalid_argument("fv_throughput: steps and repeats must be >= 1");
   fv::FvRunOptions options;
-  if (comm && comm->size() > 1) options.communicator = comm;
-  else comm = nullptr;
+  if (comm && comm->size() > 1)
+    options.communicator = comm;
+  else
+    comm = nullptr;
   fv::FvSolver<D> solver(c, options);
   const double dt = *solver.cfl_time_step();
   const double dt_step =
@@ -63,11 +64,13 @@ FvThroughput fv_throughput(const core::Case<D>& c, long steps, int repeats,
     t.halo_messages = static_cast<int>(comm->max(halo->messages()));
     t.halo_bytes = comm->max(static_cast<double>(halo->bytes()));
   }
-  // Traffic per cell and stage, in doubles, of the fused sweep (FusedRungeKutta): the stage input is read once
-  // (neighbour rows and planes come from cache) and the stage output written once; a two-register form reads y
-  // where it is weighted; a Butcher form reads y and the stored k_j it needs, and writes k_i where a later stage
-  // needs it. Averaged over the stages; write-allocate reads are not counted.
-  const auto& tableau = core::butcher_tableau(solver.fv_settings().integrator == "arkode" ? solver.fv_settings().arkode_table : solver.fv_settings().integrator);
+  // Traffic per cell and stage, in doubles, of the fused sweep (FusedRungeKutta): the stage input is read
+  // once (neighbour rows and planes come from cache) and the stage output written once; a two-register form
+  // reads y where it is weighted; a Butcher form reads y and the stored k_j it needs, and writes k_i where a
+  // later stage needs it. Averaged over the stages; write-allocate reads are not counted.
+  const auto& tableau =
+      core::butcher_tableau(solver.fv_settings().integrator == "arkode" ? solver.fv_settings().arkode_table
+                                                                        : solver.fv_settings().integrator);
   const int s = tableau.stages();
   double doubles = 0;
   for (int i = 0; i < s && !tableau.shu_osher_alpha.empty(); ++i)
@@ -75,7 +78,7 @@ FvThroughput fv_throughput(const core::Case<D>& c, long steps, int repeats,
   doubles += 2;  // the update of the step reads and writes its carried rounding (core::add_compensated)
   for (int i = 0; i < s && tableau.shu_osher_alpha.empty(); ++i) {
     const bool last = i + 1 == s;
-    doubles += 2;           // stage input, stage output (y itself in the last stage)
+    doubles += 2;             // stage input, stage output (y itself in the last stage)
     if (i > 0) doubles += 1;  // y, the base of the combination (the input itself in the first stage)
     for (int j = 0; j < i; ++j)
       if ((last ? tableau.b[j] : tableau.a(i + 1, j)) != 0.0) doubles += 1;  // stored k_j read
@@ -92,10 +95,15 @@ std::string throughput_json(const std::string& case_name, const FvThroughput& t,
   JsonWriter w;
   w.begin_object().field("case", case_name).key("throughput").begin_object();
   w.field("solver", "fv").field("scheme", t.scheme).field("integrator", t.integrator).field("grid", t.grid);
-  w.field("threads", t.threads).field("steps", t.steps).field("repeats", t.repeats).field("cells", t.cells).field("wall_s", t.wall_s);
+  w.field("threads", t.threads)
+      .field("steps", t.steps)
+      .field("repeats", t.repeats)
+      .field("cells", t.cells)
+      .field("wall_s", t.wall_s);
   w.field("cell_stage_updates_per_s", t.cell_stage_updates_per_s);
   if (t.ranks > 1) {
-    w.field("ranks", t.ranks).field("cell_stage_updates_per_s_per_rank", t.cell_stage_updates_per_s / t.ranks);
+    w.field("ranks", t.ranks)
+        .field("cell_stage_updates_per_s_per_rank", t.cell_stage_updates_per_s / t.ranks);
     w.field("halo_messages_per_stage_busiest_rank", t.halo_messages);
     w.field("halo_bytes_per_stage_busiest_rank", t.halo_bytes);
   }
@@ -117,8 +125,9 @@ std::string throughput_json(const std::string& case_name, const FvThroughput& t,
   return w.str() + "\n";
 }
 
-#define MASSLAB_INSTANTIATE(D)                                                                              \
-  template FvThroughput fv_throughput<D>(const core::Case<D>&, long, int, std::shared_ptr<const core::Communicator>);
+#define MASSLAB_INSTANTIATE(D)                                            \
+  template FvThroughput fv_throughput<D>(const core::Case<D>&, long, int, \
+                                         std::shared_ptr<const core::Communicator>);
 MASSLAB_INSTANTIATE(1)
 MASSLAB_INSTANTIATE(2)
 MASSLAB_INSTANTIATE(3)

@@ -9,8 +9,8 @@
 #include "compare/bench_triad.hpp"
 #include "compare/measure.hpp"
 #include "core/butcher_tableau.hpp"
-#include "fv/fv_solver.hpp"
 #include "core/case.hpp"
+#include "fv/fv_solver.hpp"
 
 namespace masslab::compare {
 
@@ -20,27 +20,26 @@ struct FvThroughput {
   long steps = 0;
   int repeats = 1;
   double cells = 0, wall_s = 0, cell_stage_updates_per_s = 0;  // wall_s: the fastest repeat
-  double bytes_per_cell_stage = 0;  // estimated memory traffic (see bench.cpp)
+  double bytes_per_cell_stage = 0;                             // estimated memory traffic (see bench.cpp)
   std::array<long, 3> face_rows{}, skipped_rows{}, faces{};
   int active_axes = 0;
-  // A distributed run: ranks, and what one halo exchange (one stage) sends from the busiest rank, measured on the
-  // decomposition used.
+  // A distributed run: ranks, and what one halo exchange (one stage) sends from the busiest rank, measured on
+  // the decomposition used.
   int ranks = 1;
   int halo_messages = 0;
   double halo_bytes = 0;
 };
 
 // Runs `steps` time steps of the case's FV settings (after one warm-up step) and times them, `repeats` times;
-// the fastest repeat counts (the least disturbed by other processes). Throws std::invalid_argument for steps or
-// repeats below 1.
-// comm (more than one rank): every rank runs its block, the wall time is the slowest rank's, the cells and
-// counters are totals.
+// the fastest repeat counts (the least disturbed by other processes). Throws std::invalid_argument for steps
+// or repeats below 1. comm (more than one rank): every rank runs its block, the wall time is the slowest
+// rank's, the cells and counters are totals.
 template <int D>
 FvThroughput fv_throughput(const core::Case<D>& c, long steps, int repeats = 3,
                            std::shared_ptr<const core::Communicator> comm = nullptr);
 
-// summary.json of `bench --throughput`: the kernel's numbers and, when given, the triad measured in the same run
-// with the kernel's estimated traffic as a fraction of it.
+// summary.json of `bench --throughput`: the kernel's numbers and, when given, the triad measured in the same
+// run with the kernel's estimated traffic as a fraction of it.
 std::string throughput_json(const std::string& case_name, const FvThroughput& t,
                             const std::optional<TriadBandwidth>& triad = std::nullopt);
 

@@ -8,8 +8,8 @@
 
 namespace masslab::fv {
 
-// PPM's row kernel is compiled in scheme_ppm.cpp, without this file's -fno-trapping-math (fv/CMakeLists.txt): its
-// limiter's branches, if-converted, made it 10 % slower.
+// PPM's row kernel is compiled in scheme_ppm.cpp, without this file's -fno-trapping-math (fv/CMakeLists.txt):
+// its limiter's branches, if-converted, made it 10 % slower.
 extern template void face_row_fluxes<Ppm>(const double*, std::ptrdiff_t, int, const double*, double, double*);
 
 namespace {

@@ -7,6 +7,8 @@
 
 namespace masslab::testing {
 
-int run_catch_session(int argc, char* argv[]) { return Catch::Session().run(argc, argv); }
+int run_catch_session(int argc, char* argv[]) {
+  return Catch::Session().run(argc, argv);
+}
 
 }  // namespace masslab::testing

@@ -1,5 +1,5 @@
-// Catch2's session, compiled once (tests/catch_session.cpp) for every test executable: a main calls this after
-// its own set-up (GSL's error handler, MPI).
+// Catch2's session, compiled once (tests/catch_session.cpp) for every test executable: a main calls this
+// after its own set-up (GSL's error handler, MPI).
 #pragma once
 
 namespace masslab::testing {

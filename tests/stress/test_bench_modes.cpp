@@ -187,9 +187,10 @@ TEST_CASE("bench --scaling prints a row per level and the least-squares exponent
     }
     const double b = (sw * swxy - swx * swy) / (sw * swxx - swx * swx), a = (swy - b * swx) / sw;
     std::smatch model;
-    REQUIRE(std::regex_search(r.out, model,
-                              std::regex("cost model t_step = a \\+ b (cells|particles): a = (-?[0-9.e+-]+) us a "
-                                         "step, b = (-?[0-9.e+-]+) ns a (cell|particle)")));
+    REQUIRE(
+        std::regex_search(r.out, model,
+                          std::regex("cost model t_step = a \\+ b (cells|particles): a = (-?[0-9.e+-]+) us a "
+                                     "step, b = (-?[0-9.e+-]+) ns a (cell|particle)")));
     CHECK(1e-9 * std::stod(model[3].str()) == Approx(b).epsilon(1e-2));
     CHECK(1e-6 * std::stod(model[2].str()) == Approx(a).margin(1e-2 * step.back()));
     const auto fixed = json_number(json, "fixed_s_per_step"), per = json_number(json, "s_per_unit_and_step");
