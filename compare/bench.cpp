@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "compare/json_writer.hpp"
+#include "fv/scheme.hpp"
 
 namespace masslab::compare {
 
@@ -60,6 +61,11 @@ FvThroughput fv_throughput(const core::Case<D>& c, long steps, int repeats,
       t.faces[a] = comm->sum(t.faces[a]);
     if (t.face_rows[a] > 0) ++t.active_axes;
   }
+  t.divisions_per_face = fv::scheme_info(t.scheme).divisions_per_face;
+  double faces = 0;
+  for (int a = 0; a < D; ++a) faces += static_cast<double>(t.faces[a]);
+  if (evals > 0)
+    t.divisions_per_cell_stage = t.divisions_per_face * faces / (t.cells * static_cast<double>(evals));
   if (const auto* halo = solver.halo()) {
     t.halo_messages = static_cast<int>(comm->max(halo->messages()));
     t.halo_bytes = comm->max(static_cast<double>(halo->bytes()));
@@ -91,7 +97,8 @@ FvThroughput fv_throughput(const core::Case<D>& c, long steps, int repeats,
 }
 
 std::string throughput_json(const std::string& case_name, const FvThroughput& t,
-                            const std::optional<TriadBandwidth>& triad) {
+                            const std::optional<TriadBandwidth>& triad,
+                            const std::optional<DivisionRate>& divider) {
   JsonWriter w;
   w.begin_object().field("case", case_name).key("throughput").begin_object();
   w.field("solver", "fv").field("scheme", t.scheme).field("integrator", t.integrator).field("grid", t.grid);
@@ -114,6 +121,13 @@ std::string throughput_json(const std::string& case_name, const FvThroughput& t,
     w.field("triad_GB_per_s", triad->GB_per_s).field("fraction_of_triad", gb_s / triad->GB_per_s);
     w.field("triad_array_MiB", triad->array_MiB).field("triad_threads", triad->threads);
     w.field("triad_repeats", triad->repeats);
+  }
+  w.field("divisions_per_cell_stage", t.divisions_per_cell_stage);
+  if (divider && t.divisions_per_cell_stage > 0) {
+    const double rate = t.cell_stage_updates_per_s * t.divisions_per_cell_stage;
+    w.field("division_rate_per_s", divider->per_s).field("fraction_of_division_rate", rate / divider->per_s);
+    w.field("division_roof_cell_stage_updates_per_s", divider->per_s / t.divisions_per_cell_stage);
+    w.field("division_rate_threads", divider->threads).field("division_rate_repeats", divider->repeats);
   }
   w.key("face_rows").begin_array();
   for (long v : t.face_rows) w.value(v);

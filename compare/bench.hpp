@@ -21,6 +21,9 @@ struct FvThroughput {
   int repeats = 1;
   double cells = 0, wall_s = 0, cell_stage_updates_per_s = 0;  // wall_s: the fastest repeat
   double bytes_per_cell_stage = 0;                             // estimated memory traffic (see bench.cpp)
+  // Divisions the face kernels take per cell-stage: the scheme's divisions a face times the faces computed.
+  int divisions_per_face = 0;
+  double divisions_per_cell_stage = 0;
   std::array<long, 3> face_rows{}, skipped_rows{}, faces{};
   int active_axes = 0;
   // A distributed run: ranks, and what one halo exchange (one stage) sends from the busiest rank, measured on
@@ -39,8 +42,10 @@ FvThroughput fv_throughput(const core::Case<D>& c, long steps, int repeats = 3,
                            std::shared_ptr<const core::Communicator> comm = nullptr);
 
 // summary.json of `bench --throughput`: the kernel's numbers and, when given, the triad measured in the same
-// run with the kernel's estimated traffic as a fraction of it.
+// run with the kernel's estimated traffic as a fraction of it, and the divider's rate with the kernel's
+// divisions a second as a fraction of it (where the scheme divides).
 std::string throughput_json(const std::string& case_name, const FvThroughput& t,
-                            const std::optional<TriadBandwidth>& triad = std::nullopt);
+                            const std::optional<TriadBandwidth>& triad = std::nullopt,
+                            const std::optional<DivisionRate>& divider = std::nullopt);
 
 }  // namespace masslab::compare

@@ -1,14 +1,17 @@
-// STREAM-like triad a = b + s c (see the header): the machine's attainable memory bandwidth in GB/s.
+// STREAM-like triad a = b + s c (see the header): the machine's attainable memory bandwidth in GB/s; and the
+// divider's rate, the roof of kernels bound by their divisions.
 #include "compare/bench_triad.hpp"
 
 #include <omp.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <limits>
 #include <memory>
 #include <stdexcept>
+#include <vector>
 
 #include "core/settings_reader.hpp"
 
@@ -64,6 +67,40 @@ TriadBandwidth triad_bandwidth(int threads, int repeats) {
   t.threads = team;
   t.repeats = repeats;
   return t;
+}
+
+DivisionRate division_rate(int threads, int repeats) {
+  if (repeats < 1) throw std::invalid_argument("division_rate: repeats must be >= 1");
+  const int team = threads > 0 ? threads : omp_get_max_threads();
+  constexpr int kValues = 2048, kSweeps = 20000;
+  double best = std::numeric_limits<double>::infinity();
+  int wrong = 0;
+  for (int r = 0; r < repeats; ++r) {
+    const auto start = std::chrono::steady_clock::now();
+#pragma omp parallel num_threads(team) reduction(+ : wrong)
+    {
+      std::vector<double> a(kValues), b(kValues);
+      for (int i = 0; i < kValues; ++i) {
+        a[i] = 1.0 + 1e-9 * i;
+        b[i] = 1.0 + 1e-12 * (i + 1);
+      }
+      for (int sweep = 0; sweep < kSweeps; ++sweep) {
+        for (int i = 0; i < kValues; ++i) a[i] = a[i] / b[i];
+        // Each sweep over the whole array, one after the other: without this fence GCC may interchange the
+        // loops and chain every value's divisions (latency, not throughput).
+        std::atomic_signal_fence(std::memory_order_seq_cst);
+      }
+      // (1 + 1e-9 i) / (1 + 1e-12 (i + 1))^20000 stays within 3e-5 of 1: read, so no division can be dropped.
+      for (int i = 0; i < kValues; ++i) wrong += !(a[i] > 0.99 && a[i] < 1.01);
+    }
+    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  }
+  if (wrong) throw std::logic_error("division_rate: the divisions did not run");
+  DivisionRate d;
+  d.per_s = static_cast<double>(team) * kValues * kSweeps / best;
+  d.threads = team;
+  d.repeats = repeats;
+  return d;
 }
 
 }  // namespace masslab::compare

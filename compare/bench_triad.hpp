@@ -20,4 +20,17 @@ struct TriadBandwidth {
 // 128 MiB, and halves while three of them would not fit in a quarter of the physical memory.
 TriadBandwidth triad_bandwidth(int threads, int repeats = 6);
 
+// The other roof of a finite-volume kernel, where divisions bind it rather than memory (WENO5: four a face):
+// the divider's rate, a[i] = a[i] / b[i] over 2048 doubles a thread (16 KiB, in the L1 cache), vectorised,
+// swept 20,000 times, on every thread at once, best of `repeats`; the loads and the store of each division do
+// not bind from L1.
+struct DivisionRate {
+  double per_s = 0;  // divisions a second, all threads together
+  int threads = 0;
+  int repeats = 0;
+};
+
+// threads <= 0: OpenMP's current default.
+DivisionRate division_rate(int threads, int repeats = 5);
+
 }  // namespace masslab::compare

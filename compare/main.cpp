@@ -583,12 +583,29 @@ int cmd_bench(const Common& o, const BenchOptions& b) {
               "(a = b + s c, 3 x {:.0f} MiB, {} thread{}, best of {})\n",
               t.bytes_per_cell_stage, gb_s, gb_s / triad.GB_per_s, triad.GB_per_s, triad.array_MiB, triad.threads,
               triad.threads == 1 ? "" : "s", triad.repeats);
+          std::optional<ml::compare::DivisionRate> divider;
+          if (t.divisions_per_cell_stage > 0) {
+            // The roof of a kernel its divisions bind (WENO5), measured now, like the triad.
+            divider = ml::compare::division_rate(t.threads);
+            if (o.distributed()) {  // every rank's divider at the same time: their sum is what the ranks have
+              ml::core::ExactSum total;
+              total.add(divider->per_s);
+              divider->per_s = o.world->exact_sum(total);
+            }
+            const double rate = t.cell_stage_updates_per_s * t.divisions_per_cell_stage;
+            fmt::print(
+                "  divisions {:.1f} per cell-stage ({} a face), {:.2e} a second: {:.2f} of the divider's {:.2e} "
+                "(a = a / b in L1, {} thread{}, best of {}), a roof of {:.3e} cell-stage updates/s\n",
+                t.divisions_per_cell_stage, t.divisions_per_face, rate, rate / divider->per_s, divider->per_s,
+                divider->threads, divider->threads == 1 ? "" : "s", divider->repeats,
+                divider->per_s / t.divisions_per_cell_stage);
+          }
           for (std::size_t a = 0; a < t.face_rows.size(); ++a)
             if (t.face_rows[a] || t.skipped_rows[a])
               fmt::print("  axis {}: {} face rows computed ({} faces), {} skipped as exactly zero\n", "xyz"[a],
                          t.face_rows[a], t.faces[a], t.skipped_rows[a]);
           if (o.world->rank() == 0)
-            ml::compare::write_file_atomic(dir / "summary.json", ml::compare::throughput_json(c.name, t, triad));
+            ml::compare::write_file_atomic(dir / "summary.json", ml::compare::throughput_json(c.name, t, triad, divider));
           if constexpr (std::decay_t<decltype(c)>::kDim == 3) {
             // Weak and strong scaling of the halo exchange, from this run's rate per rank.
             ml::compare::HaloModelOptions hm;

@@ -22,7 +22,10 @@
 //                         over linear_face() and these, since data with extrema everywhere (random data, a
 //                         grid-scale oscillation) run the fallback;
 //   kTvdPhiMax            Sweby's phi_max where the scheme is TVD (phi(r) <= phi_max, phi(r)/r <= phi_max;
-//                         donor 0), none otherwise: the TVD CFL bound c_SSP / (1 + phi_max / 2).
+//                         donor 0), none otherwise: the TVD CFL bound c_SSP / (1 + phi_max / 2);
+//   kDivisionsPerFace     the divisions face() takes at every face (a division by a constant such as 60 is
+//                         one: without -freciprocal-math it is not a multiplication), not counting those of
+//                         branches taken only at extrema (PPM's): the divider's roof of `bench --throughput`.
 #pragma once
 
 #include <algorithm>
@@ -38,6 +41,7 @@ struct Donor {
   static constexpr int kRadius = 0;
   static constexpr int kExtrapolationDegree = 0;
   static constexpr std::optional<double> kTvdPhiMax = 0.0;
+  static constexpr int kDivisionsPerFace = 0;
   static LinearFaceStencil linear_face() { return {0, {1.0}}; }
   static std::vector<LinearFaceStencil> fallback_faces() { return {}; }
   static double face(double, double, double q0, double, double) { return q0; }
@@ -47,12 +51,14 @@ struct Donor {
 // (Sweby 1984, SIAM J. Numer. Anal. 21:995), none for the unlimited slope.
 struct Minmod {
   static constexpr std::optional<double> kPhiMax = 1.0;
+  static constexpr int kDivisions = 0;
   static double slope(double dm, double dp) {
     return dm * dp <= 0 ? 0.0 : (dm > 0 ? std::min(dm, dp) : std::max(dm, dp));
   }
 };
 struct MonotonizedCentral {
   static constexpr std::optional<double> kPhiMax = 2.0;
+  static constexpr int kDivisions = 0;
   static double slope(double dm, double dp) {
     if (dm * dp <= 0) return 0.0;
     const double m = std::min({2 * std::abs(dm), 2 * std::abs(dp), 0.5 * std::abs(dm + dp)});
@@ -61,10 +67,12 @@ struct MonotonizedCentral {
 };
 struct VanLeer {
   static constexpr std::optional<double> kPhiMax = 2.0;
+  static constexpr int kDivisions = 1;  // computed on every lane, if-converted
   static double slope(double dm, double dp) { return dm * dp <= 0 ? 0.0 : 2 * dm * dp / (dm + dp); }
 };
 struct Superbee {
   static constexpr std::optional<double> kPhiMax = 2.0;
+  static constexpr int kDivisions = 0;
   static double slope(double dm, double dp) {
     if (dm * dp <= 0) return 0.0;
     const double a = std::abs(dm), b = std::abs(dp);
@@ -74,6 +82,7 @@ struct Superbee {
 };
 struct Unlimited {
   static constexpr std::optional<double> kPhiMax = std::nullopt;
+  static constexpr int kDivisions = 0;
   static double slope(double dm, double dp) { return 0.5 * (dm + dp); }
 };
 
@@ -82,6 +91,7 @@ struct Plm {
   static constexpr int kRadius = 1;
   static constexpr int kExtrapolationDegree = 1;
   static constexpr std::optional<double> kTvdPhiMax = Limiter::kPhiMax;
+  static constexpr int kDivisionsPerFace = Limiter::kDivisions;
   // Fromm's centred slope q_i + (q_{i+1} - q_{i-1}) / 4 for every limiter: MC and van Leer return it to first
   // order about r = 1; minmod and superbee have a kink there, of which this is the mean.
   static LinearFaceStencil linear_face() { return {-1, {-0.25, 1.0, 0.25}}; }
@@ -99,6 +109,7 @@ struct Ppm {
   static constexpr int kRadius = 2;
   static constexpr int kExtrapolationDegree = 4;
   static constexpr std::optional<double> kTvdPhiMax = std::nullopt;
+  static constexpr int kDivisionsPerFace = 0;
   // The unlimited 4th-order interface value 7/12 (q_i + q_{i+1}) - 1/12 (q_{i-1} + q_{i+2}) (Colella &
   // Woodward 1984, JCP 54:174): symmetric, so the linear scheme is non-dissipative.
   static LinearFaceStencil linear_face() { return {-1, {-1.0 / 12, 7.0 / 12, 7.0 / 12, -1.0 / 12}}; }
@@ -147,6 +158,7 @@ struct Upwind5 {
   static constexpr int kRadius = 2;
   static constexpr int kExtrapolationDegree = 4;
   static constexpr std::optional<double> kTvdPhiMax = std::nullopt;
+  static constexpr int kDivisionsPerFace = 1;
   static LinearFaceStencil linear_face() {
     return {-2, {2.0 / 60, -13.0 / 60, 47.0 / 60, 27.0 / 60, -3.0 / 60}};
   }
@@ -180,6 +192,7 @@ struct Weno5JS {
   static constexpr int kRadius = 2;
   static constexpr int kExtrapolationDegree = 4;
   static constexpr std::optional<double> kTvdPhiMax = std::nullopt;
+  static constexpr int kDivisionsPerFace = 4;
   static LinearFaceStencil linear_face() { return Upwind5::linear_face(); }  // the optimal weights
   // The candidate stencils it weights towards near extrema: none binds (measured limits lie above the linear
   // one: masslab stability).
@@ -198,6 +211,7 @@ struct Weno5Z {
   static constexpr int kRadius = 2;
   static constexpr int kExtrapolationDegree = 4;
   static constexpr std::optional<double> kTvdPhiMax = std::nullopt;
+  static constexpr int kDivisionsPerFace = 4;
   static LinearFaceStencil linear_face() { return Upwind5::linear_face(); }  // the optimal weights
   // The candidate stencils it weights towards near extrema: none binds (measured limits lie above the linear
   // one: masslab stability).

@@ -1,5 +1,6 @@
 // Scheme registry: names to instantiated pencil flux functions and the reconstruction's traits (radius,
-// extrapolation degree, linear face stencil, TVD phi_max): adding a scheme is one line here and its functor.
+// extrapolation degree, linear face stencil, TVD phi_max, divisions a face): adding a scheme is one line here
+// and its functor.
 #include "fv/scheme.hpp"
 
 #include <stdexcept>
@@ -17,8 +18,8 @@ namespace {
 template <class R>
 SchemeInfo entry(const char* name) {
   return SchemeInfo{
-      name,          R::kRadius,         R::kExtrapolationDegree, R::linear_face(), R::fallback_faces(),
-      R::kTvdPhiMax, &face_row_fluxes<R>};
+      name,          R::kRadius,           R::kExtrapolationDegree, R::linear_face(), R::fallback_faces(),
+      R::kTvdPhiMax, R::kDivisionsPerFace, &face_row_fluxes<R>};
 }
 
 const std::vector<SchemeInfo>& schemes() {

@@ -1,7 +1,8 @@
 // The benchmark modes of issue 10 through the real masslab executable: the lines and summary files of
-// `bench --throughput` (triad), `--throughput --loaded` (rounds and ratio) and `--scaling` (table and fitted
-// exponent) parse, their numbers agree with each other, the busy loop is gone afterwards, and the OpenMP wait
-// policy defaults to passive unless the user chose. Formats and consistency only: no timing is asserted.
+// `bench --throughput` (triad, divider), `--throughput --loaded` (rounds and ratio) and `--scaling` (table
+// and fitted exponent) parse, their numbers agree with each other, the busy loop is gone afterwards, and the
+// OpenMP wait policy defaults to passive unless the user chose. Formats and consistency only: no timing is
+// asserted.
 #include <signal.h>
 #include <unistd.h>
 
@@ -98,6 +99,60 @@ TEST_CASE("bench --throughput prints the triad bandwidth and the kernel's fracti
   REQUIRE(f);
   CHECK(*t == Approx(triad).epsilon(0.06));
   CHECK(*f == Approx(*gb / *t).epsilon(1e-12));
+}
+
+TEST_CASE(
+    "bench --throughput measures the divider for a scheme that divides, and WENO5-Z runs below its roof",
+    "[stress][bench]") {
+  const auto dir = scratch("divider");
+  const auto r = masslab::tests::masslab_command(
+      "bench " + kCase +
+          " --throughput --set fv.cells=16 --set fv.scheme=weno5z --steps 3 --repeats 1 --out " +
+          dir.string(),
+      dir);
+  INFO(r.out << r.err);
+  REQUIRE(r.code == 0);
+  std::smatch m;
+  REQUIRE(std::regex_search(
+      r.out, m,
+      std::regex("divisions ([0-9.]+) per cell-stage \\(([0-9]+) a face\\), ([0-9.e+]+) a second: "
+                 "([0-9.]+) of the divider's ([0-9.e+]+) \\(a = a / b in L1, ([0-9]+) "
+                 "threads?, best of 5\\), a roof of ([0-9.e+]+) cell-stage updates/s")));
+  const double per_cell_stage = std::stod(m[1].str()), per_face = std::stod(m[2].str());
+  // Three faces a cell, and a face row recomputed at each block's lower side.
+  CHECK(per_cell_stage >= 3 * per_face);
+  CHECK(per_cell_stage <= 6 * per_face);
+  const std::string json = read(dir / "summary.json");
+  const auto d = json_number(json, "divisions_per_cell_stage");
+  const auto rate = json_number(json, "division_rate_per_s");
+  const auto f = json_number(json, "fraction_of_division_rate");
+  const auto roof = json_number(json, "division_roof_cell_stage_updates_per_s");
+  const auto updates = json_number(json, "cell_stage_updates_per_s");
+  REQUIRE(d);
+  REQUIRE(rate);
+  REQUIRE(f);
+  REQUIRE(roof);
+  REQUIRE(updates);
+  CHECK(*d == Approx(per_cell_stage).epsilon(0.01));
+  CHECK(*rate > 0);
+  CHECK(*f == Approx(*updates * *d / *rate).epsilon(1e-12));
+  CHECK(*roof == Approx(*rate / *d).epsilon(1e-12));
+  // No kernel divides faster than the divider alone: a fraction above 1 means the count of divisions is
+  // wrong.
+  CHECK(*f > 0);
+  CHECK(*f <= 1.0);
+
+  // Donor divides nowhere: no divider line, no rate.
+  const auto donor = masslab::tests::masslab_command(
+      "bench " + kCase +
+          " --throughput --set fv.cells=16 --set fv.scheme=donor --steps 3 --repeats 1 --out " + dir.string(),
+      dir);
+  INFO(donor.out << donor.err);
+  REQUIRE(donor.code == 0);
+  CHECK(donor.out.find("divider") == std::string::npos);
+  const std::string donor_json = read(dir / "summary.json");
+  CHECK(json_number(donor_json, "divisions_per_cell_stage") == 0.0);
+  CHECK(!json_number(donor_json, "division_rate_per_s"));
 }
 
 TEST_CASE("bench --throughput --loaded prints every round and the ratio, and leaves no busy loop behind",
