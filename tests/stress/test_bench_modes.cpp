@@ -71,13 +71,20 @@ class ScopedEnv {
 
 const std::string kCase = masslab::tests::case_path("gaussian_3d");
 
+// `bench gaussian_3d --throughput` on 16^3 cells, 3 steps, one repeat, with `sets` (" --set KEY=VALUE ..."),
+// writing into dir.
+masslab::tests::CommandResult bench_throughput(const fs::path& dir, const std::string& sets = "") {
+  return masslab::tests::masslab_command(
+      "bench " + kCase + " --throughput --set fv.cells=16" + sets + " --steps 3 --repeats 1 --out " + dir.string(),
+      dir);
+}
+
 }  // namespace
 
 TEST_CASE("bench --throughput prints the triad bandwidth and the kernel's fraction of it",
           "[stress][bench]") {
   const auto dir = scratch("triad");
-  const auto r = masslab::tests::masslab_command(
-      "bench " + kCase + " --throughput --set fv.cells=16 --steps 3 --repeats 1 --out " + dir.string(), dir);
+  const auto r = bench_throughput(dir);
   INFO(r.out << r.err);
   REQUIRE(r.code == 0);
   std::smatch m;
@@ -105,11 +112,7 @@ TEST_CASE(
     "bench --throughput measures the divider for a scheme that divides, and WENO5-Z runs below its roof",
     "[stress][bench]") {
   const auto dir = scratch("divider");
-  const auto r = masslab::tests::masslab_command(
-      "bench " + kCase +
-          " --throughput --set fv.cells=16 --set fv.scheme=weno5z --steps 3 --repeats 1 --out " +
-          dir.string(),
-      dir);
+  const auto r = bench_throughput(dir, " --set fv.scheme=weno5z");
   INFO(r.out << r.err);
   REQUIRE(r.code == 0);
   std::smatch m;
@@ -143,10 +146,7 @@ TEST_CASE(
   CHECK(*f <= 1.0);
 
   // Donor divides nowhere: no divider line, no rate.
-  const auto donor = masslab::tests::masslab_command(
-      "bench " + kCase +
-          " --throughput --set fv.cells=16 --set fv.scheme=donor --steps 3 --repeats 1 --out " + dir.string(),
-      dir);
+  const auto donor = bench_throughput(dir, " --set fv.scheme=donor");
   INFO(donor.out << donor.err);
   REQUIRE(donor.code == 0);
   CHECK(donor.out.find("divider") == std::string::npos);
