@@ -62,6 +62,15 @@ endif()
 
 set(MASSLAB_CASES_DIR "${PROJECT_SOURCE_DIR}/cases")
 
+# The OpenMP wait policy for the masslab executable, set by a library constructor before libgomp reads it
+# (compare/openmp_policy_constructor.cpp; linked last into masslab by compare/CMakeLists.txt, and so defined
+# outside that directory, whose link lines end with it).
+add_library(masslab_openmp_policy SHARED compare/openmp_policy_constructor.cpp)
+target_link_libraries(masslab_openmp_policy PRIVATE masslab_warnings)
+set_target_properties(masslab_openmp_policy PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}
+                                                       CXX_VISIBILITY_PRESET hidden)
+install(TARGETS masslab_openmp_policy LIBRARY DESTINATION lib)
+
 add_subdirectory(core)
 add_subdirectory(fv)
 add_subdirectory(sph)

@@ -27,8 +27,20 @@ set_target_properties(masslab_compare PROPERTIES EXPORT_NAME compare)
 
 add_executable(masslab main.cpp)
 target_link_libraries(masslab PRIVATE masslab_compare CLI11::CLI11 masslab_warnings masslab_tuning)
+# libmasslab_openmp_policy.so (defined in the top-level CMakeLists.txt, openmp_policy_constructor.cpp) sets the
+# OpenMP wait policy in a constructor that must run before libgomp's. The loader starts the libraries a
+# program needs in reverse order of its list, each after its own dependencies, so it must come after libgomp
+# and after every library that needs libgomp (Debian's muparser does): last. CMake orders a target's own
+# libraries before those they bring, so it is named here, where this directory's executables end their link
+# line; it stays in the list although no symbol of it is linked (masslab looks its one function up at run
+# time). A stress test checks that masslab starts once.
+string(APPEND CMAKE_CXX_STANDARD_LIBRARIES
+       " -Wl,--push-state,--no-as-needed ${PROJECT_BINARY_DIR}/libmasslab_openmp_policy.so -Wl,--pop-state")
+add_dependencies(masslab masslab_openmp_policy)
 target_compile_definitions(masslab PRIVATE MASSLAB_CASES_DIR="${MASSLAB_CASES_DIR}")
-set_target_properties(masslab PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+# Found next to the program in the build tree, in ../lib once installed.
+set_target_properties(masslab PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}
+                                         INSTALL_RPATH "$ORIGIN;$ORIGIN/../lib")
 
 install(TARGETS masslab_compare EXPORT masslabTargets ARCHIVE DESTINATION lib LIBRARY DESTINATION lib)
 install(TARGETS masslab RUNTIME DESTINATION bin)

@@ -5,7 +5,7 @@
 // wins. Measured with `bench --throughput --loaded` on the 2-vCPU VM: bounded spins (GOMP_SPINCOUNT 1000,
 // 10000) still made 2 threads 2 to 4x slower than 1 on fine-grained steps (32^3 donor); passive kept the ratio
 // below 1.2, at a cost of some 25 us per parallel region (one region per Runge-Kutta stage) on an idle machine.
-// Under valgrind (which does not follow the exec by default) set OMP_WAIT_POLICY yourself.
+// Under valgrind (which does not follow an exec by default) set OMP_WAIT_POLICY yourself.
 #pragma once
 
 #include <string>
@@ -16,10 +16,12 @@ namespace masslab::compare {
 inline constexpr const char* kDefaultWaitPolicy = "passive";
 
 // Called first thing in main(). libgomp reads its environment in a library constructor, before main() runs,
-// so a setenv() there comes too late; when the user set neither variable, this sets OMP_WAIT_POLICY and
-// executes the program again (same pid, same arguments: /proc/self/exe), and the second start finds it set.
-// Returns normally when nothing is to be done, and when the exec fails (the run then keeps libgomp's own
-// default).
+// so a setenv() there comes too late. The masslab executable is linked with libmasslab_openmp_policy.so, whose
+// constructor sets OMP_WAIT_POLICY before libgomp's runs (compare/openmp_policy_constructor.cpp); this checks
+// that it did. Where it came too late, or in a program without that library when the user set neither
+// variable, this sets the variable and executes the program again (same pid, same arguments: /proc/self/exe),
+// and the second start finds it set. Returns normally when nothing is to be done, and when the exec fails
+// (the run then keeps libgomp's own default).
 void adopt_default_wait_policy(char** argv);
 
 // The wait settings the OpenMP runtime of this process started with, for benchmark lines:

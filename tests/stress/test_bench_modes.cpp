@@ -284,10 +284,12 @@ TEST_CASE("OpenMP waits passively unless the user set OMP_WAIT_POLICY or GOMP_SP
       WARN("the OpenMP runtime is not libgomp: its settings cannot be read");
       return;
     }
-    // libgomp shows its settings once per start: the first start spins (300000), the second, executed with
-    // OMP_WAIT_POLICY=passive, does not.
-    CHECK(r.err.find("GOMP_SPINCOUNT = '300000'") != std::string::npos);
-    CHECK(r.err.rfind("GOMP_SPINCOUNT = '0'") > r.err.rfind("GOMP_SPINCOUNT = '300000'"));
+    // libgomp shows its settings once per start: one start, passive from the beginning (the constructor of
+    // libmasslab_openmp_policy.so ran before libgomp's), not a spinning start (300000) executed again.
+    const auto begin = r.err.find("OPENMP DISPLAY ENVIRONMENT BEGIN");
+    CHECK(r.err.find("OPENMP DISPLAY ENVIRONMENT BEGIN", begin + 1) == std::string::npos);
+    CHECK(r.err.find("GOMP_SPINCOUNT = '0'") != std::string::npos);
+    CHECK(r.err.find("GOMP_SPINCOUNT = '300000'") == std::string::npos);
   }
   {
     const ScopedEnv policy("OMP_WAIT_POLICY", "active"), spin("GOMP_SPINCOUNT", nullptr);
