@@ -5,7 +5,8 @@
 // wins. Measured with `bench --throughput --loaded` on the 2-vCPU VM: bounded spins (GOMP_SPINCOUNT 1000,
 // 10000) still made 2 threads 2 to 4x slower than 1 on fine-grained steps (32^3 donor); passive kept the ratio
 // below 1.2, at a cost of some 25 us per parallel region (one region per Runge-Kutta stage) on an idle machine.
-// Under valgrind (which does not follow an exec by default) set OMP_WAIT_POLICY yourself.
+// Under valgrind the constructor runs first as well (one start, passive: checked with --tool=none); only where
+// masslab falls back to the exec does valgrind, which does not follow it by default, need OMP_WAIT_POLICY set.
 #pragma once
 
 #include <string>
