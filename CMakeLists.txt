@@ -66,6 +66,7 @@ set(MASSLAB_CASES_DIR "${PROJECT_SOURCE_DIR}/cases")
 # (compare/openmp_policy_constructor.cpp; linked last into masslab by compare/CMakeLists.txt, and so defined
 # outside that directory, whose link lines end with it).
 add_library(masslab_openmp_policy SHARED compare/openmp_policy_constructor.cpp)
+target_include_directories(masslab_openmp_policy PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(masslab_openmp_policy PRIVATE masslab_warnings)
 set_target_properties(masslab_openmp_policy PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}
                                                        CXX_VISIBILITY_PRESET hidden)

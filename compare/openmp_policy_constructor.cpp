@@ -13,6 +13,8 @@
 
 #include <cstdlib>
 
+#include "compare/openmp_start.hpp"  // kDefaultWaitPolicy
+
 namespace {
 
 // 0: the user set OMP_WAIT_POLICY or GOMP_SPINCOUNT (nothing done); 1: OMP_WAIT_POLICY set before libgomp
@@ -21,7 +23,7 @@ int state = 0;
 
 __attribute__((constructor)) void set_default_wait_policy() {
   if (std::getenv("OMP_WAIT_POLICY") || std::getenv("GOMP_SPINCOUNT")) return;  // the user's choice wins
-  if (::setenv("OMP_WAIT_POLICY", "passive", 0) != 0) {
+  if (::setenv("OMP_WAIT_POLICY", masslab::compare::kDefaultWaitPolicy, 0) != 0) {
     state = 3;
     return;
   }

@@ -2,8 +2,8 @@
 // program again (see the header).
 #include "compare/openmp_start.hpp"
 
-#include <fmt/format.h>
 #include <dlfcn.h>
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <array>
