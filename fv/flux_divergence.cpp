@@ -34,7 +34,8 @@ constexpr int kTargetUnits = 16;  // blocks enough for load balance on a few thr
 // --loaded, median of 5 rounds) 2 threads took 1.16 times as long as 1 for donor at 32^3, 1.05 for WENO5-Z at
 // 24^3.
 constexpr long kThreadedWork = core::kParallelMinimumWork;
-// Most y and z ghost cells a stage fills on one thread before its parallel region (see sweep).
+// Sparse mode's span pass: most y and z ghost cells a stage fills on one thread before its parallel region (see
+// sweep; otherwise each block fills the ghost rows beside it).
 constexpr long kSerialGhostCells = 2 * 2 * kGhostLayers * 32 * 32;
 
 // Segments of a 1D row of nx cells: a row of at least two segments' worth is cut (the split depends on the grid
@@ -213,6 +214,18 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
     if constexpr (D >= 3) i[2] = z;
     return i;
   };
+  // The y and z ghost rows beside this unit, before any face reads them (unit_ghosts_, sweep()): no inflow on
+  // these axes, so the time is not used.
+  for (int a = 1; a < D; ++a) {
+    if (!unit_ghosts_[a]) continue;
+    const int lo = a == 1 ? y0 : z0, hi = a == 1 ? y1 : z1, n_a = a == 1 ? ny : nz;
+    const int other0 = a == 1 ? z0 : y0, other1 = a == 1 ? z1 : y1;
+    for (int side = 0; side < 2; ++side) {
+      if (side == 0 ? lo != 0 : hi != n_a) continue;
+      for (int other = other0; other < other1; ++other)
+        for (int k = 1; k <= kGhostLayers; ++k) ghosts_.fill_row(a, side, k, other, 0.0, q, row_nonzero);
+    }
+  }
   // The flags that decide which faces are computed: none where every row is flagged (dense_faces_, sweep()).
   const unsigned char* face_flags = dense_faces_ ? nullptr : row_nonzero;
   auto flagged = [&](int y, int z) { return !face_flags || face_flags[layout_.row_index(cell(0, y, z))]; };
@@ -360,24 +373,52 @@ double FluxDivergence<D>::sweep(double t, double* q, unsigned char* row_nonzero,
   if (halo_) halo_->begin(q);  // in flight while the inner units are swept (stage below)
   // x ghosts are read only by the x faces of their own row: sweep_unit fills them just before, while the row
   // is in cache, except where inflow data (serial) may be needed. Inflow ghosts (serial) first; the periodic,
-  // wall and outflow ghost rows of y and z are filled inside the sweep's parallel region, so a stage forks
-  // threads once.
+  // wall and outflow ghost rows of y and z below, so a stage forks threads once.
   std::array<bool, D> serial_ghosts{};
   for (int a = 0; a < D; ++a) serial_ghosts[a] = ghosts_.needs_inflow(a);
   for (int a = 0; a < D; ++a)
     if (faces_.active(a) && serial_ghosts[a]) ghosts_.fill_axis(a, t, q, row_nonzero);
   if (x_bounds_.size() > 2 && faces_.active(0) && !x_inflow_) ghosts_.fill_x_row(0, 0.0, q, row_nonzero);
-  // The periodic, wall and outflow ghost rows of y and z. Inside the parallel region they cost a barrier, with
-  // passive waiting a sleep and a wake-up (tens of microseconds on a VM); where they are few (up to 32^3 cells)
-  // this thread fills them before the region instead (on 64^3 cells that took 150 us, more than a barrier).
+  // Where most rows hold data (a smooth field), the spans of sparse mode are whole rows and their pass costs a
+  // barrier for nothing: they are made when at most half the interior rows are flagged. Either way the same
+  // faces are zero. Not in a distributed run: its exchanged ghost rows arrive after this pass, and its x ghosts
+  // may come from another rank rather than from the row's own ends.
+  // Where every interior row is flagged (a smooth field, no exact zeros) the faces are chosen as in dense mode,
+  // without the flag lookups and x-span scans (15 % of a 32^3 donor step). The same bits: the faces a flagged
+  // row would skip have all-zero stencils, whose fluxes are +-0, and a zero flux adds nothing to a cell.
+  long rows = 0, zero_rows = 0;
+  if (row_nonzero) {
+    const int ny = D >= 2 ? grid_.cells(std::min(1, D - 1)) : 1, nz = D >= 3 ? grid_.cells(std::min(2, D - 1)) : 1;
+    for (int z = 0; z < nz; ++z)
+      for (int y = 0; y < ny; ++y) {
+        Index<D> i{};
+        if constexpr (D >= 2) i[1] = y;
+        if constexpr (D >= 3) i[2] = z;
+        zero_rows += row_nonzero[layout_.row_index(i)] == 0;
+        ++rows;
+      }
+  }
+  spans_ = row_nonzero && !row_spans_.empty() && !halo_ && 2 * zero_rows >= rows;
+  dense_faces_ = row_nonzero && zero_rows == 0;
+  // The periodic, wall and outflow ghost rows of y and z. A unit reads only the ghost rows beside it (the
+  // stencils act axis by axis: no corner ghosts), made from interior rows of q, which no unit writes in a
+  // stage: so each unit fills its own as it starts, in parallel and with no barrier (sweep_unit). Only the span
+  // pass of sparse mode reads the ghost rows of all units before the sweep: then they are filled first, inside
+  // the parallel region at the cost of a barrier (with passive waiting a sleep and a wake-up, tens of
+  // microseconds on a VM), or by this thread before it where they are few (up to 32^3 cells).
+  unit_ghosts_ = {};
   long ghost_cells = 0;
-  for (int a = 1; a < D; ++a)
-    if (faces_.active(a) && !serial_ghosts[a])
+  for (int a = 1; a < D; ++a) {
+    if (!faces_.active(a) || serial_ghosts[a]) continue;
+    if (!spans_)
+      unit_ghosts_[a] = true;
+    else
       ghost_cells += 2L * kGhostLayers * (D == 3 ? grid_.cells(3 - a) : 1) * nx;
+  }
   const bool ghosts_in_region = threaded_ && ghost_cells > kSerialGhostCells;
   auto fill_ghosts = [&] {
     for (int a = 1; a < D; ++a) {
-      if (!faces_.active(a) || serial_ghosts[a]) continue;
+      if (!faces_.active(a) || serial_ghosts[a] || unit_ghosts_[a]) continue;
       const int other = D == 3 ? grid_.cells(3 - a) : 1;
       const long count = 2L * kGhostLayers * other;
 #pragma omp for schedule(static)
@@ -406,27 +447,6 @@ double FluxDivergence<D>::sweep(double t, double* q, unsigned char* row_nonzero,
       row_spans_[k] = nonzero_span(q + grid_.offset(i), nx);
     }  // implied barrier: the sweep reads them
   };
-  // Where most rows hold data (a smooth field), the spans are whole rows and their pass costs a barrier for
-  // nothing: they are made when at most half the rows are flagged. Either way the same faces are zero.
-  // Not in a distributed run: its exchanged ghost rows arrive after this pass, and its x ghosts may come from
-  // another rank rather than from the row's own ends.
-  const long flags = row_nonzero ? static_cast<long>(layout_.flag_count()) : 0;
-  const long zero_rows =
-      row_nonzero ? std::count(row_nonzero, row_nonzero + flags, static_cast<unsigned char>(0)) : 0;
-  spans_ = row_nonzero && !row_spans_.empty() && !halo_ && 2 * zero_rows >= flags;
-  // Where every interior row is flagged (a smooth field, no exact zeros; the ghost rows' flags aside) the faces
-  // are chosen as in dense mode, without the flag lookups and x-span scans (15 % of a 32^3 donor step). The
-  // same bits: the faces a flagged row would skip have all-zero stencils, whose fluxes are +-0, and a zero flux
-  // adds nothing to a cell.
-  dense_faces_ = row_nonzero != nullptr;
-  const int ny = D >= 2 ? grid_.cells(std::min(1, D - 1)) : 1, nz = D >= 3 ? grid_.cells(std::min(2, D - 1)) : 1;
-  for (int z = 0; z < nz && dense_faces_; ++z)
-    for (int y = 0; y < ny && dense_faces_; ++y) {
-      Index<D> i{};
-      if constexpr (D >= 2) i[1] = y;
-      if constexpr (D >= 3) i[2] = z;
-      dense_faces_ = row_nonzero[layout_.row_index(i)] != 0;
-    }
   const bool spans = spans_;
   if (spans && !ghosts_in_region) find_spans();
   auto stage = [&] {

@@ -120,6 +120,7 @@ class FluxDivergence {
                                                // padded row in this stage (lo > hi: none)
   bool spans_ = false;                         // row_spans_ made for this stage
   bool dense_faces_ = false;                   // every row flagged this stage: faces chosen as in dense mode
+  std::array<bool, 3> unit_ghosts_{};          // y, z: each unit fills the ghost rows beside it this stage
   std::vector<double>
       scratch_;  // per thread: face rows and one row of L, scratch_stride_ apart from scratch_base_
   double* scratch_base_ = nullptr;

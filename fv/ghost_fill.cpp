@@ -104,7 +104,8 @@ void GhostFill<D>::fill_x_row(long r, double t, double* q, unsigned char* row_no
       p[cell[0]] = v;
       ghosts_nonzero |= v != 0.0;
     }
-  if (row_nonzero && ghosts_nonzero) row_nonzero[flag] = 1;
+  // Written only where it changes: other threads' units read this flag (their face stencils) meanwhile.
+  if (row_nonzero && ghosts_nonzero && !row_nonzero[flag]) row_nonzero[flag] = 1;
 }
 
 template <int D>
