@@ -387,16 +387,15 @@ double FluxDivergence<D>::sweep(double t, double* q, unsigned char* row_nonzero,
   // without the flag lookups and x-span scans (15 % of a 32^3 donor step). The same bits: the faces a flagged
   // row would skip have all-zero stencils, whose fluxes are +-0, and a zero flux adds nothing to a cell.
   long rows = 0, zero_rows = 0;
-  if (row_nonzero) {
+  if (row_nonzero) {  // the interior rows' flags: nz runs of ny consecutive flags
     const int ny = D >= 2 ? grid_.cells(std::min(1, D - 1)) : 1, nz = D >= 3 ? grid_.cells(std::min(2, D - 1)) : 1;
-    for (int z = 0; z < nz; ++z)
-      for (int y = 0; y < ny; ++y) {
-        Index<D> i{};
-        if constexpr (D >= 2) i[1] = y;
-        if constexpr (D >= 3) i[2] = z;
-        zero_rows += row_nonzero[layout_.row_index(i)] == 0;
-        ++rows;
-      }
+    for (int z = 0; z < nz; ++z) {
+      Index<D> i{};
+      if constexpr (D >= 3) i[2] = z;
+      const unsigned char* run = row_nonzero + layout_.row_index(i);
+      zero_rows += std::count(run, run + ny, static_cast<unsigned char>(0));
+      rows += ny;
+    }
   }
   spans_ = row_nonzero && !row_spans_.empty() && !halo_ && 2 * zero_rows >= rows;
   dense_faces_ = row_nonzero && zero_rows == 0;
