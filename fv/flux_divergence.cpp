@@ -72,12 +72,15 @@ FluxDivergence<D>::FluxDivergence(const core::Grid<D>& grid, const core::Box<D>&
       const bool exchanged = decomposition_ && decomposition_->exchanged(a, side);
       if (exchanged) ghosts_.set_exchanged(a, side);
       (side ? open_hi_ : open_lo_)[a] = !box_.periodic(a) && !exchanged;
+      open_side_ = open_side_ || (side ? open_hi_ : open_lo_)[a];
     }
   if (decomposition_) {
     halo_ = std::make_unique<HaloExchange<D>>(*decomposition_, grid_, layout_);
     update_faces(0.0);
   }
   x_inflow_ = ghosts_.needs_inflow(0);
+  x_periodic_ = box_.periodic(0) && !open_lo_[0] && !(decomposition_ && (decomposition_->exchanged(0, 0) ||
+                                                                          decomposition_->exchanged(0, 1)));
   // Blocks of at most kChunk rows along y and z; a small grid is split further (down to kMinChunk rows) until
   // there are kTargetUnits blocks. The split depends on the grid only, never on the thread count, so that the
   // per-block outflow sums, added in block order, are the same on any number of threads.
@@ -199,12 +202,15 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
   std::array<double, 3> inv_dx{};
   for (int a = 0; a < D; ++a) inv_dx[a] = 1.0 / grid_.dx()[a];
 
-  double* Fx = scratch_base_ + omp_get_thread_num() * scratch_stride_;
-  double* Fy_lo = Fx + nx + 1;
-  double* Fy_hi = Fy_lo + nx;
-  double* L = Fy_hi + nx;
-  double* Fz_lo = D == 3 ? L + nx : nullptr;  // 3D: kChunk rows, the z faces below the rows of the block
-  double* Fz_hi = D == 3 ? Fz_lo + kChunk * nx : nullptr;
+  RowScratch scratch;
+  scratch.Fx = scratch_base_ + omp_get_thread_num() * scratch_stride_;
+  scratch.Fy_lo = scratch.Fx + nx + 1;
+  scratch.Fy_hi = scratch.Fy_lo + nx;
+  scratch.L = scratch.Fy_hi + nx;
+  scratch.Fz_lo = D == 3 ? scratch.L + nx : nullptr;  // 3D: kChunk rows, the z faces below the rows of the block
+  scratch.Fz_hi = D == 3 ? scratch.Fz_lo + kChunk * nx : nullptr;
+  double *Fx = scratch.Fx, *Fy_lo = scratch.Fy_lo, *Fy_hi = scratch.Fy_hi, *L = scratch.L, *Fz_lo = scratch.Fz_lo,
+         *Fz_hi = scratch.Fz_hi;
   std::array<bool, kChunk> z_lo_nonzero{}, z_hi_nonzero{};
 
   auto cell = [](int x, int y, int z) {
@@ -228,6 +234,10 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
   }
   // The flags that decide which faces are computed: none where every row is flagged (dense_faces_, sweep()).
   const unsigned char* face_flags = dense_faces_ ? nullptr : row_nonzero;
+  if (!face_flags && whole_row && zero_below_ <= 0 && !open_side_) {
+    sweep_rows_dense(y0, y1, z0, z1, q, row_nonzero, emit, tally, scratch);
+    return;
+  }
   auto flagged = [&](int y, int z) { return !face_flags || face_flags[layout_.row_index(cell(0, y, z))]; };
   // The nonzero span of an x-row with its ghosts (index 0 is cell x0 - 3). On a periodic x axis it follows from
   // the row's own span: the ghosts below copy its last three cells, those above its first three.
@@ -352,6 +362,76 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
     std::swap(Fz_lo, Fz_hi);
     std::swap(z_lo_nonzero, z_hi_nonzero);
   }
+}
+
+// The common case of sweep_unit (a smooth field in a closed box), the same fluxes and sums in the same order
+// without the choices per face row: a 32-cell row spent more instructions on those than on its cells.
+template <int D>
+void FluxDivergence<D>::sweep_rows_dense(int y0, int y1, int z0, int z1, double* q, unsigned char* row_nonzero,
+                                         RowSink emit, UnitTally& tally, const RowScratch& s) {
+  constexpr int Y = std::min(1, D - 1), Z = std::min(2, D - 1);
+  const int nx = grid_.cells(0), ny = D >= 2 ? grid_.cells(Y) : 1;
+  const bool ax = faces_.active(0), ay = D >= 2 && faces_.active(Y), az = D >= 3 && faces_.active(Z);
+  const std::ptrdiff_t sy = D >= 2 ? grid_.stride(Y) : 0, sz = D >= 3 ? grid_.stride(Z) : 0;
+  const FaceRowFluxFn flux = scheme_.fluxes;
+  auto cell = [](int y, int z) {
+    Index<D> i{};
+    if constexpr (D >= 2) i[1] = y;
+    if constexpr (D >= 3) i[2] = z;
+    return i;
+  };
+  // The face velocities of the face row at cell (0, y, z) of `axis`, or nullptr where the axis is uniform.
+  auto u_row = [&](int axis, int y, int z) { return faces_.uniform(axis) ? nullptr : faces_.row(axis, cell(y, z)); };
+  // The axes that carry flux, in the order x, y, z (the sum of differences()).
+  std::array<const double*, 3> hi{}, lo{};
+  std::array<double, 3> inv{};
+  int terms = 0;
+  const std::array<bool, 3> active{ax, ay, az};
+  for (int a = 0; a < D; ++a)
+    if (active[a]) inv[terms++] = 1.0 / grid_.dx()[a];
+  double *Fy_lo = s.Fy_lo, *Fy_hi = s.Fy_hi, *Fz_lo = s.Fz_lo, *Fz_hi = s.Fz_hi;
+  const double ux = faces_.uniform_value(0), uy = D >= 2 ? faces_.uniform_value(Y) : 0.0,
+               uz = D >= 3 ? faces_.uniform_value(Z) : 0.0;
+  const int rows = y1 - y0, planes = z1 - z0;
+  if (az)
+    for (int y = y0; y < y1; ++y)
+      flux(q + grid_.offset(cell(y, z0)), sz, nx, u_row(Z, y, z0), uz, Fz_lo + (y - y0) * nx);
+  for (int z = z0; z < z1; ++z) {
+    double* row = q + grid_.offset(cell(y0, z));
+    if (ay) flux(row, sy, nx, u_row(Y, y0, z), uy, Fy_lo);
+    for (int y = y0; y < y1; ++y, row += sy) {
+      const long r = y + static_cast<long>(ny) * z;
+      int t = 0;
+      if (ax) {
+        if (x_periodic_) {  // GhostFill::fill_x_row's periodic copy, inline (every row here is flagged)
+          for (int k = 1; k <= kGhostLayers; ++k) row[-k] = row[nx - k], row[nx - 1 + k] = row[k - 1];
+        } else if (!x_inflow_) {
+          ghosts_.fill_x_row(r, 0.0, q, row_nonzero);  // no inflow: t unused
+        }
+        flux(row, 1, nx + 1, u_row(0, y, z), ux, s.Fx);
+        lo[t] = s.Fx, hi[t++] = s.Fx + 1;
+      }
+      if (ay) {
+        flux(row + sy, sy, nx, u_row(Y, y + 1, z), uy, Fy_hi);
+        lo[t] = Fy_lo, hi[t++] = Fy_hi;
+      }
+      if (az) {
+        double* fz_hi = Fz_hi + (y - y0) * nx;
+        flux(row + sz, sz, nx, u_row(Z, y, z + 1), uz, fz_hi);
+        lo[t] = Fz_lo + (y - y0) * nx, hi[t++] = fz_hi;
+      }
+      if (terms == 1) differences<1>(s.L, hi, lo, inv, nx);
+      if (terms == 2) differences<2>(s.L, hi, lo, inv, nx);
+      if (terms == 3) differences<3>(s.L, hi, lo, inv, nx);
+      emit(r, 0, nx, terms ? s.L : nullptr);
+      std::swap(Fy_lo, Fy_hi);
+    }
+    std::swap(Fz_lo, Fz_hi);
+  }
+  // The counts of sweep_unit: every face row of the block computed once.
+  if (ax) tally.computed[0] += static_cast<long>(rows) * planes, tally.faces[0] += static_cast<long>(rows) * planes * (nx + 1);
+  if (ay) tally.computed[Y] += static_cast<long>(rows + 1) * planes, tally.faces[Y] += static_cast<long>(rows + 1) * planes * nx;
+  if (az) tally.computed[Z] += static_cast<long>(rows) * (planes + 1), tally.faces[Z] += static_cast<long>(rows) * (planes + 1) * nx;
 }
 
 template <int D>

@@ -41,6 +41,33 @@ void combine_terms(double* dst, const double* base, const double* const* k, cons
   }
 }
 
+// The two-register updates of one row (two_register_row). restrict: no run-time overlap tests before the vector
+// loops (a 32-cell row paid about a hundred instructions for them). The last stage updates y in place, read and
+// written through one pointer; the other outputs overlap no input. L may be nullptr (no flux: L = 0).
+void update_compensated_in_place(double* __restrict y, const double* __restrict q, const double* __restrict L,
+                                 double* __restrict e, double beta, double dt, int n) {
+  if (L)
+    for (int m = 0; m < n; ++m) y[m] = core::add_compensated(y[m], beta * ((q[m] - y[m]) + dt * L[m]), e[m]);
+  else
+    for (int m = 0; m < n; ++m) y[m] = core::add_compensated(y[m], beta * (q[m] - y[m]), e[m]);
+}
+
+void update_with_y(double* __restrict dst, const double* __restrict y, const double* __restrict q,
+                   const double* __restrict L, double beta, double dt, int n) {
+  if (L)
+    for (int m = 0; m < n; ++m) dst[m] = y[m] + beta * ((q[m] + dt * L[m]) - y[m]);
+  else
+    for (int m = 0; m < n; ++m) dst[m] = y[m] + beta * (q[m] - y[m]);
+}
+
+void update_without_y(double* __restrict dst, const double* __restrict q, const double* __restrict L, double beta,
+                      double dt, int n) {
+  if (L)
+    for (int m = 0; m < n; ++m) dst[m] = beta * (q[m] + dt * L[m]);
+  else
+    for (int m = 0; m < n; ++m) dst[m] = beta * q[m];
+}
+
 }  // namespace
 
 template <int D>
@@ -222,19 +249,13 @@ void FusedRungeKutta<D>::two_register_row(long r, int x0, int n, const double* L
   // y + beta ((v - y) + dt L), compensated (core::add_compensated); v - y is exact where v and y are within a
   // factor 2 (Sterbenz), so a plateau's increments below half an ulp are carried, not absorbed in v + dt L.
   if (last && with_y) {
-    double* e = carry_.data() + o;
-    if (L)
-      for (int m = 0; m < n; ++m) dst[m] = core::add_compensated(y[m], beta * ((q[m] - y[m]) + dt * L[m]), e[m]);
-    else
-      for (int m = 0; m < n; ++m) dst[m] = core::add_compensated(y[m], beta * (q[m] - y[m]), e[m]);
-  } else if (with_y && L)
-    for (int m = 0; m < n; ++m) dst[m] = y[m] + beta * ((q[m] + dt * L[m]) - y[m]);
-  else if (with_y)
-    for (int m = 0; m < n; ++m) dst[m] = y[m] + beta * (q[m] - y[m]);
-  else if (L)
-    for (int m = 0; m < n; ++m) dst[m] = beta * (q[m] + dt * L[m]);
-  else
-    for (int m = 0; m < n; ++m) dst[m] = beta * q[m];
+    if (dst != y) std::memcpy(dst, y, sizeof(double) * n);  // the last stage's output is y itself (step_two_register)
+    update_compensated_in_place(dst, q, L, carry_.data() + o, beta, dt, n);
+  } else if (with_y) {
+    update_with_y(dst, y, q, L, beta, dt, n);
+  } else {
+    update_without_y(dst, q, L, beta, dt, n);
+  }
   if (sparse_) out.nonzero[f] = std::any_of(dst, dst + n, [](double v) { return v != 0.0; });
   if (last) check_row(dst, n);
 }

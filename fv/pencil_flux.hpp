@@ -10,13 +10,14 @@
 namespace masslab::fv {
 
 // Face m of the row lies between cells p[m - s] and p[m]; cells p[m + k s] for k = -(radius + 1) .. radius + 1
-// must be readable. u_face: `count` face velocities, or nullptr for the single value u_uniform.
+// must be readable. u_face: `count` face velocities, or nullptr for the single value u_uniform. flux overlaps
+// neither (restrict: no run-time overlap test before the vector loops).
 using FaceRowFluxFn = void (*)(const double* p, std::ptrdiff_t s, int count, const double* u_face, double u_uniform,
                                double* flux);
 
 template <class R>
-void face_row_fluxes(const double* p, std::ptrdiff_t s, int count, const double* u_face, double u_uniform,
-                     double* flux) {
+void face_row_fluxes(const double* __restrict p, std::ptrdiff_t s, int count, const double* __restrict u_face,
+                     double u_uniform, double* __restrict flux) {
   auto from_left = [p, s](int m) { return R::face(p[m - 3 * s], p[m - 2 * s], p[m - s], p[m], p[m + s]); };
   auto from_right = [p, s](int m) { return R::face(p[m + 2 * s], p[m + s], p[m], p[m - s], p[m - 2 * s]); };
   if (!u_face) {
