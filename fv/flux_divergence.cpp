@@ -72,7 +72,6 @@ FluxDivergence<D>::FluxDivergence(const core::Grid<D>& grid, const core::Box<D>&
       const bool exchanged = decomposition_ && decomposition_->exchanged(a, side);
       if (exchanged) ghosts_.set_exchanged(a, side);
       (side ? open_hi_ : open_lo_)[a] = !box_.periodic(a) && !exchanged;
-      open_side_ = open_side_ || (side ? open_hi_ : open_lo_)[a];
     }
   if (decomposition_) {
     halo_ = std::make_unique<HaloExchange<D>>(*decomposition_, grid_, layout_);
@@ -234,7 +233,7 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
   }
   // The flags that decide which faces are computed: none where every row is flagged (dense_faces_, sweep()).
   const unsigned char* face_flags = dense_faces_ ? nullptr : row_nonzero;
-  if (!face_flags && whole_row && zero_below_ <= 0 && !open_side_) {
+  if (!face_flags && whole_row && zero_below_ <= 0) {
     sweep_rows_dense(y0, y1, z0, z1, q, row_nonzero, emit, tally, scratch);
     return;
   }
@@ -364,14 +363,15 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
   }
 }
 
-// The common case of sweep_unit (a smooth field in a closed box), the same fluxes and sums in the same order
-// without the choices per face row: a 32-cell row spent more instructions on those than on its cells.
+// The common case of sweep_unit (a field without zero rows), the same fluxes and sums in the same order without
+// the choices per face row: a 32-cell row spent more instructions on those than on its cells.
 template <int D>
 void FluxDivergence<D>::sweep_rows_dense(int y0, int y1, int z0, int z1, double* q, unsigned char* row_nonzero,
                                          RowSink emit, UnitTally& tally, const RowScratch& s) {
   constexpr int Y = std::min(1, D - 1), Z = std::min(2, D - 1);
-  const int nx = grid_.cells(0), ny = D >= 2 ? grid_.cells(Y) : 1;
+  const int nx = grid_.cells(0), ny = D >= 2 ? grid_.cells(Y) : 1, nz = D >= 3 ? grid_.cells(Z) : 1;
   const bool ax = faces_.active(0), ay = D >= 2 && faces_.active(Y), az = D >= 3 && faces_.active(Z);
+  const std::array<bool, 3>&open_lo = open_lo_, &open_hi = open_hi_;
   const std::ptrdiff_t sy = D >= 2 ? grid_.stride(Y) : 0, sz = D >= 3 ? grid_.stride(Z) : 0;
   const FaceRowFluxFn flux = scheme_.fluxes;
   auto cell = [](int y, int z) {
@@ -393,12 +393,19 @@ void FluxDivergence<D>::sweep_rows_dense(int y0, int y1, int z0, int z1, double*
   const double ux = faces_.uniform_value(0), uy = D >= 2 ? faces_.uniform_value(Y) : 0.0,
                uz = D >= 3 ? faces_.uniform_value(Z) : 0.0;
   const int rows = y1 - y0, planes = z1 - z0;
+  // The outflow through open sides, summed in the order of sweep_unit's.
   if (az)
-    for (int y = y0; y < y1; ++y)
-      flux(q + grid_.offset(cell(y, z0)), sz, nx, u_row(Z, y, z0), uz, Fz_lo + (y - y0) * nx);
+    for (int y = y0; y < y1; ++y) {
+      double* F = Fz_lo + (y - y0) * nx;
+      flux(q + grid_.offset(cell(y, z0)), sz, nx, u_row(Z, y, z0), uz, F);
+      if (open_lo[Z] && z0 == 0) tally.outflow[Z] -= row_sum(F, nx);
+    }
   for (int z = z0; z < z1; ++z) {
     double* row = q + grid_.offset(cell(y0, z));
-    if (ay) flux(row, sy, nx, u_row(Y, y0, z), uy, Fy_lo);
+    if (ay) {
+      flux(row, sy, nx, u_row(Y, y0, z), uy, Fy_lo);
+      if (open_lo[Y] && y0 == 0) tally.outflow[Y] -= row_sum(Fy_lo, nx);
+    }
     for (int y = y0; y < y1; ++y, row += sy) {
       const long r = y + static_cast<long>(ny) * z;
       int t = 0;
@@ -409,15 +416,18 @@ void FluxDivergence<D>::sweep_rows_dense(int y0, int y1, int z0, int z1, double*
           ghosts_.fill_x_row(r, 0.0, q, row_nonzero);  // no inflow: t unused
         }
         flux(row, 1, nx + 1, u_row(0, y, z), ux, s.Fx);
+        if (open_lo[0] || open_hi[0]) tally.outflow[0] += (open_hi[0] ? s.Fx[nx] : 0.0) - (open_lo[0] ? s.Fx[0] : 0.0);
         lo[t] = s.Fx, hi[t++] = s.Fx + 1;
       }
       if (ay) {
         flux(row + sy, sy, nx, u_row(Y, y + 1, z), uy, Fy_hi);
+        if (open_hi[Y] && y + 1 == ny) tally.outflow[Y] += row_sum(Fy_hi, nx);
         lo[t] = Fy_lo, hi[t++] = Fy_hi;
       }
       if (az) {
         double* fz_hi = Fz_hi + (y - y0) * nx;
         flux(row + sz, sz, nx, u_row(Z, y, z + 1), uz, fz_hi);
+        if (open_hi[Z] && z + 1 == nz) tally.outflow[Z] += row_sum(fz_hi, nx);
         lo[t] = Fz_lo + (y - y0) * nx, hi[t++] = fz_hi;
       }
       if (terms == 1) differences<1>(s.L, hi, lo, inv, nx);

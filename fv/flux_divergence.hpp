@@ -98,8 +98,8 @@ class FluxDivergence {
   struct RowScratch {  // a thread's face rows and row of L (sweep_unit)
     double *Fx, *Fy_lo, *Fy_hi, *L, *Fz_lo, *Fz_hi;
   };
-  // The rows of block [y0, y1) x [z0, z1) where every face is computed and nothing is tallied but the counts:
-  // whole rows, no skipped rows, no flux floor, no open side.
+  // The rows of block [y0, y1) x [z0, z1) where every face is computed: whole rows, no skipped rows, no flux
+  // floor.
   void sweep_rows_dense(int y0, int y1, int z0, int z1, double* q, unsigned char* row_nonzero, RowSink emit,
                         UnitTally& tally, const RowScratch& s);
 
@@ -114,7 +114,6 @@ class FluxDivergence {
   std::unique_ptr<HaloExchange<D>> halo_;  // distributed runs
   double reduced_time_;                   // the time of the last reduction of the active axes
   std::array<bool, 3> open_lo_{}, open_hi_{};  // sides on the box's open boundary (outflow tallies)
-  bool open_side_ = false;                       // any of them
   bool x_periodic_ = false;  // periodic x within this block: a row's x ghosts are copies of its own ends
   bool x_inflow_ = false;  // an x side may take inflow data (filled before the sweep, serially)
   double zero_below_ = 0;  // set_zero_below

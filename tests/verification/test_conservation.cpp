@@ -87,6 +87,25 @@ TEST_CASE(
   }
 }
 
+TEST_CASE("On an open 3D domain mass plus outflow is conserved within 100 steps eps, through every side",
+          "[verification][conservation][open]") {
+  // expansion_3d: u = a (x - x0) > 0 everywhere, so mass leaves through the upper x, y and z sides and enters
+  // through the lower ones. Both row sweeps: the one of smooth fields (every row computed) and, with a flux
+  // floor, the one that chooses per face row (fv/flux_divergence.cpp).
+  const double eps = std::numeric_limits<double>::epsilon();
+  for (const std::string scheme : {"donor", "plm-mc", "weno5z"}) {
+    for (const std::string floor : {"0", "1e-14"}) {
+      INFO(scheme << " zero_below " << floor);
+      const auto c = tests::load<3>("expansion_3d", {"fv.cells=[12,10,8]", "fv.scheme=" + scheme, "t_end=0.25",
+                                                  "fv.zero_below=" + floor, "output.snapshots=[0.0]"});
+      const auto r = compare::run_solver("fv", c, false);
+      CHECK(r.open_domain);
+      CHECK(std::abs(r.outflow) > 0.05 * r.mass0);  // a real test: a sizeable net flow through the sides
+      CHECK(std::abs(r.mass_balance) <= tests::kConservationC * static_cast<double>(r.steps) * eps);
+    }
+  }
+}
+
 TEST_CASE(
     "Over 100 periods of square_1d every stable scheme and integrator keeps the mass drift below 1e-13",
     "[verification][conservation][long]") {
