@@ -78,8 +78,8 @@ FluxDivergence<D>::FluxDivergence(const core::Grid<D>& grid, const core::Box<D>&
     update_faces(0.0);
   }
   x_inflow_ = ghosts_.needs_inflow(0);
-  x_periodic_ = box_.periodic(0) && !open_lo_[0] && !(decomposition_ && (decomposition_->exchanged(0, 0) ||
-                                                                          decomposition_->exchanged(0, 1)));
+  x_periodic_ = box_.periodic(0) &&
+                !(decomposition_ && (decomposition_->exchanged(0, 0) || decomposition_->exchanged(0, 1)));
   // Blocks of at most kChunk rows along y and z; a small grid is split further (down to kMinChunk rows) until
   // there are kTargetUnits blocks. The split depends on the grid only, never on the thread count, so that the
   // per-block outflow sums, added in block order, are the same on any number of threads.
@@ -416,7 +416,8 @@ void FluxDivergence<D>::sweep_rows_dense(int y0, int y1, int z0, int z1, double*
           ghosts_.fill_x_row(r, 0.0, q, row_nonzero);  // no inflow: t unused
         }
         flux(row, 1, nx + 1, u_row(0, y, z), ux, s.Fx);
-        if (open_lo[0] || open_hi[0]) tally.outflow[0] += (open_hi[0] ? s.Fx[nx] : 0.0) - (open_lo[0] ? s.Fx[0] : 0.0);
+        if (open_lo[0] || open_hi[0])
+          tally.outflow[0] += (open_hi[0] ? s.Fx[nx] : 0.0) - (open_lo[0] ? s.Fx[0] : 0.0);
         lo[t] = s.Fx, hi[t++] = s.Fx + 1;
       }
       if (ay) {
@@ -439,9 +440,13 @@ void FluxDivergence<D>::sweep_rows_dense(int y0, int y1, int z0, int z1, double*
     std::swap(Fz_lo, Fz_hi);
   }
   // The counts of sweep_unit: every face row of the block computed once.
-  if (ax) tally.computed[0] += static_cast<long>(rows) * planes, tally.faces[0] += static_cast<long>(rows) * planes * (nx + 1);
-  if (ay) tally.computed[Y] += static_cast<long>(rows + 1) * planes, tally.faces[Y] += static_cast<long>(rows + 1) * planes * nx;
-  if (az) tally.computed[Z] += static_cast<long>(rows) * (planes + 1), tally.faces[Z] += static_cast<long>(rows) * (planes + 1) * nx;
+  auto count = [&](int axis, long face_rows, int faces_a_row) {
+    tally.computed[axis] += face_rows;
+    tally.faces[axis] += face_rows * faces_a_row;
+  };
+  if (ax) count(0, static_cast<long>(rows) * planes, nx + 1);
+  if (ay) count(Y, static_cast<long>(rows + 1) * planes, nx);
+  if (az) count(Z, static_cast<long>(rows) * (planes + 1), nx);
 }
 
 template <int D>
