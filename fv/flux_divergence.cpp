@@ -237,6 +237,30 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
     sweep_rows_dense(y0, y1, z0, z1, q, row_nonzero, emit, tally, scratch);
     return;
   }
+  // A quiet block (sparse mode): every row its faces read (its own rows, kGhostLayers more on each side along y
+  // and along z) is flagged zero, so every face flux is +-0 and no row has a term: the rows are handed on with
+  // no flux, without a face row's flag tests or an x ghost fill (their fluxes are not computed), and the counts
+  // are those of every face row skipped. A bell filling 1 % of a 256^3 box leaves about 90 % of the blocks
+  // quiet.
+  if (face_flags && whole_row && D >= 2 && !halo_) {
+    auto zero = [&](int y, int z) { return !face_flags[layout_.row_index(cell(0, y, z))]; };
+    bool quiet = true;
+    const int g = kGhostLayers;
+    for (int z = z0; z < z1 && quiet; ++z)
+      for (int y = y0 - (ay ? g : 0); y < y1 + (ay ? g : 0) && quiet; ++y) quiet = zero(y, z);
+    for (int side = 0; side < 2 && az; ++side)
+      for (int z = side ? z1 : z0 - g; z < (side ? z1 + g : z0) && quiet; ++z)
+        for (int y = y0; y < y1 && quiet; ++y) quiet = zero(y, z);
+    if (quiet) {
+      for (int z = z0; z < z1; ++z)
+        for (int y = y0; y < y1; ++y) emit(y + static_cast<long>(ny) * z, x0, n, nullptr);
+      const long rows = y1 - y0, planes = z1 - z0;
+      if (ax) tally.skipped[0] += rows * planes;
+      if (ay) tally.skipped[std::min(1, D - 1)] += (rows + 1) * planes;
+      if (az) tally.skipped[std::min(2, D - 1)] += rows * (planes + 1);
+      return;
+    }
+  }
   auto flagged = [&](int y, int z) { return !face_flags || face_flags[layout_.row_index(cell(0, y, z))]; };
   // The nonzero span of an x-row with its ghosts (index 0 is cell x0 - 3). On a periodic x axis it follows from
   // the row's own span: the ghosts below copy its last three cells, those above its first three.

@@ -101,3 +101,34 @@ TEST_CASE("A 1D profile advected along x, y or z sees bit-identical operators", 
       }
   }
 }
+
+TEST_CASE("Sparse mode's quiet blocks: one nonzero cell anywhere gives the dense operator's bits", "[unit][flux]") {
+  // A block of rows whose stencil rows are all zero is passed on without faces (FluxDivergence::sweep_unit);
+  // a nonzero cell 3 rows below a block's first row (WENO5's upwind reach for u > 0) or 2 above its last (u < 0)
+  // must still reach it. One cell walked over every y and z of a 32^3 grid (blocks of 8 rows here), both signs.
+  const core::Grid<3> g(Vec<3>::Zero(), Vec<3>::Ones(), {12, 32, 32});
+  for (const double sign : {1.0, -1.0}) {
+    core::VelocityField<3> v;
+    v.u = [sign](const Vec<3>&, double) { return Vec<3>(0.3, sign * 1.0, sign * 0.7); };
+    v.div = [](const Vec<3>&, double) { return 0.0; };
+    v.uniform = true;
+    fv::FluxDivergence<3> sparse(g, periodic_box<3>(), v, fv::scheme_info("weno5z"), {}, true);
+    fv::FluxDivergence<3> dense(g, periodic_box<3>(), v, fv::scheme_info("weno5z"), {}, false);
+    std::vector<double> q(g.interior_size(), 0.0), a(q.size()), b(q.size());
+    long differing = 0, nonzero = 0;
+    for (int z : {0, 5, 10, 13, 21, 31})
+      for (int y = 0; y < 32; ++y) {
+        const core::Index<3> i{4, y, z};
+        std::fill(q.begin(), q.end(), 0.0);
+        q[g.offset(i)] = 1.0;  // no ghost layer: offset = index
+        sparse(0.0, q, a);
+        dense(0.0, q, b);
+        // Equal values (a skipped face row's flux is +0 where dense mode's u q may be -0; either adds nothing).
+        for (std::size_t k = 0; k < a.size(); ++k) differing += a[k] != b[k];
+        for (double d : a) nonzero += d != 0.0;
+      }
+    INFO("u_y sign " << sign);
+    CHECK(differing == 0);
+    CHECK(nonzero > 0);
+  }
+}
