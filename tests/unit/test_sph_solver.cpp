@@ -6,6 +6,7 @@
 
 #include <omp.h>
 
+#include <cmath>
 #include <filesystem>
 #include <string>
 
@@ -125,6 +126,29 @@ TEST_CASE("ARKODE and RK4 move the particles to the same place", "[unit][sph][so
     CHECK(xa[i][0] == Approx(xb[i][0]).margin(1e-8));
     CHECK(a.density()[i] == Approx(b.density()[i]).epsilon(1e-6));  // RK4's time error at dt = 4e-3
   }
+}
+
+TEST_CASE("Particles leaving a periodic side come back in through the other, every one of them", "[unit][sph][solver]") {
+  // A 16^3 lattice translated by u t = (0.25, 0.125, 0.0625) of the unit box in 15 RK4 steps: whole planes of
+  // particles cross each side, several in most blocks of the step's wrap, and each must land in [lo, hi) at
+  // its translated place (to the steps' round-off).
+  const auto c = tests::load<3>("lattice_sph_3d", {"sph.particles=[16, 16, 16]", "sph.grid=[8, 8, 8]",
+                                                    "output.snapshots=[0.25]"});
+  sph::SphSolver<3> s(c);
+  const auto x0 = s.positions();
+  s.advance_to(c.t_end);
+  const auto x = s.positions();
+  const core::Vec<3> moved(0.25, 0.125, 0.0625);
+  long outside = 0, misplaced = 0;
+  for (std::size_t i = 0; i < x.size(); ++i)
+    for (int a = 0; a < 3; ++a) {
+      outside += !(x[i][a] >= 0.0 && x[i][a] < 1.0);
+      const double expected = std::fmod(x0[i][a] + moved[a], 1.0);
+      misplaced += std::abs(x[i][a] - expected) > 1e-12;
+    }
+  CHECK(outside == 0);
+  CHECK(misplaced == 0);
+  CHECK(s.steps() > 1);
 }
 
 TEST_CASE("Every case of the catalogue runs with its [sph] settings", "[unit][sph][solver]") {
