@@ -242,10 +242,11 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
   // no flux, without a face row's flag tests or an x ghost fill (their fluxes are not computed), and the counts
   // are those of every face row skipped. A bell filling 1 % of a 256^3 box leaves about 90 % of the blocks
   // quiet.
-  if (face_flags && whole_row && D >= 2 && !halo_) {
-    auto zero = [&](int y, int z) { return !face_flags[layout_.row_index(cell(0, y, z))]; };
+  const bool may_be_quiet = face_flags && whole_row && D >= 2 && !halo_;
+  auto zero = [&](int y, int z) { return !face_flags[layout_.row_index(cell(0, y, z))]; };
+  const int g = kGhostLayers;
+  if (may_be_quiet) {
     bool quiet = true;
-    const int g = kGhostLayers;
     for (int z = z0; z < z1 && quiet; ++z)
       for (int y = y0 - (ay ? g : 0); y < y1 + (ay ? g : 0) && quiet; ++y) quiet = zero(y, z);
     for (int side = 0; side < 2 && az; ++side)
@@ -343,6 +344,22 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
     if (open_lo[1] && y0 == 0 && y_lo_nonzero) tally.outflow[1] -= row_sum(Fy_lo, n);
     for (int y = y0; y < y1; ++y) {
       const long r = y + static_cast<long>(ny) * z;
+      // A quiet row of a block that is not (the rows its faces read, 3 more each side along y and z, all
+      // zero): no term, as for a quiet block; the next row's lower y faces and the next plane's lower z faces
+      // are then zero rows too. About half the rows of the blocks a bell crosses.
+      if (may_be_quiet) {
+        bool quiet = zero(y, z);
+        for (int k = 1; k <= g && quiet; ++k)
+          quiet = (!ay || (zero(y - k, z) && zero(y + k, z))) && (!az || (zero(y, z - k) && zero(y, z + k)));
+        if (quiet) {
+          if (ax) ++tally.skipped[0];
+          if (ay) ++tally.skipped[std::min(1, D - 1)];
+          if (az) ++tally.skipped[std::min(2, D - 1)], z_hi_nonzero[y - y0] = false;
+          emit(r, x0, n, nullptr);
+          y_lo_nonzero = false;
+          continue;
+        }
+      }
       // x ghosts: filled here while the row is in cache; a segmented row's before the sweep (sweep()).
       if (ax && !x_inflow_ && whole_row) ghosts_.fill_x_row(r, 0.0, q, row_nonzero);  // no inflow: t unused
       const bool x_nonzero = ax && faces(0, cell(x0, y, z), n + 1, Fx);

@@ -230,6 +230,20 @@ void FusedRungeKutta<D>::check_row(const double* row, int n) const {
 }
 
 template <int D>
+bool FusedRungeKutta<D>::zero_row_stays_zero(long r, int x0, int n, const double* L, bool with_y, const Field& in,
+                                             Field& out) {
+  if (!sparse_ || L) return false;
+  const std::size_t f = rhs_.row_flag(r);
+  if (in.nonzero[f] || (with_y && y_.nonzero[f])) return false;
+  if (out.nonzero[f]) {
+    double* dst = out.q.data() + rhs_.row_offset(r) + x0;
+    std::fill(dst, dst + n, 0.0);
+  }
+  out.nonzero[f] = 0;
+  return true;
+}
+
+template <int D>
 void FusedRungeKutta<D>::two_register_row(long r, int x0, int n, const double* L, double alpha, double beta,
                                           double dt, const Field& in, Field& out, bool last) {
   const std::ptrdiff_t o = rhs_.row_offset(r) + x0;
@@ -237,12 +251,7 @@ void FusedRungeKutta<D>::two_register_row(long r, int x0, int n, const double* L
   const double* y = y_.q.data() + o;
   const double* q = in.q.data() + o;
   double* dst = out.q.data() + o;
-  const bool with_y = alpha != 0.0;
-  if (sparse_ && !L && !in.nonzero[f] && !(with_y && y_.nonzero[f])) {
-    if (out.nonzero[f]) std::fill(dst, dst + n, 0.0);
-    out.nonzero[f] = 0;
-    return;
-  }
+  const bool with_y = alpha != 0.0;  // a row that stays zero never gets here (zero_row_stays_zero)
   // alpha y + beta v with alpha = 1 - beta is written y + beta (v - y): the two weights then add up to one
   // exactly, whatever the rounding of beta. As alpha y + beta v, 1/3 + 2/3 is 1 - 2^-54 in double and SSPRK3
   // lost that fraction of the mass at every step (-3e-12 after 50,000 steps). The update of the step is
@@ -281,6 +290,9 @@ void FusedRungeKutta<D>::step_two_register(double t, double dt) {
     const double rate =
         rhs_.sweep(t + tableau_.c[i] * dt, in.q.data(), sparse_ ? in.nonzero.data() : nullptr,
                    [&](long r, int x0, int n, const double* L) {
+                     // Tested before the call: 9 rows in 10 of a sparse scene stay zero, and the call's set-up
+                     // cost more than the test (about 70 instructions a row).
+                     if (zero_row_stays_zero(r, x0, n, L, alpha != 0.0, in, out)) return;
                      two_register_row(r, x0, n, L, alpha, beta, dt, in, out, last);
                    });
     if (last && alpha != 0.0) {

@@ -60,7 +60,10 @@ class FusedRungeKutta {
   // out = y + sum_j w_j k_j over the stored k_j of `terms`, then + w_last L; cells x0 .. x0 + n - 1 of a row
   // (the sweep's RowSink: a whole row, or a segment of a long 1D row).
   void combine_row(long r, int x0, int n, const double* L, double w_last, Field& out, Field* keep, bool last);
-  // out = alpha y + beta (in + dt L) on the same cells.
+  // Sparse mode: where the row has no flux (L nullptr) and in and, with_y, y are zero rows, out's row is made
+  // zero (flag and values) and true returned; two_register_row would give the same.
+  bool zero_row_stays_zero(long r, int x0, int n, const double* L, bool with_y, const Field& in, Field& out);
+  // out = alpha y + beta (in + dt L) on the same cells; not for a row that stays zero (zero_row_stays_zero).
   void two_register_row(long r, int x0, int n, const double* L, double alpha, double beta, double dt,
                         const Field& in, Field& out, bool last);
   void step_butcher(double t, double dt);
