@@ -170,6 +170,9 @@ void FaceVelocities<D>::update(double t) {
 
 template <int D>
 std::array<double, D> FaceVelocities<D>::max_speeds(double t) {
+  // A steady field's speeds are those of its first call: the solvers ask every step (the CFL number used), and
+  // a pass over every face velocity was a serial O(cells) pass a step.
+  if (fixed_ && steady_max_) return *steady_max_;
   update(t);
   std::array<double, D> m{};
   for (int a = 0; a < D; ++a) {
@@ -178,6 +181,7 @@ std::array<double, D> FaceVelocities<D>::max_speeds(double t) {
     else
       for (double u : face_u_[a]) m[a] = std::max(m[a], std::abs(u));
   }
+  if (fixed_) steady_max_ = m;
   return m;
 }
 

@@ -8,6 +8,7 @@
 
 #include <array>
 #include <cstddef>
+#include <optional>
 #include <vector>
 
 #include "core/box.hpp"
@@ -62,6 +63,7 @@ class FaceVelocities {
   std::array<std::vector<double>, D> face_u_, face_shape_;  // shape: separable fields at g = 1
   double time_;
   bool fixed_ = false;
+  std::optional<std::array<double, D>> steady_max_;  // max_speeds of a steady field, once computed
 };
 
 extern template class FaceVelocities<1>;
