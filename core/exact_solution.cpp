@@ -93,6 +93,17 @@ std::optional<SeparableForm<D>> ExactSolution<D>::separable_at(double t) const {
 }
 
 template <int D>
+std::optional<std::vector<double>> ExactSolution<D>::separable_averages(const Grid<D>& grid, double t,
+                                                                        int points) const {
+  QuadratureSpec spec;
+  spec.points = points;
+  if (!separable_rule_applies<D>(spec)) return std::nullopt;
+  const auto form = separable_at(t);
+  if (!form) return std::nullopt;
+  return separable_cell_averages<D>(grid, *form, spec);
+}
+
+template <int D>
 std::vector<double> ExactSolution<D>::cell_averages(const Grid<D>& grid, double t, const QuadratureSpec& spec) const {
   if (t == 0.0) return initial_averages(grid, spec);
   // A closed form, unless it does not apply at this time (a reversing field between periods).

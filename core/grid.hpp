@@ -64,6 +64,21 @@ class Grid {
   double domain_volume() const { return (hi_ - lo_).prod(); }
   // The same geometry with another ghost width.
   Grid with_ghost(int ghost) const { return block(lo_, hi_, global_, first_, n_, ghost); }
+  // The `layers` cells beside `side` of `axis` (the ghost cells there) as a grid of their own, without ghosts:
+  // the other axes' cells as here, every position from the global index as here, bit for bit (inflow data of a
+  // side in one call, fv/ghost_fill.hpp).
+  Grid beside(int axis, int side, int layers) const {
+    Grid g = *this;
+    g.ghost_ = 0;
+    g.n_[axis] = layers;
+    g.first_[axis] = side ? first_[axis] + n_[axis] : first_[axis] - layers;
+    std::ptrdiff_t s = 1;
+    for (int a = 0; a < D; ++a) {
+      g.stride_[a] = s;
+      s *= static_cast<std::ptrdiff_t>(g.n_[a]);
+    }
+    return g;
+  }
   // The same box, cells, block and ghost width.
   bool operator==(const Grid& o) const {
     return lo_ == o.lo_ && hi_ == o.hi_ && n_ == o.n_ && first_ == o.first_ && global_ == o.global_ &&

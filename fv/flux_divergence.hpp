@@ -75,6 +75,8 @@ class FluxDivergence {
   // Face values |q_f| below `value` (an absolute density) give a zero flux: F = u q_f is set to 0 where
   // |F| < value |u|. 0 (the default) computes every flux as it is.
   void set_zero_below(double value) { zero_below_ = value; }
+  // Inflow data of a whole side's ghosts in one call where the source offers it (GhostFill::set_slab_inflow).
+  void set_slab_inflow(SlabInflow<D> slab) { ghosts_.set_slab_inflow(std::move(slab)); }
 
   // sum over axes of max |u . n| / dx at time t (over all ranks): the CFL number is dt times this.
   double signal_rate(double t);

@@ -51,7 +51,7 @@ Boundary GhostFill<D>::side_kind(int a, int side, Index<D> cell) const {
 }
 
 template <int D>
-double GhostFill<D>::ghost_value(Boundary kind, int side, int k, const double* p, std::ptrdiff_t s, int n,
+double GhostFill<D>::ghost_value(int axis, Boundary kind, int side, int k, const double* p, std::ptrdiff_t s, int n,
                                  const Index<D>& ghost_cell, double t) const {
   switch (kind) {
     case Boundary::kPeriodic:
@@ -66,6 +66,17 @@ double GhostFill<D>::ghost_value(Boundary kind, int side, int k, const double* p
       return sum;
     }
     case Boundary::kInflow: {
+      if (axis == slab_axis_ && !slab_[side].empty()) {
+        // The slab of grid_.beside(axis, side, kGhostLayers): layer k from the boundary is slab index
+        // kGhostLayers - k below, k - 1 above; the other axes' interior indices as they are.
+        std::size_t o = 0, stride = 1;
+        for (int b = 0; b < D; ++b) {
+          const int j = b != axis ? ghost_cell[b] : side == 0 ? kGhostLayers - k : k - 1;
+          o += static_cast<std::size_t>(j) * stride;
+          stride *= static_cast<std::size_t>(b != axis ? grid_.cells(b) : kGhostLayers);
+        }
+        return slab_[side][o];
+      }
       const Vec<D> clo = grid_.cell_lo(ghost_cell);
       return inflow_(clo, clo + grid_.dx(), t);
     }
@@ -100,7 +111,7 @@ void GhostFill<D>::fill_x_row(long r, double t, double* q, unsigned char* row_no
     for (int k = 1; k <= kGhostLayers && !exchanged_[0][side]; ++k) {
       Index<D> cell = first;
       cell[0] = side == 0 ? -k : n - 1 + k;
-      const double v = ghost_value(kind[side], side, k, p, 1, n, cell, t);
+      const double v = ghost_value(0, kind[side], side, k, p, 1, n, cell, t);
       p[cell[0]] = v;
       ghosts_nonzero |= v != 0.0;
     }
@@ -146,7 +157,7 @@ void GhostFill<D>::fill_row(int a, int side, int k, int other, double t, double*
   Index<D> cell = i;
   for (int m = 0; m < nx; ++m) {
     cell[0] = m;
-    const double v = ghost_value(side_kind(a, side, cell), side, k, p0 + m, s, n, cell, t);
+    const double v = ghost_value(a, side_kind(a, side, cell), side, k, p0 + m, s, n, cell, t);
     dst[m] = v;
     nonzero |= v != 0.0;
   }
@@ -161,18 +172,30 @@ void GhostFill<D>::fill_axis(int a, double t, double* q, unsigned char* row_nonz
     const Boundary kind = box_.boundary[a][side];
     serial |= kind == Boundary::kInflow || kind == Boundary::kInflowOutflow;
   }
+  // Where the source offers it, each inflow side's ghost slab in one call, read by ghost_value below.
+  slab_axis_ = -1;
+  if (serial && slab_inflow_) {
+    slab_axis_ = a;
+    for (int side = 0; side < 2; ++side) {
+      const Boundary kind = box_.boundary[a][side];
+      slab_[side].clear();
+      if (exchanged_[a][side] || (kind != Boundary::kInflow && kind != Boundary::kInflowOutflow)) continue;
+      if (auto v = slab_inflow_(grid_.beside(a, side, kGhostLayers), t)) slab_[side] = std::move(*v);
+    }
+  }
   const long work = serial ? 0 : static_cast<long>(grid_.interior_size());
   if (a == 0) {
     core::parallel_for(rows_.rows(), work, [&](long r) { fill_x_row(r, t, q, row_nonzero); });
-    return;
+  } else {
+    const int other = D == 3 ? grid_.cells(3 - a) : 1;
+    const long count = 2L * kGhostLayers * other;
+    core::parallel_for(count, work, [&](long u) {
+      const int side = static_cast<int>(u / (kGhostLayers * other));
+      const int k = 1 + static_cast<int>(u / other) % kGhostLayers;
+      fill_row(a, side, k, static_cast<int>(u % other), t, q, row_nonzero);
+    });
   }
-  const int other = D == 3 ? grid_.cells(3 - a) : 1;
-  const long count = 2L * kGhostLayers * other;
-  core::parallel_for(count, work, [&](long u) {
-    const int side = static_cast<int>(u / (kGhostLayers * other));
-    const int k = 1 + static_cast<int>(u / other) % kGhostLayers;
-    fill_row(a, side, k, static_cast<int>(u % other), t, q, row_nonzero);
-  });
+  slab_axis_ = -1;
 }
 
 template class GhostFill<1>;

@@ -8,6 +8,7 @@
 
 #include <array>
 #include <functional>
+#include <optional>
 #include <vector>
 
 #include "core/box.hpp"
@@ -20,6 +21,11 @@ namespace masslab::fv {
 // Cell average of the inflow density over the cell [lo, hi] at time t.
 template <int D>
 using CellInflow = std::function<double(const core::Vec<D>& lo, const core::Vec<D>& hi, double t)>;
+
+// Cell averages of the inflow density over every cell of `slab` (x fastest) at time t, or nullopt where the
+// source has no faster way than CellInflow per cell.
+template <int D>
+using SlabInflow = std::function<std::optional<std::vector<double>>(const core::Grid<D>& slab, double t)>;
 
 template <int D>
 class GhostFill {
@@ -41,12 +47,15 @@ class GhostFill {
   // A distributed block: the ghosts of `side` of `axis` come from a neighbouring rank (fv/halo_exchange.hpp)
   // and are left alone here.
   void set_exchanged(int axis, int side) { exchanged_[axis][side] = true; }
+  // Inflow data of a whole side's ghost cells in one call where the source offers it (the exact solution's
+  // separable form: one-dimensional rows instead of a tensor quadrature per ghost cell); fill_axis asks it.
+  void set_slab_inflow(SlabInflow<D> slab) { slab_inflow_ = std::move(slab); }
 
  private:
   // The box's boundary kind on `side` of `axis`, with inflow_outflow resolved by the boundary face of `cell`.
   core::Boundary side_kind(int axis, int side, core::Index<D> cell) const;
   // Ghost k of the line of n cells p[0], p[s], .., p[(n - 1) s].
-  double ghost_value(core::Boundary kind, int side, int k, const double* p, std::ptrdiff_t s, int n,
+  double ghost_value(int axis, core::Boundary kind, int side, int k, const double* p, std::ptrdiff_t s, int n,
                      const core::Index<D>& ghost_cell, double t) const;
 
   const core::Grid<D>& grid_;
@@ -54,6 +63,10 @@ class GhostFill {
   const FaceVelocities<D>& faces_;
   const RowLayout<D>& rows_;
   CellInflow<D> inflow_;
+  SlabInflow<D> slab_inflow_;
+  // During fill_axis: the inflow averages of each side's ghost slab of slab_axis_ (empty: per cell).
+  int slab_axis_ = -1;
+  std::array<std::vector<double>, 2> slab_;
   std::array<std::array<bool, 2>, D> exchanged_{};
   std::vector<std::vector<double>> outflow_weights_;  // [ghost layer - 1][interior cell from the boundary]
 };

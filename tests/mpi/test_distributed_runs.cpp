@@ -153,6 +153,39 @@ TEST_CASE(
   }
 }
 
+TEST_CASE("expansion_3d (inflow and outflow sides) on 2, 3 and 4 ranks gives the one-process fields to the last bit",
+          "[mpi][verification]") {
+  // Its inflow ghosts are exact cell averages of each side's ghost slab (one-dimensional rows of its separable
+  // solution), positions from the global cell index: each rank's slab part holds the one-process values. The
+  // mass history's outflow column is left out: its per-rank sums differ from one process's in the last digit
+  // (as before the slabs; the mass column and the fields agree).
+  const std::string args = fmt::format("run '{}' --set output.pictures=false --set fv.cells=[24,24,24]",
+                                       masslab::tests::case_path("expansion_3d"));
+  auto masses = [](const fs::path& dir) {
+    std::istringstream in(read(dir / "mass.csv"));
+    std::string line, out;
+    while (std::getline(in, line)) {
+      std::size_t cut = 0;
+      for (int comma = 0; comma < 3 && cut != std::string::npos; ++comma) cut = line.find(',', cut + 1);
+      out += line.substr(0, cut) + "\n";  // t, solver, mass
+    }
+    return out;
+  };
+  const fs::path base = fresh_dir("expansion");
+  run_ok(0, args, base / "serial");
+  const std::string field = "fv_t0.500000";
+  for (int ranks : {2, 3, 4}) {
+    CAPTURE(ranks);
+    const fs::path dir = base / fmt::format("ranks{}", ranks);
+    run_ok(ranks, args, dir);
+    CHECK(summary_numbers(dir) == summary_numbers(base / "serial"));
+    CHECK(masses(dir) == masses(base / "serial"));
+    CHECK(read(dir / "slice_fv_rho.csv") == read(base / "serial" / "slice_fv_rho.csv"));
+    CHECK(vtk_read(dir / fmt::format("{}.pvti", field)) == vtk_read(base / "serial" / fmt::format("{}.vti", field)));
+  }
+  fs::remove_all(base);
+}
+
 TEST_CASE("Every scheme keeps the mass on 4 ranks within 100 steps eps, with the one-process bits",
           "[mpi][verification]") {
   const fs::path base = fresh_dir("schemes");

@@ -16,6 +16,9 @@
 #include "core/profile.hpp"
 #include "core/quadrature.hpp"
 #include "core/separable.hpp"
+#include "fv/face_velocities.hpp"
+#include "fv/ghost_fill.hpp"
+#include "fv/row_layout.hpp"
 #include "sph/particles.hpp"
 #include "tests/case_path.hpp"
 
@@ -137,4 +140,43 @@ TEST_CASE("SPH lattice masses of an expression profile with a jump match QAG mas
   }
   CHECK(worst <= 1e-10);
   CHECK(worst_fixed > 1e-4);
+}
+
+TEST_CASE("Inflow ghosts from a side's slab agree with a tensor rule per ghost cell to 1e-13", "[unit][exact]") {
+  // expansion_3d (inflow and outflow sides, a separable solution under the linear field): every ghost of every
+  // axis filled by GhostFill with the slab of each side (ExactSolution::separable_averages over
+  // Grid::beside) against the same fill cell by cell (cell_average, the case's points per axis).
+  const auto c = tests::load<3>("expansion_3d", {"fv.cells=[10,8,6]"});
+  const core::Grid<3> grid(c.box.lo, c.box.hi, {10, 8, 6});
+  const core::Grid<3> ghosted = grid.with_ghost(fv::kGhostLayers);
+  const fv::FaceVelocities<3> faces(ghosted, c.box, c.velocity);
+  const fv::RowLayout<3> rows(ghosted);
+  const core::GaussLegendre rule(c.quadrature.points);
+  auto cell = [&](const core::Vec<3>& lo, const core::Vec<3>& hi, double t) {
+    return core::cell_average<3>([&](const core::Vec<3>& x) { return c.exact(x, t); }, lo, hi, rule);
+  };
+  fv::GhostFill<3> per_cell(ghosted, c.box, faces, rows, 4, cell), by_slab(ghosted, c.box, faces, rows, 4, cell);
+  int slabs = 0;
+  by_slab.set_slab_inflow([&](const core::Grid<3>& slab, double t) {
+    ++slabs;
+    return c.exact.separable_averages(slab, t, c.quadrature.points);
+  });
+  std::vector<double> a(ghosted.padded_size(), 1.0), b = a;
+  const double t = 0.3;
+  for (int axis = 0; axis < 3; ++axis) {
+    per_cell.fill_axis(axis, t, a.data(), nullptr);
+    by_slab.fill_axis(axis, t, b.data(), nullptr);
+  }
+  CHECK(slabs == 6);  // both sides of each axis may take inflow
+  double diff = 0, scale = 0;
+  long differing = 0, written = 0;
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    diff = std::max(diff, std::abs(a[k] - b[k]));
+    scale = std::max(scale, std::abs(a[k]));
+    differing += a[k] != b[k];
+    written += a[k] != 1.0;  // the storage started at 1: ghosts written
+  }
+  INFO("largest difference " << diff << " of " << scale << ", " << differing << " values differ");
+  CHECK(diff <= 1e-13 * scale);
+  CHECK(written > 500);  // 3 layers of 3 inflow sides at least (10 x 8 x 6 cells: 3 x (48 + 60 + 80) = 564)
 }
