@@ -38,8 +38,8 @@ class ExactSolution {
   std::pair<Vec<D>, double> characteristic(const Vec<D>& x, double t) const;
   // Exact averages over the interior cells of `grid` at time t, by the rule `spec` names.
   std::vector<double> cell_averages(const Grid<D>& grid, double t, const QuadratureSpec& spec) const;
-  // The same averages by `points` Gauss-Legendre points per axis where rho(., t) is separable (a separable rho0
-  // under a uniform or linear field: one-dimensional rows), nullopt otherwise; inflow ghosts take them.
+  // The same averages by `points` Gauss-Legendre points per axis where rho(., t) is separable (a separable
+  // rho0 under a uniform or linear field: one-dimensional rows), nullopt otherwise; inflow ghosts take them.
   std::optional<std::vector<double>> separable_averages(const Grid<D>& grid, double t, int points) const;
   // Traces a probe lattice of the box back from t_end; a field that cannot be traced (non-finite, singular,
   // too stiff for the step budget) throws TraceError within seconds, before any run starts.

@@ -64,9 +64,9 @@ class Grid {
   double domain_volume() const { return (hi_ - lo_).prod(); }
   // The same geometry with another ghost width.
   Grid with_ghost(int ghost) const { return block(lo_, hi_, global_, first_, n_, ghost); }
-  // The `layers` cells beside `side` of `axis` (the ghost cells there) as a grid of their own, without ghosts:
-  // the other axes' cells as here, every position from the global index as here, bit for bit (inflow data of a
-  // side in one call, fv/ghost_fill.hpp).
+  // The `layers` cells beside `side` of `axis` (the ghost cells there) as a grid of their own, without
+  // ghosts: the other axes' cells as here, every position from the global index as here, bit for bit (inflow
+  // data of a side in one call, fv/ghost_fill.hpp).
   Grid beside(int axis, int side, int layers) const {
     Grid g = *this;
     g.ghost_ = 0;

@@ -170,8 +170,8 @@ void FaceVelocities<D>::update(double t) {
 
 template <int D>
 std::array<double, D> FaceVelocities<D>::max_speeds(double t) {
-  // A steady field's speeds are those of its first call: the solvers ask every step (the CFL number used), and
-  // a pass over every face velocity was a serial O(cells) pass a step.
+  // A steady field's speeds are those of its first call: the solvers ask every step (the CFL number used),
+  // and a pass over every face velocity was a serial O(cells) pass a step.
   if (fixed_ && steady_max_) return *steady_max_;
   update(t);
   std::array<double, D> m{};

@@ -237,11 +237,11 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
     sweep_rows_dense(y0, y1, z0, z1, q, row_nonzero, emit, tally, scratch);
     return;
   }
-  // A quiet block (sparse mode): every row its faces read (its own rows, kGhostLayers more on each side along y
-  // and along z) is flagged zero, so every face flux is +-0 and no row has a term: the rows are handed on with
-  // no flux, without a face row's flag tests or an x ghost fill (their fluxes are not computed), and the counts
-  // are those of every face row skipped. A bell filling 1 % of a 256^3 box leaves about 90 % of the blocks
-  // quiet.
+  // A quiet block (sparse mode): every row its faces read (its own rows, kGhostLayers more on each side along
+  // y and along z) is flagged zero, so every face flux is +-0 and no row has a term: the rows are handed on
+  // with no flux, without a face row's flag tests or an x ghost fill (their fluxes are not computed), and the
+  // counts are those of every face row skipped. A bell filling 1 % of a 256^3 box leaves about 90 % of the
+  // blocks quiet.
   const bool may_be_quiet = face_flags && whole_row && D >= 2 && !halo_;
   auto zero = [&](int y, int z) { return !face_flags[layout_.row_index(cell(0, y, z))]; };
   const int g = kGhostLayers;
@@ -354,7 +354,10 @@ void FluxDivergence<D>::sweep_unit(long unit, double* q, unsigned char* row_nonz
         if (quiet) {
           if (ax) ++tally.skipped[0];
           if (ay) ++tally.skipped[std::min(1, D - 1)];
-          if (az) ++tally.skipped[std::min(2, D - 1)], z_hi_nonzero[y - y0] = false;
+          if (az) {
+            ++tally.skipped[std::min(2, D - 1)];
+            z_hi_nonzero[y - y0] = false;
+          }
           emit(r, x0, n, nullptr);
           y_lo_nonzero = false;
           continue;

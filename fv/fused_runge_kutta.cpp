@@ -230,8 +230,8 @@ void FusedRungeKutta<D>::check_row(const double* row, int n) const {
 }
 
 template <int D>
-bool FusedRungeKutta<D>::zero_row_stays_zero(long r, int x0, int n, const double* L, bool with_y, const Field& in,
-                                             Field& out) {
+bool FusedRungeKutta<D>::zero_row_stays_zero(long r, int x0, int n, const double* L, bool with_y,
+                                             const Field& in, Field& out) {
   if (!sparse_ || L) return false;
   const std::size_t f = rhs_.row_flag(r);
   if (in.nonzero[f] || (with_y && y_.nonzero[f])) return false;
@@ -287,14 +287,14 @@ void FusedRungeKutta<D>::step_two_register(double t, double dt) {
     Field& in = i == 0 ? y_ : stage_[(i - 1) % 2];
     Field& out = last ? y_ : stage_[i % 2];  // y in place: each cell reads only its own y and input value
     const double alpha = tableau_.shu_osher_alpha[i], beta = tableau_.shu_osher_beta[i];
+    // A row that stays zero is found before two_register_row's call: 9 rows in 10 of a sparse scene, and the
+    // call's set-up cost more than the test (about 70 instructions a row).
+    auto row = [&](long r, int x0, int n, const double* L) {
+      if (zero_row_stays_zero(r, x0, n, L, alpha != 0.0, in, out)) return;
+      two_register_row(r, x0, n, L, alpha, beta, dt, in, out, last);
+    };
     const double rate =
-        rhs_.sweep(t + tableau_.c[i] * dt, in.q.data(), sparse_ ? in.nonzero.data() : nullptr,
-                   [&](long r, int x0, int n, const double* L) {
-                     // Tested before the call: 9 rows in 10 of a sparse scene stay zero, and the call's set-up
-                     // cost more than the test (about 70 instructions a row).
-                     if (zero_row_stays_zero(r, x0, n, L, alpha != 0.0, in, out)) return;
-                     two_register_row(r, x0, n, L, alpha, beta, dt, in, out, last);
-                   });
+        rhs_.sweep(t + tableau_.c[i] * dt, in.q.data(), sparse_ ? in.nonzero.data() : nullptr, row);
     if (last && alpha != 0.0) {
       out.outflow = core::add_compensated(y_.outflow, beta * ((in.outflow - y_.outflow) + dt * rate), outflow_carry_);
     } else {

@@ -95,9 +95,10 @@ FvSolver<D>::FvSolver(const core::Case<D>& c, FvRunOptions options)
   // ... and where the solution is separable, a side's ghost slab at once: one-dimensional rows instead of a
   // tensor rule per ghost cell (expansion_3d at 64^3: most of each step was its inflow ghosts' quadrature).
   if (!c.inflow_value)
-    rhs_->set_slab_inflow([exact = c.exact, points = c.quadrature.points](const core::Grid<D>& slab, double t) {
-      return exact.separable_averages(slab, t, points);
-    });
+    rhs_->set_slab_inflow(
+        [exact = c.exact, points = c.quadrature.points](const core::Grid<D>& slab, double t) {
+          return exact.separable_averages(slab, t, points);
+        });
   // The stencil must fit on every axis that carries flux; an axis with no velocity (a 2D case on a 3D grid with
   // one cell in z) may be a single cell. A general time-dependent field may switch an axis on later: all axes.
   const bool activity_known = c.velocity.steady || c.velocity.time_factor || c.velocity.uniform;

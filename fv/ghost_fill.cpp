@@ -51,8 +51,8 @@ Boundary GhostFill<D>::side_kind(int a, int side, Index<D> cell) const {
 }
 
 template <int D>
-double GhostFill<D>::ghost_value(int axis, Boundary kind, int side, int k, const double* p, std::ptrdiff_t s, int n,
-                                 const Index<D>& ghost_cell, double t) const {
+double GhostFill<D>::ghost_value(int axis, Boundary kind, int side, int k, const double* p, std::ptrdiff_t s,
+                                 int n, const Index<D>& ghost_cell, double t) const {
   switch (kind) {
     case Boundary::kPeriodic:
       return p[(side == 0 ? n - k : k - 1) * s];

@@ -153,12 +153,14 @@ TEST_CASE(
   }
 }
 
-TEST_CASE("expansion_3d (inflow and outflow sides) on 2, 3 and 4 ranks gives the one-process fields to the last bit",
-          "[mpi][verification]") {
-  // Its inflow ghosts are exact cell averages of each side's ghost slab (one-dimensional rows of its separable
-  // solution), positions from the global cell index: each rank's slab part holds the one-process values. The
-  // mass history's outflow column is left out: its per-rank sums differ from one process's in the last digit
-  // (as before the slabs; the mass column and the fields agree).
+TEST_CASE(
+    "expansion_3d (inflow and outflow sides) on 2, 3 and 4 ranks gives the one-process fields to the last "
+    "bit",
+    "[mpi][verification]") {
+  // Its inflow ghosts are exact cell averages of each side's ghost slab (one-dimensional rows of its
+  // separable solution), positions from the global cell index: each rank's slab part holds the one-process
+  // values. The mass history's outflow column is left out: its per-rank sums differ from one process's in the
+  // last digit (as before the slabs; the mass column and the fields agree).
   const std::string args = fmt::format("run '{}' --set output.pictures=false --set fv.cells=[24,24,24]",
                                        masslab::tests::case_path("expansion_3d"));
   auto masses = [](const fs::path& dir) {
@@ -181,7 +183,8 @@ TEST_CASE("expansion_3d (inflow and outflow sides) on 2, 3 and 4 ranks gives the
     CHECK(summary_numbers(dir) == summary_numbers(base / "serial"));
     CHECK(masses(dir) == masses(base / "serial"));
     CHECK(read(dir / "slice_fv_rho.csv") == read(base / "serial" / "slice_fv_rho.csv"));
-    CHECK(vtk_read(dir / fmt::format("{}.pvti", field)) == vtk_read(base / "serial" / fmt::format("{}.vti", field)));
+    CHECK(vtk_read(dir / fmt::format("{}.pvti", field)) ==
+          vtk_read(base / "serial" / fmt::format("{}.vti", field)));
   }
   fs::remove_all(base);
 }

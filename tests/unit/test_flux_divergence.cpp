@@ -102,10 +102,12 @@ TEST_CASE("A 1D profile advected along x, y or z sees bit-identical operators", 
   }
 }
 
-TEST_CASE("Sparse mode's quiet blocks: one nonzero cell anywhere gives the dense operator's bits", "[unit][flux]") {
+TEST_CASE("Sparse mode's quiet blocks: one nonzero cell anywhere gives the dense operator's bits",
+          "[unit][flux]") {
   // A block of rows whose stencil rows are all zero is passed on without faces (FluxDivergence::sweep_unit);
-  // a nonzero cell 3 rows below a block's first row (WENO5's upwind reach for u > 0) or 2 above its last (u < 0)
-  // must still reach it. One cell walked over every y and z of a 32^3 grid (blocks of 8 rows here), both signs.
+  // a nonzero cell 3 rows below a block's first row (WENO5's upwind reach for u > 0) or 2 above its last (u <
+  // 0) must still reach it. One cell walked over every y and z of a 32^3 grid (blocks of 8 rows here), both
+  // signs.
   const core::Grid<3> g(Vec<3>::Zero(), Vec<3>::Ones(), {12, 32, 32});
   for (const double sign : {1.0, -1.0}) {
     core::VelocityField<3> v;
@@ -123,7 +125,8 @@ TEST_CASE("Sparse mode's quiet blocks: one nonzero cell anywhere gives the dense
         q[g.offset(i)] = 1.0;  // no ghost layer: offset = index
         sparse(0.0, q, a);
         dense(0.0, q, b);
-        // Equal values (a skipped face row's flux is +0 where dense mode's u q may be -0; either adds nothing).
+        // Equal values (a skipped face row's flux is +0 where dense mode's u q may be -0; either adds
+        // nothing).
         for (std::size_t k = 0; k < a.size(); ++k) differing += a[k] != b[k];
         for (double d : a) nonzero += d != 0.0;
       }

@@ -1,11 +1,10 @@
 // Cheap exact cell averages (core/separable.hpp, ExactSolution's reuse of t = 0 at whole periods): on every
 // catalogue case they agree with the n^D-node tensor rule to 1e-13 relative; they do not depend on the thread
 // count. SPH lattice masses of an expression profile with a jump come from the error-controlled rule.
-#include <catch2/catch.hpp>
-
 #include <omp.h>
 
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <filesystem>
 #include <set>
@@ -142,9 +141,10 @@ TEST_CASE("SPH lattice masses of an expression profile with a jump match QAG mas
   CHECK(worst_fixed > 1e-4);
 }
 
-TEST_CASE("Inflow ghosts from a side's slab agree with a tensor rule per ghost cell to 1e-13", "[unit][exact]") {
-  // expansion_3d (inflow and outflow sides, a separable solution under the linear field): every ghost of every
-  // axis filled by GhostFill with the slab of each side (ExactSolution::separable_averages over
+TEST_CASE("Inflow ghosts from a side's slab agree with a tensor rule per ghost cell to 1e-13",
+          "[unit][exact]") {
+  // expansion_3d (inflow and outflow sides, a separable solution under the linear field): every ghost of
+  // every axis filled by GhostFill with the slab of each side (ExactSolution::separable_averages over
   // Grid::beside) against the same fill cell by cell (cell_average, the case's points per axis).
   const auto c = tests::load<3>("expansion_3d", {"fv.cells=[10,8,6]"});
   const core::Grid<3> grid(c.box.lo, c.box.hi, {10, 8, 6});
@@ -155,7 +155,8 @@ TEST_CASE("Inflow ghosts from a side's slab agree with a tensor rule per ghost c
   auto cell = [&](const core::Vec<3>& lo, const core::Vec<3>& hi, double t) {
     return core::cell_average<3>([&](const core::Vec<3>& x) { return c.exact(x, t); }, lo, hi, rule);
   };
-  fv::GhostFill<3> per_cell(ghosted, c.box, faces, rows, 4, cell), by_slab(ghosted, c.box, faces, rows, 4, cell);
+  fv::GhostFill<3> per_cell(ghosted, c.box, faces, rows, 4, cell),
+      by_slab(ghosted, c.box, faces, rows, 4, cell);
   int slabs = 0;
   by_slab.set_slab_inflow([&](const core::Grid<3>& slab, double t) {
     ++slabs;

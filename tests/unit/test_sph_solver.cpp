@@ -2,10 +2,9 @@
 // jitter is seeded; the exact density along trajectories matches the closed form; sum(m) and the projected grid
 // mass equal the exact mass at t_end (issue 4, acceptance 5); ARKODE and RK4 agree; every case of the catalogue
 // runs with its [sph] defaults.
-#include <catch2/catch.hpp>
-
 #include <omp.h>
 
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <filesystem>
 #include <string>
@@ -128,12 +127,13 @@ TEST_CASE("ARKODE and RK4 move the particles to the same place", "[unit][sph][so
   }
 }
 
-TEST_CASE("Particles leaving a periodic side come back in through the other, every one of them", "[unit][sph][solver]") {
+TEST_CASE("Particles leaving a periodic side come back in through the other, every one of them",
+          "[unit][sph][solver]") {
   // A 16^3 lattice translated by u t = (0.25, 0.125, 0.0625) of the unit box in 15 RK4 steps: whole planes of
   // particles cross each side, several in most blocks of the step's wrap, and each must land in [lo, hi) at
   // its translated place (to the steps' round-off).
-  const auto c = tests::load<3>("lattice_sph_3d", {"sph.particles=[16, 16, 16]", "sph.grid=[8, 8, 8]",
-                                                    "output.snapshots=[0.25]"});
+  const auto c = tests::load<3>(
+      "lattice_sph_3d", {"sph.particles=[16, 16, 16]", "sph.grid=[8, 8, 8]", "output.snapshots=[0.25]"});
   sph::SphSolver<3> s(c);
   const auto x0 = s.positions();
   s.advance_to(c.t_end);
