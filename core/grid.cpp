@@ -33,12 +33,27 @@ Grid<D> Grid<D>::block(const Vec<D>& lo, const Vec<D>& hi, const Index<D>& globa
       throw std::invalid_argument("Grid::block: the block is not inside the global grid");
   g.n_ = cells;
   g.first_ = first;
+  g.set_strides();
+  return g;
+}
+
+template <int D>
+Grid<D> Grid<D>::beside(int axis, int side, int layers) const {
+  Grid g = *this;
+  g.ghost_ = 0;
+  g.n_[axis] = layers;
+  g.first_[axis] = side ? first_[axis] + n_[axis] : first_[axis] - layers;
+  g.set_strides();
+  return g;
+}
+
+template <int D>
+void Grid<D>::set_strides() {
   std::ptrdiff_t s = 1;
   for (int a = 0; a < D; ++a) {
-    g.stride_[a] = s;
-    s *= static_cast<std::ptrdiff_t>(cells[a] + 2 * ghost);
+    stride_[a] = s;
+    s *= static_cast<std::ptrdiff_t>(n_[a] + 2 * ghost_);
   }
-  return g;
 }
 
 template <int D>

@@ -67,18 +67,7 @@ class Grid {
   // The `layers` cells beside `side` of `axis` (the ghost cells there) as a grid of their own, without
   // ghosts: the other axes' cells as here, every position from the global index as here, bit for bit (inflow
   // data of a side in one call, fv/ghost_fill.hpp).
-  Grid beside(int axis, int side, int layers) const {
-    Grid g = *this;
-    g.ghost_ = 0;
-    g.n_[axis] = layers;
-    g.first_[axis] = side ? first_[axis] + n_[axis] : first_[axis] - layers;
-    std::ptrdiff_t s = 1;
-    for (int a = 0; a < D; ++a) {
-      g.stride_[a] = s;
-      s *= static_cast<std::ptrdiff_t>(g.n_[a]);
-    }
-    return g;
-  }
+  Grid beside(int axis, int side, int layers) const;
   // The same box, cells, block and ghost width.
   bool operator==(const Grid& o) const {
     return lo_ == o.lo_ && hi_ == o.hi_ && n_ == o.n_ && first_ == o.first_ && global_ == o.global_ &&
@@ -93,6 +82,7 @@ class Grid {
   }
 
  private:
+  void set_strides();  // stride_ from n_ and ghost_ (x fastest)
   double sorted_product(int skip) const {
     std::array<double, D> f{};
     int m = 0;
