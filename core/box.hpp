@@ -36,13 +36,15 @@ struct Box {
     return x;
   }
 
-  // lo + d - l floor(d / l) with d = x - lo, brought below hi. A point already inside (0 <= d < l, where the
-  // quotient stays below 1 after rounding, so the floor is 0) skips the division: the same bits.
+  // lo + d - l floor(d / l) with d = x - lo, brought below hi and not below lo. A point already inside (0 <=
+  // d < l, where the quotient stays below 1 after rounding, so the floor is 0) skips the division: the same
+  // bits. The sum can round up to hi, and a difference down below lo where lo != 0 (x = hi = 0.7 on [-0.3,
+  // 0.7): (lo + d) - l = 0.7 - 1 = -0.3 - 5.6e-17): the exact wrap is within that rounding of lo then.
   double wrap_coordinate(int a, double x) const {
     const double l = length(a), d = x - lo[a];
     double w = d >= 0 && d < l ? lo[a] + d : lo[a] + d - l * std::floor(d / l);
-    if (w >= hi[a]) w -= l;  // the sum can round up to hi
-    return w;
+    if (w >= hi[a]) w -= l;
+    return w < lo[a] ? lo[a] : w;
   }
 
   Vec<D> minimum_image(Vec<D> d) const {

@@ -1,11 +1,12 @@
 // Core types: grid geometry and storage offsets, periodic wrap, compensated sums, quadrature exactness, and cell
 // averages of a user expression computed in parallel.
-#include <catch2/catch.hpp>
 #include <omp.h>
 
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <numbers>
 #include <vector>
 
@@ -71,6 +72,24 @@ TEST_CASE("Periodic wrap and minimum image", "[unit][box]") {
   CHECK(b.minimum_image(Vec<2>(1.5, 0.5))[0] == Approx(-0.5));
 }
 
+TEST_CASE("A wrapped coordinate stays inside the box where the sums of the wrap round past either end",
+          "[unit][box]") {
+  // On [-0.3, 0.7): hi itself, one period outside it and one ulp below lo give (lo + d) - l = -0.3 - 5.6e-17
+  // before the clamp, outside the box; on [0, 1): 1 - 1e-17 rounds to 1.
+  for (const auto& [lo, hi] : {std::pair{-0.3, 0.7}, {0.0, 1.0}, {2.5, 3.1}, {-7.0, -6.9}}) {
+    Box<1> b;
+    b.lo[0] = lo;
+    b.hi[0] = hi;
+    const double l = hi - lo, inf = std::numeric_limits<double>::infinity();
+    for (const double x : {hi, hi + l, lo - l, std::nextafter(lo, -inf), std::nextafter(hi, inf), lo - 1e-17,
+                           hi - 1e-17, lo + 3 * l, lo - 5 * l, std::nextafter(lo + 2 * l, -inf)}) {
+      const double w = b.wrap_coordinate(0, x);
+      INFO("[" << lo << ", " << hi << "): x = " << x << " -> " << w);
+      CHECK((w >= lo && w < hi));
+    }
+  }
+}
+
 TEST_CASE("wrap() of a point inside skips the division and gives the formula's bits", "[unit][box]") {
   // wrap_coordinate takes lo + (x - lo) for 0 <= x - lo < L, where floor((x - lo) / L) is 0 after rounding: the
   // same bits as the whole formula, for points inside, at the ends, outside and not finite, in boxes whose lo is
@@ -79,7 +98,7 @@ TEST_CASE("wrap() of a point inside skips the division and gives the formula's b
     const double l = hi - lo;
     double w = lo + (x - lo) - l * std::floor((x - lo) / l);
     if (w >= hi) w -= l;
-    return w;
+    return w < lo ? lo : w;
   };
   std::uint64_t state = 12345;
   auto uniform = [&] {  // a 64-bit LCG: the same numbers on every platform
