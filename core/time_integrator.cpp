@@ -174,15 +174,26 @@ bool for_increment(const std::vector<std::pair<int, double>>& weights, Scratch& 
 
 void ExplicitRungeKutta::step_local(std::span<double> y, double t, double dt, const LocalRhsFunction& f, long block,
                                     bool parallel, const std::function<void(long, std::span<double>)>& finish) {
+  const LocalStep one{t, dt};
+  steps_local(y, std::span<const LocalStep>(&one, 1), f, block, parallel, finish);
+}
+
+void ExplicitRungeKutta::steps_local(std::span<double> y, std::span<const LocalStep> steps,
+                                     const LocalRhsFunction& f, long block, bool parallel,
+                                     const std::function<void(long, std::span<double>)>& finish,
+                                     bool rates_read_state) {
   const int s = tableau_.stages();
   const long n = static_cast<long>(y.size());
   if (static_cast<std::size_t>(n) > carry_.size())
     throw std::invalid_argument("ExplicitRungeKutta::step_local: a state larger than the integrator's");
-  // The nonzero weights of each stage's combination and of the update, as combine() picks them.
-  std::vector<std::vector<std::pair<int, double>>> weights(s + 1);
-  for (int i = 0; i <= s; ++i)
-    for (int j = 0; j < std::min(i, s); ++j)
-      if (const double w = dt * (i < s ? tableau_.a(i, j) : tableau_.b[j]); w != 0.0) weights[i].push_back({j, w});
+  // The nonzero weights of each stage's combination and of the update, as combine() picks them, step by step.
+  using Weights = std::vector<std::vector<std::pair<int, double>>>;
+  std::vector<Weights> weights(steps.size(), Weights(s + 1));
+  for (std::size_t q = 0; q < steps.size(); ++q)
+    for (int i = 0; i <= s; ++i)
+      for (int j = 0; j < std::min(i, s); ++j)
+        if (const double w = steps[q].dt * (i < s ? tableau_.a(i, j) : tableau_.b[j]); w != 0.0)
+          weights[q][i].push_back({j, w});
   const long blocks = (n + block - 1) / block;
   struct Scratch {
     std::vector<double> k, stage, inc;
@@ -190,21 +201,25 @@ void ExplicitRungeKutta::step_local(std::span<double> y, double t, double dt, co
   auto run = [&](long b, Scratch& sc) {
     const long lo = b * block, m = std::min(n, lo + block) - lo;
     double* yb = y.data() + lo;
-    for (int i = 0; i < s; ++i) {
-      std::span<const double> input(yb, m);
-      if (i > 0) {
-        double* stage = sc.stage.data();
-        if (!for_increment(weights[i], sc, block, m, [&](long u, double inc) { stage[u] = yb[u] + inc; }))
-          std::copy(yb, yb + m, stage);
-        input = std::span<const double>(stage, m);
-      }
-      f(t + tableau_.c[i] * dt, lo, input, std::span<double>(sc.k.data() + i * block, m));
-    }
     double* e = carry_.data() + lo;
-    auto update = [&](long u, double inc) { yb[u] = add_compensated(yb[u], inc, e[u]); };
-    if (!for_increment(weights[s], sc, block, m, update))
-      for (long u = 0; u < m; ++u) yb[u] = add_compensated(yb[u], 0.0, e[u]);
-    if (finish) finish(lo, std::span<double>(yb, m));
+    for (std::size_t q = 0; q < steps.size(); ++q) {
+      const auto [t, dt] = steps[q];
+      for (int i = 0; i < s; ++i) {
+        std::span<const double> input(yb, m);
+        if (i > 0 && rates_read_state) {
+          double* stage = sc.stage.data();
+          if (!for_increment(weights[q][i], sc, block, m,
+                             [&](long u, double inc) { stage[u] = yb[u] + inc; }))
+            std::copy(yb, yb + m, stage);
+          input = std::span<const double>(stage, m);
+        }
+        f(t + tableau_.c[i] * dt, lo, input, std::span<double>(sc.k.data() + i * block, m));
+      }
+      auto update = [&](long u, double inc) { yb[u] = add_compensated(yb[u], inc, e[u]); };
+      if (!for_increment(weights[q][s], sc, block, m, update))
+        for (long u = 0; u < m; ++u) yb[u] = add_compensated(yb[u], 0.0, e[u]);
+      if (finish) finish(lo, std::span<double>(yb, m));
+    }
   };
   auto scratch = [&] { return Scratch{std::vector<double>(static_cast<std::size_t>(s) * block),
                                       std::vector<double>(block), std::vector<double>(block)}; };
@@ -219,7 +234,7 @@ void ExplicitRungeKutta::step_local(std::span<double> y, double t, double dt, co
     Scratch sc = scratch();
     for (long b = 0; b < blocks; ++b) run(b, sc);
   }
-  evaluations_ += s;
+  evaluations_ += s * static_cast<long>(steps.size());
 }
 
 }  // namespace masslab::core

@@ -36,6 +36,11 @@ class TimeIntegrator {
 // each follow a prescribed velocity field, say): y and dydt are that range.
 using LocalRhsFunction = std::function<void(double t, long lo, std::span<const double> y, std::span<double> dydt)>;
 
+// One step of a batch (ExplicitRungeKutta::steps_local): from time t, of size dt.
+struct LocalStep {
+  double t = 0, dt = 0;
+};
+
 class ExplicitRungeKutta final : public TimeIntegrator {
  public:
   ExplicitRungeKutta(ButcherTableau tableau, RhsFunction rhs, std::size_t size);
@@ -49,6 +54,14 @@ class ExplicitRungeKutta final : public TimeIntegrator {
   // and values 0 (so that step() leaves them and their carry at 0), are not touched.
   void step_local(std::span<double> y, double t, double dt, const LocalRhsFunction& f, long block, bool parallel,
                   const std::function<void(long lo, std::span<double> y)>& finish = {});
+  // step_local() for several steps in a row: each block takes every step of `steps` (and its finish after
+  // each) before the next block starts, so that it stays in L1 between steps instead of a pass over y per
+  // step. The bits are those of step_local() once per step. rates_read_state = false promises that f ignores
+  // its y (a uniform velocity): the stages' states are then not formed, and f sees the step's start.
+  void steps_local(std::span<double> y, std::span<const LocalStep> steps, const LocalRhsFunction& f,
+                   long block, bool parallel,
+                   const std::function<void(long lo, std::span<double> y)>& finish = {},
+                   bool rates_read_state = true);
   std::string name() const override { return tableau_.name; }
   long rhs_evaluations() const override { return evaluations_; }
   const ButcherTableau& tableau() const { return tableau_; }

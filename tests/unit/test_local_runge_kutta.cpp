@@ -84,3 +84,52 @@ TEST_CASE("A local step of a leading part leaves the trailing unknowns of rate 0
     CHECK(part.carried_rounding() == plain.carried_rounding());
   }
 }
+
+TEST_CASE("Several local steps in one pass give the bits of one local step at a time",
+          "[unit][runge_kutta]") {
+  // Blocks that take every step of a pass before the next block starts: steps of unequal sizes (a plan's
+  // shorter last step), a wrap after each, on 1 and 2 threads; and rates that ignore y (rates_read_state =
+  // false: no stage states are formed) against step() of the same rates.
+  const int threads = omp_get_max_threads();
+  constexpr long n = 40009;
+  std::vector<double> y0(n);
+  for (long m = 0; m < n; ++m) y0[m] = 0.3 + 0.7 * std::sin(0.01 * m);
+  const std::vector<LocalStep> pass{{0.0, 0.1}, {0.1, 0.1}, {0.2, 0.1}, {0.3, 0.1}, {0.4, 0.03}, {0.43, 0.1}};
+  auto local = [](double t, long, std::span<const double> y, std::span<double> dydt) {
+    for (std::size_t m = 0; m < y.size(); ++m) dydt[m] = rate(t, y[m]);
+  };
+  auto unwrapped = [](long, std::span<double> y) {
+    for (double& v : y) v = wrap(v);
+  };
+  auto steady = [](double t, long lo, std::span<const double> y, std::span<double> dydt) {
+    for (std::size_t m = 0; m < y.size(); ++m)
+      dydt[m] = std::cos(5 * t) + 0.001 * static_cast<double>((lo + m) % 7);
+  };
+  auto steady_whole = [](double t, std::span<const double> y, std::span<double> dydt) {
+    for (std::size_t m = 0; m < y.size(); ++m) dydt[m] = std::cos(5 * t) + 0.001 * static_cast<double>(m % 7);
+  };
+  for (const auto& name : butcher_tableau_names()) {
+    INFO(name);
+    const ButcherTableau& tableau = butcher_tableau(name);
+    ExplicitRungeKutta one(tableau, steady_whole, n), plain(tableau, steady_whole, n);
+    std::vector<double> a = y0, c = y0;
+    for (const auto& [t, dt] : pass) {
+      one.step_local(a, t, dt, local, 96, true, unwrapped);
+      plain.step(c, t, dt);
+    }
+    for (const int th : {1, 2}) {
+      omp_set_num_threads(th);
+      ExplicitRungeKutta passes(tableau, steady_whole, n), light(tableau, steady_whole, n);
+      std::vector<double> b = y0, d = y0;
+      passes.steps_local(b, std::span<const LocalStep>(pass).first(2), local, 96, true, unwrapped);
+      passes.steps_local(b, std::span<const LocalStep>(pass).subspan(2), local, 96, true, unwrapped);
+      CHECK(std::memcmp(a.data(), b.data(), sizeof(double) * n) == 0);
+      CHECK(passes.carried_rounding() == one.carried_rounding());
+      CHECK(passes.rhs_evaluations() == one.rhs_evaluations());
+      light.steps_local(d, pass, steady, 96, true, {}, false);
+      CHECK(std::memcmp(c.data(), d.data(), sizeof(double) * n) == 0);
+      CHECK(light.carried_rounding() == plain.carried_rounding());
+    }
+    omp_set_num_threads(threads);
+  }
+}
