@@ -144,7 +144,11 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
   struct Stopped {};      // thrown from the step hook, caught around advance_to: the state is a whole step
   if (o.history > 0 || o.stop_requested || checkpointing)
     so.on_step = [&](double t) {
-      const bool stop = stop_polled();
+      // A step inside a solver's pass (SolverOptions::wants_state) leaves the state at the pass's last step:
+      // it records its history row, which then reads no state, and leaves a stop and a checkpoint to that
+      // step.
+      const bool current = !self || self->time() == t;
+      const bool stop = current && stop_polled();
       if (stop && !checkpointing) throw Stopped{};
       if (o.history > 0 && self && t >= next_history * (1 - 1e-12)) {
         const auto start = Clock::now();
@@ -153,9 +157,16 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
         history_s += seconds_since(start);
       }
       // A stopped run leaves its last state behind, so that --restart gives the uninterrupted answer.
-      if (checkpointing && self && (stop || self->steps() >= next_checkpoint)) write_state();
+      if (checkpointing && self && current && (stop || self->steps() >= next_checkpoint)) write_state();
       if (stop) throw Stopped{};
     };
+  // The steps whose on_step reads the state: a checkpoint's, a history row's where the solver's history reads
+  // it, and the one a stop is asked at (polled here too, so that a pass ends there).
+  so.wants_state = [&](double t, long steps) {
+    const bool history =
+        o.history > 0 && self && self->history_reads_state() && t >= next_history * (1 - 1e-12);
+    return history || (checkpointing && steps >= next_checkpoint) || stop_polled();
+  };
   const std::unique_ptr<core::Solver<D>> solver = entry.make(c, so);
   if (stop_asked_in_setup()) return nothing_measured();
   const auto& grid = solver->grid();

@@ -32,6 +32,12 @@ struct SolverOptions {
   // Called after every step (adaptive integrators: after each advance_to) with the new time, for histories
   // that must not change the steps taken.
   std::function<void(double t)> on_step;
+  // Asked, by a solver that can take several steps in one pass over its state (SPH particles under summation
+  // density each move on their own), for each step it plans, with that step's end time and step count: true
+  // ends the pass there, so that on_step sees that step's state. After a pass, on_step is called for each of
+  // its steps in order with their times, while the solver's state, time() and steps() are already those of
+  // the pass's last step. Absent while on_step is set: every step is a pass of its own.
+  std::function<bool(double t, long steps)> wants_state;
   // The ranks that share this run (core/communicator.hpp); empty or one rank: a single process. Solvers that
   // cannot be distributed refuse more than one rank (DistributedUnsupported).
   std::shared_ptr<const Communicator> communicator;
@@ -86,6 +92,9 @@ class Solver {
   virtual double history_mass() const { return mass(); }
   // Mass that has left through open boundaries so far (0 on closed domains).
   virtual double outflow() const { return 0.0; }
+  // Whether history_mass() and outflow() read the state (false: constants of the run, SPH particles on a
+  // periodic box), so that a history row needs no step's state of its own (SolverOptions::wants_state).
+  virtual bool history_reads_state() const { return true; }
 
   // The solver's own samples (cells, points or particles inside the box) and how they compare with exact
   // values.

@@ -60,17 +60,15 @@ SphSettings settings_for(const core::Case<D>& c, core::CaseSource& source, const
 
 template <int D>
 SphSolver<D>::SphSolver(const core::Case<D>& c, SphRunOptions options)
-    : source_(c.source), sph_(settings_for(c, source_, options)), box_(c.box), velocity_(c.velocity),
-      grid_(projection_grid(c, sph_)), options_(std::move(options)) {
+    : source_(c.source),
+      sph_(settings_for(c, source_, options)),
+      box_(c.box),
+      wrap_(c.box),
+      velocity_(c.velocity),
+      grid_(projection_grid(c, sph_)),
+      options_(std::move(options)) {
   kernel_ = sph_.kernel_kind;
   method_ = sph_.method;
-  for (std::size_t j = 0; j < wrap_pattern_[0].size(); ++j) {
-    const int a = static_cast<int>(j % D);
-    wrap_pattern_[0][j] = box_.lo[a];
-    wrap_pattern_[1][j] = box_.length(a);
-    wrap_pattern_[2][j] = box_.hi[a];
-    wrap_pattern_[3][j] = box_.periodic(a) ? 1.0 : 0.0;
-  }
   variable_h_ = sph_.variable_h;
   shepard_ = sph_.shepard;
   dehnen_aly_ = sph_.dehnen_aly;
@@ -250,6 +248,7 @@ std::unique_ptr<core::Solver<D>> SphMethod::make(const core::Case<D>& c, const c
   options.resolution = o.resolution;
   options.progress = o.progress;
   options.on_step = o.on_step;
+  options.wants_state = o.wants_state;
   return std::make_unique<SphSolver<D>>(c, std::move(options));
 }
 
@@ -376,33 +375,6 @@ void SphSolver<D>::local_rates(double t, std::span<const double> y, std::span<do
 }
 
 template <int D>
-void SphSolver<D>::wrap_range(std::span<double> positions) const {
-  // Box::wrap of every particle, a block's coordinates in one loop that vectorises: a periodic coordinate inside
-  // its box takes wrap()'s fast path there (lo + (x - lo), brought below hi); one outside is left and flagged,
-  // and wrap_coordinate() takes it after the loop. The same bits as wrap().
-  const auto& [lo, length, hi, periodic] = wrap_pattern_;
-  constexpr std::size_t kChunk = kBlockParticles * D;
-  std::array<double, kChunk> flagged;
-  for (std::size_t k = 0; k < positions.size(); k += kChunk) {
-    const std::size_t m = std::min(kChunk, positions.size() - k);
-    double* __restrict x = positions.data() + k;
-    double outside = 0;
-#pragma omp simd reduction(+ : outside)
-    for (std::size_t j = 0; j < m; ++j) {
-      // Every operand loaded and every value formed, then selected: no masked loads.
-      const double v = x[j], l = length[j], d = v - lo[j], w = lo[j] + d, below_hi = w >= hi[j] ? w - l : w;
-      const bool wrapped = periodic[j] != 0, inside = (d >= 0) & (d < l);
-      flagged[j] = wrapped & !inside ? 1.0 : 0.0;
-      outside += flagged[j];
-      x[j] = wrapped & inside ? below_hi : v;
-    }
-    if (outside != 0)
-      for (std::size_t j = 0; j < m; ++j)
-        if (flagged[j] != 0) x[j] = box_.wrap_coordinate(static_cast<int>(j % D), x[j]);
-  }
-}
-
-template <int D>
 double SphSolver<D>::max_speed(double t) {
   if (velocity_.uniform) {  // every particle has velocities()'s u at the first one: no pass over them
     Vec<D> x0 = Vec<D>::Zero();
@@ -424,7 +396,7 @@ void SphSolver<D>::wrap_positions() {
   if (!any_periodic) return;
   const long n = static_cast<long>(n_);
 #pragma omp parallel for schedule(static) if (worth_threads_light(n))
-  for (long i = 0; i < n; ++i) wrap_range(std::span<double>(y_.data() + i * D, D));
+  for (long i = 0; i < n; ++i) wrap_(std::span<double>(y_.data() + i * D, D));
 }
 
 template <int D>
@@ -450,32 +422,58 @@ void SphSolver<D>::advance_to(double t_end) {
                           velocity_.steady);
   };
   core::StepPlan plan = segment_.begin(t_, t_end, [&] { return velocity_.steady ? cfl_dt(t_) : 0.0; });
+  // Particles that each move on their own, under step sizes that no particle decides (a steady or a uniform
+  // field), take several steps in one pass: each block of particles takes them all while it is in L1. A pass
+  // ends where on_step wants that step's state (SolverOptions::wants_state), at the end of the plan, or at
+  // kPassParticleSteps; every other run steps one step a pass.
+  const bool passes = local_rk_ && (velocity_.steady || velocity_.uniform);
+  const std::size_t pass_limit =
+      passes
+          ? static_cast<std::size_t>(std::max(1L, kPassParticleSteps / std::max(1L, static_cast<long>(n_))))
+          : 1;
+  auto ends_pass = [&](double t_after, long steps_after) {
+    return options_.on_step && (!options_.wants_state || options_.wants_state(t_after, steps_after));
+  };
+  std::vector<core::LocalStep> pass;
   while (!plan.done()) {
-    const double t = plan.time();
-    const double dt = plan.next(velocity_.steady ? 0.0 : cfl_dt(t));
+    pass.clear();
+    do {
+      const double t = plan.time();
+      pass.push_back({t, plan.next(velocity_.steady ? 0.0 : cfl_dt(t))});
+    } while (pass.size() < pass_limit && !plan.done() &&
+             !ends_pass(plan.time(), steps_ + static_cast<long>(pass.size())));
     if (local_rk_) {  // kBlockParticles a block, wrapped there too
       const long positions = static_cast<long>(n_) * D;
-      local_rk_->step_local(
-          std::span<double>(y_).first(positions), t, dt,  // ln J: rate 0, stays 0
-          [this](double time, long, std::span<const double> y, std::span<double> dydt) { local_rates(time, y, dydt); },
+      local_rk_->steps_local(
+          std::span<double>(y_).first(positions), pass,  // ln J: rate 0, stays 0
+          [this](double time, long, std::span<const double> y, std::span<double> dydt) {
+            local_rates(time, y, dydt);
+          },
           kBlockParticles * D, parallel_velocity_ || velocity_.uniform,
-          [this](long, std::span<double> y) { wrap_range(y); });
+          [this](long, std::span<double> y) { wrap_(y); }, !velocity_.uniform);
     } else {
-      integrator_->step(y_, t, dt);
+      integrator_->step(y_, pass[0].t, pass[0].dt);
+      wrap_positions();
     }
-    ++steps_;
-    segment_.step_taken();
+    const long first = steps_;
+    steps_ += static_cast<long>(pass.size());
+    for (std::size_t q = 0; q < pass.size(); ++q) segment_.step_taken();
     density_current_ = false;
     t_ = plan.time();
-    if (!local_rk_) wrap_positions();
     if (continuity) {
       const std::span<const double> rho(y_.data() + n_ * (D + 1), n_);
       for (std::size_t i = 0; i < n_; ++i)
         if (!std::isfinite(rho[i]))
           throw core::NumericalError(steps_, t_, fmt::format("particle {}", i), "non-finite continuity density");
     }
-    if (options_.on_step) options_.on_step(t_);
-    if (options_.progress && steps_ % options_.progress_every == 0) options_.progress(t_, steps_);
+    // The hooks of each step of the pass, in order, with its time (the state is already the pass's last).
+    for (std::size_t q = 0; q < pass.size(); ++q) {
+      const double t_after = q + 1 < pass.size() ? pass[q + 1].t : t_;
+      const long steps_after = first + static_cast<long>(q) + 1;
+      if (options_.on_step) options_.on_step(t_after);
+      if (options_.progress && steps_after % options_.progress_every == 0)
+        options_.progress(t_after, steps_after);
+    }
   }
   compute_output_density();
 }

@@ -21,6 +21,7 @@
 #include "sph/kernel.hpp"
 #include "sph/neighbours.hpp"
 #include "sph/particles.hpp"
+#include "sph/periodic_wrap.hpp"
 #include "sph/sph_settings.hpp"
 
 namespace masslab::sph {
@@ -29,6 +30,7 @@ struct SphRunOptions {
   std::optional<int> resolution;  // particles per axis, overriding sph.particles (the projection grid follows)
   std::function<void(double t, long steps)> progress;  // called about every progress_every steps
   std::function<void(double t)> on_step;               // called after every step
+  std::function<bool(double t, long steps)> wants_state;  // core::SolverOptions::wants_state
   long progress_every = 200;
 };
 
@@ -63,6 +65,7 @@ class SphSolver final : public core::Solver<D> {
   double particle_mass() const;
   // Particle mass that has left the box (open domains).
   double outflow() const override { return particle_mass0_ - particle_mass(); }
+  bool history_reads_state() const override { return !all_inside_; }
   // All particles, reservoir included: constant to the last bit on every case.
   double total_mass() const;
   // Particles inside the box: positions (wrapped), density, and the material volume V0 J_j each stands for (the
@@ -125,6 +128,7 @@ class SphSolver final : public core::Solver<D> {
   core::CaseSource source_;  // where each setting was written, for errors after construction
   SphSettings sph_;
   core::Box<D> box_;
+  PeriodicWrap<D> wrap_;  // box_'s wrap of whole particles
   core::VelocityField<D> velocity_;
   core::Grid<D> grid_;
   SphRunOptions options_;
@@ -144,10 +148,9 @@ class SphSolver final : public core::Solver<D> {
   // steps block by block (step_local); null otherwise.
   core::ExplicitRungeKutta* local_rk_ = nullptr;
   void local_rates(double t, std::span<const double> y, std::span<double> dydt) const;
-  void wrap_range(std::span<double> positions) const;  // whole particles, into the periodic box
+  // At most about this many particle-steps in one steps_local pass (about 0.2 s: Ctrl-C stays prompt).
+  static constexpr long kPassParticleSteps = 1L << 26;
   static constexpr long kBlockParticles = 64;  // step_local's block: its stages stay in L1
-  // Per coordinate of a block (axis j % D): the box's lo, length, hi and 1 where the axis is periodic.
-  std::array<std::array<double, kBlockParticles * D>, 4> wrap_pattern_{};
   double t_ = 0, pairs_ = 0, pair_seconds_ = 0, particle_mass0_ = 0, total_mass0_ = 0;
   bool all_inside_ = false;  // all-periodic box: particle_mass() is particle_mass0_ (set after it is taken)
   long steps_ = 0;

@@ -13,6 +13,7 @@ masslab_test_executable(masslab_unit_tests unit
   test_flux_divergence.cpp
   test_fused_runge_kutta.cpp
   test_local_runge_kutta.cpp
+  test_periodic_wrap.cpp
   test_segmented_sweep.cpp
   test_stability_limit.cpp
   test_gnuplot.cpp

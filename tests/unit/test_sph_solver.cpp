@@ -6,6 +6,7 @@
 
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <string>
 
@@ -149,6 +150,64 @@ TEST_CASE("Particles leaving a periodic side come back in through the other, eve
   CHECK(outside == 0);
   CHECK(misplaced == 0);
   CHECK(s.steps() > 1);
+}
+
+TEST_CASE("SPH steps taken in passes give the bits and the hook calls of one step at a time",
+          "[unit][sph][solver]") {
+  // Summation density under a uniform field: the particles move on their own, and the steps run in passes
+  // (steps_local) unless every step's state is wanted. Three runs: on_step without wants_state (one step a
+  // pass), wants_state true at step 7 only (passes of 7 and of the rest), no hooks (one pass).
+  const auto c = tests::load<3>(
+      "lattice_sph_3d", {"sph.particles=[16, 16, 16]", "sph.grid=[8, 8, 8]", "output.snapshots=[0.25]"});
+  struct Call {
+    double t, solver_t;
+    long solver_steps;
+  };
+  std::vector<double> each;
+  sph::SphRunOptions one;
+  one.on_step = [&](double t) { each.push_back(t); };
+  sph::SphSolver<3> a(c, one);
+  a.advance_to(c.t_end);
+
+  std::vector<Call> calls;
+  const sph::SphSolver<3>* self = nullptr;
+  std::vector<long> asked;
+  sph::SphRunOptions passes;
+  passes.on_step = [&](double t) { calls.push_back({t, self->time(), self->steps()}); };
+  passes.wants_state = [&](double, long steps) {
+    asked.push_back(steps);
+    return steps == 7;
+  };
+  sph::SphSolver<3> b(c, passes);
+  self = &b;
+  b.advance_to(c.t_end);
+
+  sph::SphSolver<3> quiet(c);
+  quiet.advance_to(c.t_end);
+
+  REQUIRE(a.steps() > 8);
+  CHECK(b.steps() == a.steps());
+  CHECK(quiet.steps() == a.steps());
+  const auto xa = a.positions(), xb = b.positions(), xq = quiet.positions();
+  REQUIRE(xa.size() == xb.size());
+  CHECK(std::memcmp(xa.data(), xb.data(), xa.size() * sizeof(xa[0])) == 0);
+  CHECK(std::memcmp(xa.data(), xq.data(), xa.size() * sizeof(xa[0])) == 0);
+  // One call a step with that step's time; the state is that step's at 7 and at the end, later before them.
+  REQUIRE(calls.size() == each.size());
+  long later = 0;
+  for (std::size_t q = 0; q < calls.size(); ++q) {
+    INFO("step " << q + 1);
+    CHECK(std::memcmp(&calls[q].t, &each[q], sizeof(double)) == 0);
+    const bool current = q + 1 == 7 || q + 1 == calls.size();
+    CHECK((calls[q].solver_t == calls[q].t) == current);
+    CHECK(calls[q].solver_steps == (q + 1 <= 7 ? 7 : a.steps()));
+    later += calls[q].solver_t > calls[q].t;
+  }
+  CHECK(later == a.steps() - 2);
+  // Every step but the plan's last is asked about, in order.
+  std::vector<long> expected;
+  for (long k = 1; k < a.steps(); ++k) expected.push_back(k);
+  CHECK(asked == expected);
 }
 
 TEST_CASE("Every case of the catalogue runs with its [sph] settings", "[unit][sph][solver]") {
