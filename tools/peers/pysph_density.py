@@ -28,7 +28,8 @@ What is compared (both on the same machine, same thread count, default 2, OMP_NU
    and dx/dt = u does not depend on it; masslab evaluates it at output times only), so the PySPH step calls no
    compute_accelerations; the density at t = 0 is computed before the clock starts and the one at t_end (with
    update_domain + nnps.update) inside it, as in masslab. PySPH wraps the periodic positions at that final
-   update_domain (masslab wraps once per step): this spares PySPH work, never adds any.
+   update_domain (masslab wraps once per step): this spares PySPH work, never adds any. Each code's fastest of
+   --repeats whole runs counts.
    The script checks that both final densities are uniform (lattice floor) and that the particles moved by
    u t_end.
 
@@ -52,7 +53,8 @@ def parse_args():
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--n", type=int, default=64, help="particles per axis (masslab's case is 64)")
     p.add_argument("--threads", type=int, default=2, help="threads for both (OpenMP)")
-    p.add_argument("--repeats", type=int, default=3, help="timed repeats of the density; the fastest counts")
+    p.add_argument("--repeats", type=int, default=3,
+                   help="timed repeats of the density and of the whole run, for each code; the fastest counts")
     p.add_argument("--masslab", default="build/masslab", help="the masslab binary")
     p.add_argument("--case", default="cases/lattice_sph_3d.toml", help="masslab case (its [sph] settings)")
     p.add_argument("--skip-masslab", action="store_true", help="PySPH numbers only")
@@ -260,8 +262,10 @@ def main():
         bench, _, _ = masslab(a, ["bench", a.case, "--solver", "sph", "--throughput", "--threads", str(a.threads),
                                   "--repeats", str(a.repeats)] + sets)
         ml_bench = bench["throughput"]
-        run, _, _ = masslab(a, ["run", a.case, "--solver", "sph"] + sets)
-        ml_run = run["solvers"]["sph"]
+        for _ in range(a.repeats):  # the fastest whole run counts, as for PySPH's
+            run, _, _ = masslab(a, ["run", a.case, "--solver", "sph"] + sets)
+            if ml_run is None or run["solvers"]["sph"]["wall_s"] < ml_run["wall_s"]:
+                ml_run = run["solvers"]["sph"]
         steps = ml_run["steps"]
         mb = ml_bench
         print(f"masslab density: {mb['particles']} particles, {mb['pairs']} pairs, cell list {mb['cell_build_s']:.4f} s"
@@ -277,7 +281,7 @@ def main():
     print(f"PySPH density: {d['particles']} particles, {d['pairs']} pairs, update_domain + nnps.update "
           f"{d['search_s']:.4f} s + density {d['density_s']:.4f} s: {d['pairs_per_s']:.3e} pairs/s "
           f"(rho in [{d['rho_min']:.6f}, {d['rho_max']:.6f}])")
-    r = pysph_run(n, steps)
+    r = min((pysph_run(n, steps) for _ in range(a.repeats)), key=lambda run: run["wall_s"])
     print(f"PySPH run: RK4, {r['particles']} particles x {r['steps']} steps (dt {r['dt']:.5g}) in {r['wall_s']:.4f} s: "
           f"{r['particle_steps_per_s']:.3e} particle-steps/s (rho in [{r['rho_min']:.6f}, {r['rho_max']:.6f}], "
           f"max |x - x_exact| {r['max_position_error']:.1e})")
