@@ -18,11 +18,15 @@
 namespace masslab::compare {
 
 void write_file_atomic(const std::filesystem::path& path, const std::string& content) {
+  write_file_atomic(path, [&content](std::ostream& out) { out << content; });
+}
+
+void write_file_atomic(const std::filesystem::path& path, const std::function<void(std::ostream&)>& write) {
   if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path());
   const std::filesystem::path tmp = path.string() + fmt::format(".tmp{}", static_cast<long>(::getpid()));
   {
     std::ofstream f(tmp, std::ios::binary);
-    f << content;
+    write(f);
     f.close();
     if (!f) {
       std::error_code ec;
@@ -183,8 +187,10 @@ std::vector<std::filesystem::path> write_distributed_fields(
       for (std::size_t i = 0; i < error.size(); ++i) error[i] = s.grid_rho[i] - s.grid_exact[i];
       const std::string stem = fmt::format("{}_t{:.6f}", r.solver, s.t);
       auto piece = [&](int rank) { return fmt::format("{}_p{}.vti", stem, rank); };
-      write_file_atomic(dir / piece(comm.rank()),
-                        vti_document<D>(block, {{"rho", s.grid_rho}, {"rho_exact", s.grid_exact}, {"error", error}}, s.t));
+      write_file_atomic(dir / piece(comm.rank()), [&](std::ostream& out) {
+        write_vti_appended<D>(out, block,
+                              {{"rho", s.grid_rho}, {"rho_exact", s.grid_exact}, {"error", error}}, s.t);
+      });
       if (comm.rank() != 0) continue;
       std::vector<VtiPiece<D>> pieces(comm.size());
       for (int rank = 0; rank < comm.size(); ++rank) {
@@ -418,8 +424,10 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
           auto write = [&grid, &dir, &s, name] {
             std::vector<double> error(s.grid_rho.size());
             for (std::size_t i = 0; i < error.size(); ++i) error[i] = s.grid_rho[i] - s.grid_exact[i];
-            write_file_atomic(dir / name, vti_document<D>(grid, {{"rho", s.grid_rho}, {"rho_exact", s.grid_exact},
-                                                                 {"error", error}}, s.t));
+            write_file_atomic(dir / name, [&](std::ostream& out) {
+              write_vti_appended<D>(
+                  out, grid, {{"rho", s.grid_rho}, {"rho_exact", s.grid_exact}, {"error", error}}, s.t);
+            });
           };
           if (&s != &r.snapshots.back())
             others.push_back(std::async(std::launch::async, write));

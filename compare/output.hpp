@@ -7,6 +7,8 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -17,6 +19,8 @@
 namespace masslab::compare {
 
 void write_file_atomic(const std::filesystem::path& path, const std::string& content);
+// The same for content that `write` streams to the file (a field of 256^3 cells, never copied into a string).
+void write_file_atomic(const std::filesystem::path& path, const std::function<void(std::ostream&)>& write);
 
 std::string summary_json(const std::string& case_name, const std::vector<SolverReport>& reports,
                          const std::vector<int>& reference_cells = {});

@@ -1,14 +1,17 @@
-// VTK XML ImageData / PolyData / Collection documents, inline DataArrays in base64 binary or 17-digit ASCII.
-// Binary layout per array: base64( UInt64 byte count | raw values ), one stream, as vtkXMLWriter writes it.
+// VTK XML ImageData / PolyData / Collection documents, inline DataArrays in base64 binary or 17-digit ASCII,
+// or (ImageData) appended raw. Binary layout per array: base64( UInt64 byte count | raw values ), one stream,
+// as vtkXMLWriter writes it; appended raw: the same count and values unencoded, after a '_' that marks the
+// start.
 #include "compare/vtk_writer.hpp"
+
+#include <fmt/format.h>
 
 #include <algorithm>
 #include <bit>
 #include <cstdint>
 #include <cstring>
+#include <sstream>
 #include <stdexcept>
-
-#include <fmt/format.h>
 
 namespace masslab::compare {
 namespace {
@@ -152,12 +155,9 @@ void check_sizes(const std::vector<NamedField>& fields, std::size_t expected, co
                       expected, what));
 }
 
-}  // namespace
-
+// <ImageData ...> up to and including <CellData ...>: the extents, origin and spacing of `grid`, its time.
 template <int D>
-std::string vti_document(const core::Grid<D>& grid, const std::vector<NamedField>& cell_fields, double time,
-                         VtkEncoding encoding) {
-  check_sizes(cell_fields, grid.interior_size(), "cell");
+std::string vti_head(const core::Grid<D>& grid, const std::string& first_field, double time) {
   std::string extent, origin, spacing;
   for (int a = 0; a < 3; ++a) {
     const char* sep = a == 0 ? "" : " ";
@@ -167,18 +167,64 @@ std::string vti_document(const core::Grid<D>& grid, const std::vector<NamedField
     spacing += fmt::format("{}{}", sep, format_value(a < D ? grid.dx()[a] : 1.0));
   }
   std::string doc = file_head("ImageData");
-  doc.reserve(4096 + cell_fields.size() * ((grid.interior_size() * sizeof(double) + 10) / 3 * 4 + 256));
   doc +=
       fmt::format("  <ImageData WholeExtent=\"{}\" Origin=\"{}\" Spacing=\"{}\">\n", extent, origin, spacing);
-  append_time_field(doc, time, encoding);
+  append_time_field(doc, time, VtkEncoding::kBinary);
   doc += fmt::format("    <Piece Extent=\"{}\">\n", extent);
   doc += "      <PointData>\n      </PointData>\n";
-  doc += cell_fields.empty()
-             ? "      <CellData>\n"
-             : fmt::format("      <CellData Scalars=\"{}\">\n", xml_escape(cell_fields.front().first));
+  doc += first_field.empty() ? "      <CellData>\n"
+                             : fmt::format("      <CellData Scalars=\"{}\">\n", xml_escape(first_field));
+  return doc;
+}
+
+constexpr const char* kVtiTail = "      </CellData>\n    </Piece>\n  </ImageData>\n";
+
+}  // namespace
+
+template <int D>
+void write_vti_appended(std::ostream& out, const core::Grid<D>& grid,
+                        const std::vector<FieldView>& cell_fields, double time) {
+  for (const auto& [name, values] : cell_fields)
+    if (values.size() != grid.interior_size())
+      throw std::invalid_argument(
+          fmt::format("VTK output: field '{}' has {} values, expected {} (one per cell)", name, values.size(),
+                      grid.interior_size()));
+  std::string doc = vti_head(grid, cell_fields.empty() ? std::string() : cell_fields.front().first, time);
+  std::uint64_t offset = 0;  // of each array in the appended data: its UInt64 byte count, then its bytes
+  for (const auto& [name, values] : cell_fields) {
+    doc +=
+        fmt::format("        <DataArray type=\"Float64\" Name=\"{}\" format=\"appended\" offset=\"{}\"/>\n",
+                    xml_escape(name), offset);
+    offset += sizeof(std::uint64_t) + values.size_bytes();
+  }
+  doc += kVtiTail;
+  doc += "  <AppendedData encoding=\"raw\">\n   _";
+  out.write(doc.data(), static_cast<std::streamsize>(doc.size()));
+  for (const auto& [name, values] : cell_fields) {
+    const auto count = static_cast<std::uint64_t>(values.size_bytes());
+    out.write(reinterpret_cast<const char*>(&count), sizeof count);
+    out.write(reinterpret_cast<const char*>(values.data()), static_cast<std::streamsize>(count));
+  }
+  out << "\n  </AppendedData>\n</VTKFile>\n";
+}
+
+template <int D>
+std::string vti_document(const core::Grid<D>& grid, const std::vector<NamedField>& cell_fields, double time,
+                         VtkEncoding encoding) {
+  check_sizes(cell_fields, grid.interior_size(), "cell");
+  if (encoding == VtkEncoding::kAppendedRaw) {
+    std::vector<FieldView> views;
+    for (const auto& [name, values] : cell_fields) views.emplace_back(name, values);
+    std::ostringstream out;
+    write_vti_appended<D>(out, grid, views, time);
+    return std::move(out).str();
+  }
+  std::string doc = vti_head(grid, cell_fields.empty() ? std::string() : cell_fields.front().first, time);
+  doc.reserve(4096 + cell_fields.size() * ((grid.interior_size() * sizeof(double) + 10) / 3 * 4 + 256));
   for (const auto& [name, values] : cell_fields)
     append_data_array(doc, "Float64", name, 1, values, encoding, "        ");
-  doc += "      </CellData>\n    </Piece>\n  </ImageData>\n</VTKFile>\n";
+  doc += kVtiTail;
+  doc += "</VTKFile>\n";
   return doc;
 }
 
@@ -267,6 +313,12 @@ template std::string vti_document<2>(const core::Grid<2>&, const std::vector<Nam
                                      VtkEncoding);
 template std::string vti_document<3>(const core::Grid<3>&, const std::vector<NamedField>&, double,
                                      VtkEncoding);
+template void write_vti_appended<1>(std::ostream&, const core::Grid<1>&, const std::vector<FieldView>&,
+                                    double);
+template void write_vti_appended<2>(std::ostream&, const core::Grid<2>&, const std::vector<FieldView>&,
+                                    double);
+template void write_vti_appended<3>(std::ostream&, const core::Grid<3>&, const std::vector<FieldView>&,
+                                    double);
 template std::string pvti_document<2>(const core::Grid<2>&, const std::vector<VtiPiece<2>>&,
                                       const std::vector<std::string>&);
 template std::string pvti_document<3>(const core::Grid<3>&, const std::vector<VtiPiece<3>>&,

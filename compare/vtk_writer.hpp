@@ -4,6 +4,8 @@
 // PolyData, Collection (PVD).
 #pragma once
 
+#include <ostream>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -13,15 +15,19 @@
 
 namespace masslab::compare {
 
-// Inline DataArray encoding. kBinary (the default) is base64 of a UInt64 byte count followed by the raw
+// DataArray encoding. kBinary (the default) is inline base64 of a UInt64 byte count followed by the raw
 // doubles in host byte order (declared in byte_order), encoded as one stream as vtkXMLWriter does: every
 // double (NaN, infinities and subnormals included) comes back bit for bit. kAscii prints {:.17g}: readable by
 // eye and exact for every finite double (subnormals included), but VTK 9.1 reads "-inf" back as +inf and
-// drops NaN signs and payloads, so non-finite values need kBinary.
-enum class VtkEncoding { kBinary, kAscii };
+// drops NaN signs and payloads, so non-finite values need kBinary. kAppendedRaw (.vti only) puts the same
+// count and bytes unencoded in one <AppendedData encoding="raw"> section after the XML, each array at its
+// offset: a quarter smaller than base64 and written straight from the fields (a 256^3 field is 134 MB).
+enum class VtkEncoding { kBinary, kAscii, kAppendedRaw };
 
 // A named array with one value per cell (or per point).
 using NamedField = std::pair<std::string, std::vector<double>>;
+// The same, viewing values that live elsewhere.
+using FieldView = std::pair<std::string, std::span<const double>>;
 
 // ImageData over the interior cells of `grid`: WholeExtent in point indices 0..n per axis (first .. first + n
 // for a block of a larger grid, Grid::is_block) (axes past D have
@@ -31,6 +37,11 @@ using NamedField = std::pair<std::string, std::vector<double>>;
 template <int D>
 std::string vti_document(const core::Grid<D>& grid, const std::vector<NamedField>& cell_fields, double time,
                          VtkEncoding encoding = VtkEncoding::kBinary);
+
+// vti_document's ImageData with kAppendedRaw arrays, written to `out` as it goes (no copy of the fields).
+template <int D>
+void write_vti_appended(std::ostream& out, const core::Grid<D>& grid,
+                        const std::vector<FieldView>& cell_fields, double time);
 
 // One rank's piece of a distributed field: its cells first .. first + cells - 1, in `file` (relative to the
 // .pvti), written by vti_document on that rank's block grid.

@@ -220,7 +220,7 @@ void check_vti_round_trip(VtkEncoding encoding, const std::string& tag) {
   const Grid<D> grid = test_grid<D>();
   const std::size_t n = grid.interior_size();
   // "rho": hard values; "id": the cell's index, written in for_each_cell order, to find each value's cell.
-  const std::vector<double> rho = hard_values(n, encoding == VtkEncoding::kBinary);
+  const std::vector<double> rho = hard_values(n, encoding != VtkEncoding::kAscii);
   std::vector<double> id, cx, cy, cz;
   grid.for_each_cell([&](const Index<D>& i) {
     double code = 0;
@@ -335,6 +335,12 @@ TEST_CASE("2D and 3D cell fields written as .vti read back in VTK bit for bit, a
   }
   SECTION("3D ascii") {
     check_vti_round_trip<3>(VtkEncoding::kAscii, "ascii");
+  }
+  SECTION("2D appended raw") {
+    check_vti_round_trip<2>(VtkEncoding::kAppendedRaw, "appended");
+  }
+  SECTION("3D appended raw") {
+    check_vti_round_trip<3>(VtkEncoding::kAppendedRaw, "appended");
   }
 }
 
