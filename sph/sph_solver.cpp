@@ -394,9 +394,12 @@ void SphSolver<D>::wrap_positions() {
   bool any_periodic = false;
   for (int a = 0; a < D; ++a) any_periodic = any_periodic || box_.periodic(a);
   if (!any_periodic) return;
-  const long n = static_cast<long>(n_);
+  const long n = static_cast<long>(n_), chunk = static_cast<long>(PeriodicWrap<D>::kParticles);
+  const long chunks = (n + chunk - 1) / chunk;
 #pragma omp parallel for schedule(static) if (worth_threads_light(n))
-  for (long i = 0; i < n; ++i) wrap_(std::span<double>(y_.data() + i * D, D));
+  for (long b = 0; b < chunks; ++b)
+    wrap_(std::span<double>(y_.data() + b * chunk * D,
+                            static_cast<std::size_t>(std::min(chunk, n - b * chunk) * D)));
 }
 
 template <int D>

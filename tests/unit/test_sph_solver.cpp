@@ -133,8 +133,13 @@ TEST_CASE("Particles leaving a periodic side come back in through the other, eve
   // A 16^3 lattice translated by u t = (0.25, 0.125, 0.0625) of the unit box in 15 RK4 steps: whole planes of
   // particles cross each side, several in most blocks of the step's wrap, and each must land in [lo, hi) at
   // its translated place (to the steps' round-off).
-  const auto c = tests::load<3>(
-      "lattice_sph_3d", {"sph.particles=[16, 16, 16]", "sph.grid=[8, 8, 8]", "output.snapshots=[0.25]"});
+  // Summation density steps block by block (steps_local, wrapped there); continuity density steps the whole
+  // state, then wraps it (wrap_positions).
+  const std::string density = GENERATE(as<std::string>{}, "summation", "continuity");
+  INFO(density);
+  const auto c =
+      tests::load<3>("lattice_sph_3d", {"sph.particles=[16, 16, 16]", "sph.grid=[8, 8, 8]",
+                                        "output.snapshots=[0.25]", "sph.density=\"" + density + "\""});
   sph::SphSolver<3> s(c);
   const auto x0 = s.positions();
   s.advance_to(c.t_end);
