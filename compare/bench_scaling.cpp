@@ -106,6 +106,10 @@ ScalingStudy scaling_study(const SolverEntry& e,
       if (o.stop && o.stop()) throw Stopped{};
       if (static_cast<long>(ends.size()) >= wanted) throw Done{};
     };
+    // A solver that takes several steps in one pass (SPH particles under summation density) ends one after the
+    // warm-up step and one after every window, as a run takes its steps between outputs: each window is one
+    // pass, and its ends are the times of the pass's ends.
+    so.wants_state = [&](double, long steps) { return (steps - 1) % o.steps == 0; };
     const auto solver = e.make(cases[i], so);
     if (s.settings.empty()) s.settings = solver->settings();
     try {

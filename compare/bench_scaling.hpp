@@ -7,7 +7,8 @@
 // is a case with `TABLE.KEY = N` set (fv.cells, strong.cells, sph.particles), so that the solver's own memory
 // check (core::check_memory) refuses a level that does not fit before anything runs; the sweep stops after a
 // level that took longer than the budget, or before one that would, its time predicted from the last level's
-// in proportion to the count.
+// in proportion to the count. A solver that takes several steps in one pass over its state (SPH, see
+// core::SolverOptions::wants_state) takes each window of steps as one pass, as a run does between outputs.
 #pragma once
 
 #include <filesystem>
