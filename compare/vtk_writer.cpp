@@ -147,7 +147,8 @@ void append_time_field(std::string& out, double time, VtkEncoding encoding) {
   out += "    </FieldData>\n";
 }
 
-void check_sizes(const std::vector<NamedField>& fields, std::size_t expected, const char* what) {
+template <class Fields>  // NamedField or FieldView
+void check_sizes(const Fields& fields, std::size_t expected, const char* what) {
   for (const auto& [name, values] : fields)
     if (values.size() != expected)
       throw std::invalid_argument(
@@ -184,11 +185,7 @@ constexpr const char* kVtiTail = "      </CellData>\n    </Piece>\n  </ImageData
 template <int D>
 void write_vti_appended(std::ostream& out, const core::Grid<D>& grid,
                         const std::vector<FieldView>& cell_fields, double time) {
-  for (const auto& [name, values] : cell_fields)
-    if (values.size() != grid.interior_size())
-      throw std::invalid_argument(
-          fmt::format("VTK output: field '{}' has {} values, expected {} (one per cell)", name, values.size(),
-                      grid.interior_size()));
+  check_sizes(cell_fields, grid.interior_size(), "cell");
   std::string doc = vti_head(grid, cell_fields.empty() ? std::string() : cell_fields.front().first, time);
   std::uint64_t offset = 0;  // of each array in the appended data: its UInt64 byte count, then its bytes
   for (const auto& [name, values] : cell_fields) {
@@ -231,6 +228,8 @@ std::string vti_document(const core::Grid<D>& grid, const std::vector<NamedField
 template <int D>
 std::string vtp_document(const std::vector<core::Vec<D>>& points, const std::vector<NamedField>& point_fields,
                          double time, VtkEncoding encoding) {
+  if (encoding == VtkEncoding::kAppendedRaw)
+    throw std::invalid_argument("VTK output: PolyData is written inline (binary or ascii), not appended");
   const std::size_t n = points.size();
   check_sizes(point_fields, n, "point");
   std::vector<double> xyz;

@@ -59,7 +59,7 @@ std::string pvti_document(const core::Grid<D>& global, const std::vector<VtiPiec
 
 // PolyData with one vertex cell per point (so ParaView draws them), Points zero-padded to 3 components, and
 // one Float64 PointData array per field. Throws std::invalid_argument when a field does not hold one value
-// per point.
+// per point, or for kAppendedRaw.
 template <int D>
 std::string vtp_document(const std::vector<core::Vec<D>>& points, const std::vector<NamedField>& point_fields,
                          double time, VtkEncoding encoding = VtkEncoding::kBinary);

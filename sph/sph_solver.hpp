@@ -144,13 +144,13 @@ class SphSolver final : public core::Solver<D> {
   std::unique_ptr<NeighbourList<D>> list_;
   std::unique_ptr<CellList<D>> cells_;  // summation density with a fixed h
   std::unique_ptr<core::TimeIntegrator> integrator_;
-  // Summation density under a volume-keeping field: each particle follows its own ODE, and the native Runge-Kutta
-  // steps block by block (step_local); null otherwise.
+  // Summation density under a volume-keeping field: each particle follows its own ODE, and the native
+  // Runge-Kutta steps block by block, several steps a pass (steps_local); null otherwise.
   core::ExplicitRungeKutta* local_rk_ = nullptr;
   void local_rates(double t, std::span<const double> y, std::span<double> dydt) const;
   // At most about this many particle-steps in one steps_local pass (about 0.2 s: Ctrl-C stays prompt).
   static constexpr long kPassParticleSteps = 1L << 26;
-  static constexpr long kBlockParticles = 64;  // step_local's block: its stages stay in L1
+  static constexpr long kBlockParticles = 64;  // steps_local's block: its stages and steps stay in L1
   double t_ = 0, pairs_ = 0, pair_seconds_ = 0, particle_mass0_ = 0, total_mass0_ = 0;
   bool all_inside_ = false;  // all-periodic box: particle_mass() is particle_mass0_ (set after it is taken)
   long steps_ = 0;
