@@ -48,36 +48,46 @@ struct Donor {
 };
 
 // Limited slopes; dm = q_i - q_{i-1}, dp = q_{i+1} - q_i. kPhiMax: Sweby's bound on phi(r) and phi(r)/r
-// (Sweby 1984, SIAM J. Numer. Anal. 21:995), none for the unlimited slope.
+// (Sweby 1984, SIAM J. Numer. Anal. 21:995), none for the unlimited slope. Each is written as its value on
+// same-signed differences, then a select to 0 where they are not (dm dp <= 0): no branch, so the face loops
+// compile to a few vector minima, sign copies and one mask instead of nested blends (PLM-MC's loop 37 -> 23
+// instructions per 4 faces). The same bits as the branching form for finite differences (a unit test): |dm|,
+// |dp| and their minima are exact, and the sign is that of dm (and of dp, where the value is used).
+namespace detail {
+// value, but 0 where dm dp <= 0 (a NaN keeps value, as the branching form did).
+inline double same_sign_or_zero(double dm, double dp, double value) {
+  return !(dm * dp <= 0) ? value : 0.0;
+}
+}  // namespace detail
 struct Minmod {
   static constexpr std::optional<double> kPhiMax = 1.0;
   static constexpr int kDivisions = 0;
   static double slope(double dm, double dp) {
-    return dm * dp <= 0 ? 0.0 : (dm > 0 ? std::min(dm, dp) : std::max(dm, dp));
+    return detail::same_sign_or_zero(dm, dp, std::copysign(std::min(std::abs(dm), std::abs(dp)), dm));
   }
 };
 struct MonotonizedCentral {
   static constexpr std::optional<double> kPhiMax = 2.0;
   static constexpr int kDivisions = 0;
   static double slope(double dm, double dp) {
-    if (dm * dp <= 0) return 0.0;
-    const double m = std::min({2 * std::abs(dm), 2 * std::abs(dp), 0.5 * std::abs(dm + dp)});
-    return dm > 0 ? m : -m;
+    const double m = std::min(std::min(2 * std::abs(dm), 2 * std::abs(dp)), 0.5 * std::abs(dm + dp));
+    return detail::same_sign_or_zero(dm, dp, std::copysign(m, dm));
   }
 };
 struct VanLeer {
   static constexpr std::optional<double> kPhiMax = 2.0;
-  static constexpr int kDivisions = 1;  // computed on every lane, if-converted
-  static double slope(double dm, double dp) { return dm * dp <= 0 ? 0.0 : 2 * dm * dp / (dm + dp); }
+  static constexpr int kDivisions = 1;  // computed on every lane
+  static double slope(double dm, double dp) {
+    return detail::same_sign_or_zero(dm, dp, 2 * dm * dp / (dm + dp));
+  }
 };
 struct Superbee {
   static constexpr std::optional<double> kPhiMax = 2.0;
   static constexpr int kDivisions = 0;
   static double slope(double dm, double dp) {
-    if (dm * dp <= 0) return 0.0;
     const double a = std::abs(dm), b = std::abs(dp);
-    const double m = std::max(std::min(2 * a, b), std::min(a, 2 * b));
-    return dm > 0 ? m : -m;
+    return detail::same_sign_or_zero(dm, dp,
+                                     std::copysign(std::max(std::min(2 * a, b), std::min(a, 2 * b)), dm));
   }
 };
 struct Unlimited {

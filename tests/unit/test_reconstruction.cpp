@@ -1,10 +1,11 @@
 // Reconstructions: exactness on the polynomials of their degree, the orders of their face values on smooth data,
 // mirror symmetry, boundedness of the limited ones, and the limiters' TVD traits against their functions.
-#include <catch2/catch.hpp>
-
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
+#include <limits>
 #include <random>
+#include <vector>
 
 #include "fv/reconstruction.hpp"
 
@@ -106,4 +107,56 @@ TEST_CASE("Each limiter's kPhiMax is the sharp bound of phi(r) and phi(r)/r (Swe
   CHECK_FALSE(Unlimited::kPhiMax.has_value());
   CHECK_FALSE(Ppm::kTvdPhiMax.has_value());
   CHECK(*Donor::kTvdPhiMax == 0.0);
+}
+
+TEST_CASE("The branch-free limiters give the bits of their textbook branching definitions",
+          "[unit][reconstruction]") {
+  // The definitions as first written here (and in Sweby 1984, Roe 1985): 0 where dm dp <= 0, else the
+  // limited value with the sign of dm. Finite differences: an infinite or NaN one leaves a non-finite cell,
+  // which stops the run (a zero slope's sign may differ there).
+  auto minmod = [](double dm, double dp) {
+    return dm * dp <= 0 ? 0.0 : (dm > 0 ? std::min(dm, dp) : std::max(dm, dp));
+  };
+  auto mc = [](double dm, double dp) {
+    if (dm * dp <= 0) return 0.0;
+    const double m = std::min({2 * std::abs(dm), 2 * std::abs(dp), 0.5 * std::abs(dm + dp)});
+    return dm > 0 ? m : -m;
+  };
+  auto van_leer = [](double dm, double dp) { return dm * dp <= 0 ? 0.0 : 2 * dm * dp / (dm + dp); };
+  auto superbee = [](double dm, double dp) {
+    if (dm * dp <= 0) return 0.0;
+    const double a = std::abs(dm), b = std::abs(dp);
+    const double m = std::max(std::min(2 * a, b), std::min(a, 2 * b));
+    return dm > 0 ? m : -m;
+  };
+  // Van Leer's 2 dm dp / (dm + dp) is inf / inf = NaN at the largest doubles, in both forms.
+  auto same_bits = [](double a, double b) {
+    return std::isnan(a) ? std::isnan(b) : std::signbit(a) == std::signbit(b) && a == b;
+  };
+  std::vector<double> values = {0.0,
+                                -0.0,
+                                1.0,
+                                -1.0,
+                                0.5,
+                                -2.0,
+                                3.0,
+                                1e-300,
+                                -1e-300,
+                                4.9e-324,
+                                1e300,
+                                -1e300,
+                                std::numeric_limits<double>::max(),
+                                -std::numeric_limits<double>::max()};
+  std::mt19937_64 gen(7);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int k = 0; k < 2000; ++k) values.push_back(u(gen) * std::pow(10.0, (k % 7) - 3));
+  long mismatches = 0;
+  for (double dm : values)
+    for (double dp : values) {
+      mismatches += !same_bits(Minmod::slope(dm, dp), minmod(dm, dp));
+      mismatches += !same_bits(MonotonizedCentral::slope(dm, dp), mc(dm, dp));
+      mismatches += !same_bits(VanLeer::slope(dm, dp), van_leer(dm, dp));
+      mismatches += !same_bits(Superbee::slope(dm, dp), superbee(dm, dp));
+    }
+  CHECK(mismatches == 0);
 }
