@@ -73,8 +73,11 @@ FaceVelocities<D>::FaceVelocities(const core::Grid<D>& ghosted, const core::Box<
   }
   if (velocity_.time_factor) {
     // Separable field: the shape once, at t = 0 where g = 1.
-    for (int a = 0; a < D; ++a)
-      if (!uniform_axis_[a]) compute(a, 0.0, face_shape_[a]);
+    for (int a = 0; a < D; ++a) {
+      if (uniform_axis_[a]) continue;
+      compute(a, 0.0, face_shape_[a]);
+      for (double u : face_shape_[a]) shape_max_[a] = std::max(shape_max_[a], std::abs(u));
+    }
   }
   update(0.0);
   fixed_ = velocity_.steady;
@@ -173,8 +176,21 @@ std::array<double, D> FaceVelocities<D>::max_speeds(double t) {
   // A steady field's speeds are those of its first call: the solvers ask every step (the CFL number used),
   // and a pass over every face velocity was a serial O(cells) pass a step.
   if (fixed_ && steady_max_) return *steady_max_;
-  update(t);
   std::array<double, D> m{};
+  // A separable field's faces are g(t) times the shape: max |g u_k| = |g| max |u_k| to the bit (rounding is
+  // monotone), so no pass over the faces, and the faces are left at the time of the last sweep (the CFL
+  // step asks at three to five probe times a step; each cost a scaling pass and a serial max pass over every
+  // face: 29 % of a 24^3 deformation_3d run).
+  if (velocity_.time_factor && !fixed_) {
+    const double g = velocity_.time_factor(t);
+    if (!std::isnan(g)) {
+      const Vec<D> probe = 0.5 * (box_.lo + box_.hi);
+      for (int a = 0; a < D; ++a)
+        m[a] = uniform_axis_[a] ? std::abs(velocity_.u(probe, t)[a]) : std::abs(g) * shape_max_[a];
+      return m;
+    }
+  }
+  update(t);
   for (int a = 0; a < D; ++a) {
     if (uniform_axis_[a])
       m[a] = std::abs(uniform_u_[a]);

@@ -64,6 +64,7 @@ class FaceVelocities {
   double time_;
   bool fixed_ = false;
   std::optional<std::array<double, D>> steady_max_;  // max_speeds of a steady field, once computed
+  std::array<double, D> shape_max_{};                // separable fields: the largest |shape| of each axis
 };
 
 extern template class FaceVelocities<1>;
