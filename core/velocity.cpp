@@ -207,6 +207,11 @@ VelocityField<D> make_velocity(const std::string& name, Params& p, const std::st
         const double g = std::cos(kPi * t / T) / kPi;
         return Vec<D>(0.0, -S(x[0]) * s(x[1]) * S(x[2]) * g, S(x[0]) * S(x[1]) * s(x[2]) * g);
       };
+      v.potential_component = [=](int e, const Vec<D>& x, double t) {
+        if (e == 0) return 0.0;
+        const double g = std::cos(kPi * t / T) / kPi;
+        return e == 1 ? -S(x[0]) * s(x[1]) * S(x[2]) * g : S(x[0]) * S(x[1]) * s(x[2]) * g;
+      };
       v.steady = false;
       reversing_characteristic(v, T);
     }
@@ -362,6 +367,7 @@ void attach_expression_potential(VelocityField<D>& v, const std::vector<std::str
       v.vector_potential = [e](const Vec<D>& x, double t) {
         return Vec<D>(e[0](x[0], x[1], x[2], t), e[1](x[0], x[1], x[2], t), e[2](x[0], x[1], x[2], t));
       };
+      v.potential_component = [e](int a, const Vec<D>& x, double t) { return e[a](x[0], x[1], x[2], t); };
     }
     v.div = [](const Vec<D>&, double) { return 0.0; };  // divergence-free by construction
     v.numerical_divergence = false;

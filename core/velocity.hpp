@@ -33,6 +33,9 @@ struct VelocityField {
   // 2D stream function psi (u = d psi / dy, v = -d psi / dx); 3D vector potential A (u = curl A).
   std::function<double(const Vec<D>&, double)> stream_function;
   std::function<Vec<D>(const Vec<D>&, double)> vector_potential;
+  // One component A_e(x, t) of it, the same bits as vector_potential(x, t)[e], where cheaper (the face
+  // velocities integrate each edge's own component); may be empty.
+  std::function<double(int, const Vec<D>&, double)> potential_component;
   // Separable fields u(x, t) = g(t) u(x, 0) with g(0) = 1: face velocities are computed once and scaled by g.
   std::function<double(double)> time_factor;
 };

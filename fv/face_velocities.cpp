@@ -91,53 +91,83 @@ void FaceVelocities<D>::compute(int a, double t, std::vector<double>& out) const
   const Vec<D>& dx = grid_.dx();
   auto node = [&](int b, int k) { return grid_.node(b, k); };  // one formula: shared edges agree bitwise
   const core::GaussLegendre rule(4);
-  // Faces in parallel: a time-dependent expression field recomputes them every stage.
-  for_each_index_parallel<D>(lo, hi, [&](const Index<D>& f) {
-    double u;
-    if constexpr (D == 2) {
-      if (velocity_.stream_function) {
-        // 2D: the face average of u . n is the difference of psi between the face's corners over its length.
-        const int b = 1 - a;
-        Vec<D> p0, p1;
-        p0[a] = p1[a] = node(a, f[a]);
-        p0[b] = node(b, f[b]);
-        p1[b] = node(b, f[b] + 1);
-        const double dpsi = velocity_.stream_function(p1, t) - velocity_.stream_function(p0, t);
-        u = (a == 0 ? dpsi : -dpsi) / dx[b];
-        out[offset(a, f)] = u;
-        return;
-      }
-    }
-    if constexpr (D == 3) {
-      if (velocity_.vector_potential) {
-        // 3D: Stokes - the flux through the face is the circulation of A around it, edge integrals by 4-point
-        // Gauss-Legendre with edge end points computed from node indices, so neighbouring faces share them
-        // exactly.
-        const int b = (a + 1) % 3, c = (a + 2) % 3;
-        auto edge = [&](int e, Index<D> start) {
-          Vec<D> x0;
-          for (int d = 0; d < 3; ++d) x0[d] = node(d, start[d]);
-          double sum = 0;
-          for (std::size_t k = 0; k < rule.nodes.size(); ++k) {
-            Vec<D> x = x0;
-            x[e] += 0.5 * dx[e] * (1 + rule.nodes[k]);
-            sum += rule.weights[k] * velocity_.vector_potential(x, t)[e];
+  bool from_potential = false;
+  if constexpr (D == 3) {
+    if (velocity_.vector_potential) {
+      from_potential = true;
+      // 3D: Stokes - the flux through the face is the circulation of A around it over its area, edge
+      // integrals by 4-point Gauss-Legendre with end points computed from node indices, so that neighbouring
+      // faces share them exactly. Plane by plane of faces, each edge of the plane is integrated once for its
+      // two faces (into two small arrays), of A's one component along it: a quarter of the potential's
+      // evaluations of four whole vectors per face, the same bits.
+      const int b = (a + 1) % 3, c = (a + 2) % 3, nb = grid_.cells(b), nc = grid_.cells(c);
+      auto potential = [&](int e, const Vec<D>& x) {
+        return velocity_.potential_component ? velocity_.potential_component(e, x, t)
+                                             : velocity_.vector_potential(x, t)[e];
+      };
+      auto edge = [&](int e, const Index<D>& start) {
+        Vec<D> x0;
+        for (int d = 0; d < 3; ++d) x0[d] = node(d, start[d]);
+        double sum = 0;
+        for (std::size_t k = 0; k < rule.nodes.size(); ++k) {
+          Vec<D> x = x0;
+          x[e] += 0.5 * dx[e] * (1 + rule.nodes[k]);
+          sum += rule.weights[k] * potential(e, x);
+        }
+        return 0.5 * dx[e] * sum;
+      };
+#pragma omp parallel for schedule(static) if (static_cast <long>(hi[a]) * nb * nc >= 4096)
+      for (int plane = 0; plane < hi[a]; ++plane) {
+        // along_b[j + nb l]: the b edge from node (j, l) of the plane; along_c[j + (nb + 1) l]: the c edge.
+        std::vector<double> along_b(static_cast<std::size_t>(nb) * (nc + 1)),
+            along_c(static_cast<std::size_t>(nb + 1) * nc);
+        Index<D> f{};
+        f[a] = plane;
+        for (int l = 0; l <= nc; ++l)
+          for (int j = 0; j <= nb; ++j) {
+            f[b] = j;
+            f[c] = l;
+            if (j < nb) along_b[j + static_cast<std::size_t>(nb) * l] = edge(b, f);
+            if (l < nc) along_c[j + static_cast<std::size_t>(nb + 1) * l] = edge(c, f);
           }
-          return 0.5 * dx[e] * sum;
-        };
-        Index<D> pb = f, pc = f;
-        ++pb[b];
-        ++pc[c];
-        const double circulation = edge(b, f) + edge(c, pb) - edge(b, pc) - edge(c, f);
-        out[offset(a, f)] = circulation / (dx[b] * dx[c]);
-        return;
+        for (int l = 0; l < nc; ++l)
+          for (int j = 0; j < nb; ++j) {
+            f[b] = j;
+            f[c] = l;
+            // edge(b, f) + edge(c, f + e_b) - edge(b, f + e_c) - edge(c, f), as the circulation's sense.
+            const double circulation = along_b[j + static_cast<std::size_t>(nb) * l] +
+                                       along_c[j + 1 + static_cast<std::size_t>(nb + 1) * l] -
+                                       along_b[j + static_cast<std::size_t>(nb) * (l + 1)] -
+                                       along_c[j + static_cast<std::size_t>(nb + 1) * l];
+            out[offset(a, f)] = circulation / (dx[b] * dx[c]);
+          }
       }
     }
-    Vec<D> x;
-    for (int b = 0; b < D; ++b)
-      x[b] = b == a ? node(b, f[b]) : grid_.lo()[b] + (grid_.first()[b] + f[b] + 0.5) * dx[b];
-    out[offset(a, f)] = velocity_.component ? velocity_.component(a, x, t) : velocity_.u(x, t)[a];
-  });
+  }
+  // Faces in parallel: a time-dependent expression field recomputes them every stage.
+  if (!from_potential)
+    for_each_index_parallel<D>(lo, hi, [&](const Index<D>& f) {
+      double u;
+      if constexpr (D == 2) {
+        if (velocity_.stream_function) {
+          // 2D: the face average of u . n is the difference of psi between the face's corners over its
+          // length.
+          const int b = 1 - a;
+          Vec<D> p0, p1;
+          p0[a] = p1[a] = node(a, f[a]);
+          p0[b] = node(b, f[b]);
+          p1[b] = node(b, f[b] + 1);
+          const double dpsi = velocity_.stream_function(p1, t) - velocity_.stream_function(p0, t);
+          u = (a == 0 ? dpsi : -dpsi) / dx[b];
+          out[offset(a, f)] = u;
+          return;
+        }
+      }
+      Vec<D> x;
+      for (int b = 0; b < D; ++b)
+        x[b] = b == a ? node(b, f[b]) : grid_.lo()[b] + (grid_.first()[b] + f[b] + 0.5) * dx[b];
+      out[offset(a, f)] = velocity_.component ? velocity_.component(a, x, t) : velocity_.u(x, t)[a];
+    });
   // Walls: no flux through the boundary face.
   for (int side = 0; side < 2; ++side) {
     if (box_.boundary[a][side] != Boundary::kWall) continue;

@@ -82,3 +82,68 @@ TEST_CASE("The largest face speeds of a time-dependent field are those of its fa
   REQUIRE_FALSE(expression.time_factor);
   check_field<2>(swirl.box, expression, {0.0, 0.3, 0.7});
 }
+
+TEST_CASE(
+    "Face velocities from a 3D vector potential: discretely divergence-free, second-order face values, "
+    "the same bits from one component as from the whole vector",
+    "[unit][fv]") {
+  const auto c = tests::load<3>("deformation_3d");
+  REQUIRE(c.velocity.potential_component);
+  const std::array<int, 3> cells{12, 14, 16};
+  const core::Grid<3> grid(c.box.lo, c.box.hi, cells);
+  const core::Grid<3> ghosted = grid.with_ghost(fv::kGhostLayers);
+  auto whole_vector = c.velocity;
+  whole_vector.potential_component = nullptr;
+  // An expression potential (the deformation's A, written out) takes the same path with its own components.
+  const auto expression = core::make_expression_velocity<3>(
+      {"2*sin(_pi*x)^2*sin(2*_pi*y)*sin(2*_pi*z)", "-sin(2*_pi*x)*sin(_pi*y)^2*sin(2*_pi*z)",
+       "-sin(2*_pi*x)*sin(2*_pi*y)*sin(_pi*z)^2"},
+      c.box, "test");
+  auto with_potential = expression;
+  core::attach_expression_potential<3>(
+      with_potential,
+      {"0", "-sin(_pi*x)^2*sin(2*_pi*y)*sin(_pi*z)^2/_pi", "sin(_pi*x)^2*sin(_pi*y)^2*sin(2*_pi*z)/_pi"},
+      c.box, 0.0, "test");
+  REQUIRE(with_potential.potential_component);
+  auto expression_whole = with_potential;
+  expression_whole.potential_component = nullptr;
+  const double t = 0.4;
+  for (const core::VelocityField<3>* pair :
+       {&c.velocity, static_cast<const core::VelocityField<3>*>(&with_potential)}) {
+    const auto& field = *pair;
+    fv::FaceVelocities<3> faces(ghosted, c.box, field),
+        reference(ghosted, c.box, pair == &c.velocity ? whole_vector : expression_whole);
+    faces.update(t);
+    reference.update(t);
+    long differing = 0;
+    double worst_divergence = 0, worst_face = 0, scale = 0;
+    for (int z = 0; z <= cells[2]; ++z)
+      for (int y = 0; y <= cells[1]; ++y)
+        for (int x = 0; x <= cells[0]; ++x) {
+          const core::Index<3> f{x, y, z};
+          for (int a = 0; a < 3; ++a) {
+            if (f[(a + 1) % 3] == cells[(a + 1) % 3] || f[(a + 2) % 3] == cells[(a + 2) % 3]) continue;
+            differing += faces.at(a, f) != reference.at(a, f);
+            core::Vec<3> centre;
+            for (int b = 0; b < 3; ++b)
+              centre[b] = c.box.lo[b] + (f[b] + (b == a ? 0.0 : 0.5)) * grid.dx()[b];
+            const double point = field.u(centre, t)[a];
+            worst_face = std::max(worst_face, std::abs(faces.at(a, f) - point));
+            scale = std::max(scale, std::abs(point));
+          }
+          if (x == cells[0] || y == cells[1] || z == cells[2]) continue;
+          double divergence = 0;
+          for (int a = 0; a < 3; ++a) {
+            core::Index<3> up = f;
+            ++up[a];
+            divergence += (faces.at(a, up) - faces.at(a, f)) / grid.dx()[a];
+          }
+          worst_divergence = std::max(worst_divergence, std::abs(divergence));
+        }
+    CHECK(differing == 0);
+    CHECK(worst_divergence <= 1e-13 * scale / grid.dx()[0]);
+    // The face average against the centre's point value: O(h^2), here under 0.05 of the largest speed.
+    CHECK(worst_face <= 0.05 * scale);
+    CHECK(worst_face > 0);  // averages, not point values
+  }
+}
