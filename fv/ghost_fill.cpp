@@ -2,6 +2,7 @@
 // the sparse row mask of the ghost rows kept alongside.
 #include "fv/ghost_fill.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cstring>
 
@@ -66,17 +67,8 @@ double GhostFill<D>::ghost_value(int axis, Boundary kind, int side, int k, const
       return sum;
     }
     case Boundary::kInflow: {
-      if (axis == slab_axis_ && !slab_[side].empty()) {
-        // The slab of grid_.beside(axis, side, kGhostLayers): layer k from the boundary is slab index
-        // kGhostLayers - k below, k - 1 above; the other axes' interior indices as they are.
-        std::size_t o = 0, stride = 1;
-        for (int b = 0; b < D; ++b) {
-          const int j = b != axis ? ghost_cell[b] : side == 0 ? kGhostLayers - k : k - 1;
-          o += static_cast<std::size_t>(j) * stride;
-          stride *= static_cast<std::size_t>(b != axis ? grid_.cells(b) : kGhostLayers);
-        }
-        return slab_[side][o];
-      }
+      if (axis == slab_axis_ && !slab_[side].empty())
+        return slab_[side][slab_index(axis, side, k, ghost_cell)];
       const Vec<D> clo = grid_.cell_lo(ghost_cell);
       return inflow_(clo, clo + grid_.dx(), t);
     }
@@ -84,6 +76,19 @@ double GhostFill<D>::ghost_value(int axis, Boundary kind, int side, int k, const
       break;  // resolved by side_kind
   }
   return 0.0;
+}
+
+template <int D>
+std::size_t GhostFill<D>::slab_index(int axis, int side, int k, const Index<D>& ghost_cell) const {
+  // The slab of grid_.beside(axis, side, kGhostLayers): layer k from the boundary is slab index kGhostLayers
+  // - k below, k - 1 above; the other axes' interior indices as they are.
+  std::size_t o = 0, stride = 1;
+  for (int b = 0; b < D; ++b) {
+    const int j = b != axis ? ghost_cell[b] : side == 0 ? kGhostLayers - k : k - 1;
+    o += static_cast<std::size_t>(j) * stride;
+    stride *= static_cast<std::size_t>(b != axis ? grid_.cells(b) : kGhostLayers);
+  }
+  return o;
 }
 
 template <int D>
@@ -153,14 +158,45 @@ void GhostFill<D>::fill_row(int a, int side, int k, int other, double t, double*
     }
     if (!any) return;
   }
-  bool nonzero = false;
+  // Outflow, inflow and inflow-outflow rows: ghost_value's values, a row at a time (a call per cell with its
+  // choice of kind cost about 130 instructions a ghost cell, 30 % of a 32^3 expansion_3d run). The outflow
+  // extrapolation of every cell first, its terms added in ghost_value's order to each cell (the same bits),
+  // then the inflow cells, those whose boundary face carries flow inwards, overwritten with their inflow
+  // averages.
   Index<D> cell = i;
-  for (int m = 0; m < nx; ++m) {
-    cell[0] = m;
-    const double v = ghost_value(a, side_kind(a, side, cell), side, k, p0 + m, s, n, cell, t);
-    dst[m] = v;
-    nonzero |= v != 0.0;
+  cell[0] = 0;
+  if (kind == Boundary::kOutflow || kind == Boundary::kInflowOutflow) {
+    const auto& w = outflow_weights_[k - 1];
+    std::fill(dst, dst + nx, 0.0);
+    for (std::size_t j = 0; j < w.size(); ++j) {
+      const double* __restrict src = p0 + (side == 0 ? static_cast<int>(j) : n - 1 - static_cast<int>(j)) * s;
+      double* __restrict out = dst;
+      const double wj = w[j];
+      for (int m = 0; m < nx; ++m) out[m] += wj * src[m];
+    }
   }
+  if (kind == Boundary::kInflow || kind == Boundary::kInflowOutflow) {
+    Index<D> face = cell;
+    face[a] = side ? n : 0;
+    const double* u = kind == Boundary::kInflowOutflow && !faces_.uniform(a) ? faces_.row(a, face) : nullptr;
+    const double u_all = faces_.uniform_value(a);
+    const double* slab =
+        a == slab_axis_ && !slab_[side].empty() ? slab_[side].data() + slab_index(a, side, k, cell) : nullptr;
+    auto inward = [side](double um) { return side == 0 ? um > 0 : um < 0; };  // else outflow (side_kind)
+    if (slab && (kind == Boundary::kInflow || (!u && inward(u_all)))) {
+      std::copy(slab, slab + nx, dst);
+    } else if (slab && u) {
+      for (int m = 0; m < nx; ++m) dst[m] = inward(u[m]) ? slab[m] : dst[m];
+    } else if (!slab) {
+      for (int m = 0; m < nx; ++m) {
+        if (kind == Boundary::kInflowOutflow && !inward(u ? u[m] : u_all)) continue;
+        cell[0] = m;
+        dst[m] = ghost_value(a, Boundary::kInflow, side, k, p0 + m, s, n, cell, t);
+      }
+    }
+  }
+  bool nonzero = false;
+  for (int m = 0; m < nx; ++m) nonzero |= dst[m] != 0.0;
   if (row_nonzero) row_nonzero[dst_flag] = nonzero;
 }
 

@@ -57,6 +57,8 @@ class GhostFill {
   // Ghost k of the line of n cells p[0], p[s], .., p[(n - 1) s].
   double ghost_value(int axis, core::Boundary kind, int side, int k, const double* p, std::ptrdiff_t s, int n,
                      const core::Index<D>& ghost_cell, double t) const;
+  // Where ghost cell ghost_cell, layer k of `side` of `axis`, lies in that side's slab of inflow averages.
+  std::size_t slab_index(int axis, int side, int k, const core::Index<D>& ghost_cell) const;
 
   const core::Grid<D>& grid_;
   const core::Box<D>& box_;
