@@ -116,7 +116,8 @@ void FaceVelocities<D>::compute(int a, double t, std::vector<double>& out) const
         }
         return 0.5 * dx[e] * sum;
       };
-#pragma omp parallel for schedule(static) if (static_cast <long>(hi[a]) * nb * nc >= 4096)
+      const long faces = static_cast<long>(hi[a]) * nb * nc;
+#pragma omp parallel for schedule(static) if (faces >= 4096)
       for (int plane = 0; plane < hi[a]; ++plane) {
         // along_b[j + nb l]: the b edge from node (j, l) of the plane; along_c[j + (nb + 1) l]: the c edge.
         std::vector<double> along_b(static_cast<std::size_t>(nb) * (nc + 1)),

@@ -195,9 +195,7 @@ void GhostFill<D>::fill_row(int a, int side, int k, int other, double t, double*
       }
     }
   }
-  bool nonzero = false;
-  for (int m = 0; m < nx; ++m) nonzero |= dst[m] != 0.0;
-  if (row_nonzero) row_nonzero[dst_flag] = nonzero;
+  if (row_nonzero) row_nonzero[dst_flag] = std::any_of(dst, dst + nx, [](double v) { return v != 0.0; });
 }
 
 template <int D>

@@ -50,7 +50,7 @@ struct Donor {
 // Limited slopes; dm = q_i - q_{i-1}, dp = q_{i+1} - q_i. kPhiMax: Sweby's bound on phi(r) and phi(r)/r
 // (Sweby 1984, SIAM J. Numer. Anal. 21:995), none for the unlimited slope. Each is written as its value on
 // same-signed differences, then a select to 0 where they are not (dm dp <= 0): no branch, so the face loops
-// compile to a few vector minima, sign copies and one mask instead of nested blends (PLM-MC's loop 37 -> 23
+// compile to a few vector minima, sign copies and one mask instead of nested blends (PLM-MC's loop 37 -> 26
 // instructions per 4 faces). The same bits as the branching form for finite differences (a unit test): |dm|,
 // |dp| and their minima are exact, and the sign is that of dm (and of dp, where the value is used).
 namespace detail {
