@@ -180,14 +180,18 @@ void FaceVelocities<D>::compute(int a, double t, std::vector<double>& out) const
 }
 
 template <int D>
+double FaceVelocities<D>::uniform_velocity(int a, double t) const {
+  return velocity_.u(0.5 * (box_.lo + box_.hi), t)[a];  // the same everywhere: at the box's centre
+}
+
+template <int D>
 void FaceVelocities<D>::update(double t) {
   if (fixed_ || t == time_) return;
   time_ = t;
-  const Vec<D> probe = 0.5 * (box_.lo + box_.hi);
   const double g = velocity_.time_factor ? velocity_.time_factor(t) : 1.0;
   for (int a = 0; a < D; ++a) {
     if (uniform_axis_[a]) {
-      uniform_u_[a] = velocity_.u(probe, t)[a];
+      uniform_u_[a] = uniform_velocity(a, t);
       active_[a] = uniform_u_[a] != 0.0;
       continue;
     }
@@ -215,9 +219,8 @@ std::array<double, D> FaceVelocities<D>::max_speeds(double t) {
   if (velocity_.time_factor && !fixed_) {
     const double g = velocity_.time_factor(t);
     if (!std::isnan(g)) {
-      const Vec<D> probe = 0.5 * (box_.lo + box_.hi);
       for (int a = 0; a < D; ++a)
-        m[a] = uniform_axis_[a] ? std::abs(velocity_.u(probe, t)[a]) : std::abs(g) * shape_max_[a];
+        m[a] = std::abs(uniform_axis_[a] ? uniform_velocity(a, t) : g * shape_max_[a]);
       return m;
     }
   }

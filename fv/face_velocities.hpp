@@ -48,6 +48,7 @@ class FaceVelocities {
 
  private:
   void compute(int axis, double t, std::vector<double>& out) const;
+  double uniform_velocity(int axis, double t) const;  // a uniform field's component along axis at time t
   std::size_t offset(int axis, const core::Index<D>& f) const {
     std::size_t o = 0;
     for (int b = 0; b < D; ++b) o += static_cast<std::size_t>(f[b]) * stride_[axis][b];

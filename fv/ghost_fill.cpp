@@ -14,6 +14,15 @@ using core::Boundary;
 using core::Index;
 using core::Vec;
 
+namespace {
+
+// An inflow-outflow side takes inflow where its boundary face's normal velocity u points into the box.
+bool points_inwards(int side, double u) {
+  return side == 0 ? u > 0 : u < 0;
+}
+
+}  // namespace
+
 template <int D>
 GhostFill<D>::GhostFill(const core::Grid<D>& ghosted, const core::Box<D>& box, const FaceVelocities<D>& faces,
                         const RowLayout<D>& rows, int extrapolation_degree, CellInflow<D> inflow)
@@ -48,7 +57,7 @@ Boundary GhostFill<D>::side_kind(int a, int side, Index<D> cell) const {
   if (kind != Boundary::kInflowOutflow) return kind;
   cell[a] = side ? grid_.cells(a) : 0;
   const double u = faces_.at(a, cell);
-  return (side == 0 ? u > 0 : u < 0) ? Boundary::kInflow : Boundary::kOutflow;
+  return points_inwards(side, u) ? Boundary::kInflow : Boundary::kOutflow;
 }
 
 template <int D>
@@ -182,14 +191,13 @@ void GhostFill<D>::fill_row(int a, int side, int k, int other, double t, double*
     const double u_all = faces_.uniform_value(a);
     const double* slab =
         a == slab_axis_ && !slab_[side].empty() ? slab_[side].data() + slab_index(a, side, k, cell) : nullptr;
-    auto inward = [side](double um) { return side == 0 ? um > 0 : um < 0; };  // else outflow (side_kind)
-    if (slab && (kind == Boundary::kInflow || (!u && inward(u_all)))) {
+    if (slab && (kind == Boundary::kInflow || (!u && points_inwards(side, u_all)))) {
       std::copy(slab, slab + nx, dst);
     } else if (slab && u) {
-      for (int m = 0; m < nx; ++m) dst[m] = inward(u[m]) ? slab[m] : dst[m];
+      for (int m = 0; m < nx; ++m) dst[m] = points_inwards(side, u[m]) ? slab[m] : dst[m];
     } else if (!slab) {
       for (int m = 0; m < nx; ++m) {
-        if (kind == Boundary::kInflowOutflow && !inward(u ? u[m] : u_all)) continue;
+        if (kind == Boundary::kInflowOutflow && !points_inwards(side, u ? u[m] : u_all)) continue;
         cell[0] = m;
         dst[m] = ghost_value(a, Boundary::kInflow, side, k, p0 + m, s, n, cell, t);
       }
