@@ -63,6 +63,19 @@ std::vector<double> exact_averages(const core::Case<D>& c, const core::Grid<D>& 
   return c.exact.cell_averages(grid, t, c.quadrature);
 }
 
+// The exact averages at t on `grid`: the reference grid's where it has the same cells and holds time t
+// (compare measures every solver on the default cells, which are the reference grid's too), else computed.
+// The same function of the same cells either way: the same bits, one quadrature instead of one per solver.
+template <int D>
+std::vector<double> exact_averages(const core::Case<D>& c, const core::Grid<D>& grid, double t,
+                                   const ReferenceGrid<D>* reference) {
+  if (reference && reference->grid.with_ghost(0) == grid.with_ghost(0)) {
+    const auto it = reference->exact.find(t);
+    if (it != reference->exact.end()) return it->second;
+  }
+  return exact_averages(c, grid, t);
+}
+
 // The native samples with their exact values and weights.
 template <int D>
 struct Native {
@@ -228,7 +241,7 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
     // each one costs a kernel quadrature per particle (about 0.9 s at 64^3 particles).
     const bool initial_state = solver->steps() == 0 && cp.restart.empty();
     s.grid_rho = initial_state ? avg0 : solver->cell_averages(grid);
-    s.grid_exact = exact_averages(c, grid, t);
+    s.grid_exact = exact_averages(c, grid, t, o.reference);
     if (o.reference) s.ref_rho = solver->cell_averages(o.reference->grid);
     if constexpr (D == 1) {
       const auto n = native_samples(*solver, c, t);
@@ -251,7 +264,8 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
   const double t_final = r.t_reached;
   const bool at_end = !r.snapshots.empty() && r.snapshots.back().t == t_final;
   const std::vector<double> grid_rho = at_end ? r.snapshots.back().grid_rho : solver->cell_averages(grid);
-  const std::vector<double> exact = at_end ? r.snapshots.back().grid_exact : exact_averages(c, grid, t_final);
+  const std::vector<double> exact =
+      at_end ? r.snapshots.back().grid_exact : exact_averages(c, grid, t_final, o.reference);
   r.norms = error_norms(grid_rho, exact, grid.volume(), grid.domain_volume(), comm);
   if (solver->sample_kind() == core::SampleKind::kPointValues) {
     const auto n = native_samples(*solver, c, t_final);

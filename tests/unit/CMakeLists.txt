@@ -24,4 +24,5 @@ masslab_test_executable(masslab_unit_tests unit
   test_sph_density.cpp
   test_sph_solver.cpp
   test_strong_form.cpp
+  test_measure_reference.cpp
 )
