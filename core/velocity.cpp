@@ -176,11 +176,11 @@ VelocityField<D> make_velocity(const std::string& name, Params& p, const std::st
       const double T = p.number("period", 1.0);
       if (!(T > 0)) p.fail("period", "must be > 0");
       auto s2 = [](double x) { return std::sin(kPi * x) * std::sin(kPi * x); };
-      v.time_factor = [T](double t) { return std::cos(kPi * t / T); };
-      v.u = [=](const Vec<D>& x, double t) {
-        const double g = std::cos(kPi * t / T);
-        return Vec<D>(s2(x[0]) * std::sin(2 * kPi * x[1]) * g, -s2(x[1]) * std::sin(2 * kPi * x[0]) * g);
+      auto shape = [=](const Vec<D>& x) {
+        return Vec<D>(s2(x[0]) * std::sin(2 * kPi * x[1]), -s2(x[1]) * std::sin(2 * kPi * x[0]));
       };
+      v.time_factor = [T](double t) { return std::cos(kPi * t / T); };
+      v.u = [=](const Vec<D>& x, double t) -> Vec<D> { return shape(x) * std::cos(kPi * t / T); };
       v.div = [](const Vec<D>&, double) { return 0.0; };
       v.stream_function = [=](const Vec<D>& x, double t) { return s2(x[0]) * s2(x[1]) * std::cos(kPi * t / T) / kPi; };
       v.steady = false;
@@ -196,12 +196,12 @@ VelocityField<D> make_velocity(const std::string& name, Params& p, const std::st
       if (!(T > 0)) p.fail("period", "must be > 0");
       auto S = [](double x) { return std::sin(kPi * x) * std::sin(kPi * x); };
       auto s = [](double x) { return std::sin(2 * kPi * x); };
-      v.time_factor = [T](double t) { return std::cos(kPi * t / T); };
-      v.u = [=](const Vec<D>& x, double t) {
-        const double g = std::cos(kPi * t / T);
-        return Vec<D>(2 * S(x[0]) * s(x[1]) * s(x[2]) * g, -s(x[0]) * S(x[1]) * s(x[2]) * g,
-                      -s(x[0]) * s(x[1]) * S(x[2]) * g);
+      auto shape = [=](const Vec<D>& x) {
+        return Vec<D>(2 * S(x[0]) * s(x[1]) * s(x[2]), -s(x[0]) * S(x[1]) * s(x[2]),
+                      -s(x[0]) * s(x[1]) * S(x[2]));
       };
+      v.time_factor = [T](double t) { return std::cos(kPi * t / T); };
+      v.u = [=](const Vec<D>& x, double t) -> Vec<D> { return shape(x) * std::cos(kPi * t / T); };
       v.div = [](const Vec<D>&, double) { return 0.0; };
       v.vector_potential = [=](const Vec<D>& x, double t) {
         const double g = std::cos(kPi * t / T) / kPi;

@@ -36,7 +36,8 @@ struct VelocityField {
   // One component A_e(x, t) of it, the same bits as vector_potential(x, t)[e], where cheaper (the face
   // velocities integrate each edge's own component); may be empty.
   std::function<double(int, const Vec<D>&, double)> potential_component;
-  // Separable fields u(x, t) = g(t) u(x, 0) with g(0) = 1: face velocities are computed once and scaled by g.
+  // Separable fields u(x, t) = g(t) u(x, 0) with g(0) = 1: face velocities are computed once and scaled by g,
+  // SPH's CFL probes scale the particles' u(x, 0). u(x, t) is u(x, 0) * g(t), bit for bit (the last product).
   std::function<double(double)> time_factor;
 };
 

@@ -228,6 +228,7 @@ void SphSolver<D>::load_state(std::istream& in) {
   const bool density_current = core::get_u64(in) != 0;
   segment_.load(in);
   y_ = std::move(y);
+  shape_steps_ = -1;  // other positions
   if (!carry.empty()) integrator_->set_carried_rounding(carry);
   h_ = std::move(h);
   rho_ = std::move(rho);
@@ -382,6 +383,20 @@ double SphSolver<D>::max_speed(double t) {
     return n_ > 0 ? velocity_.u(x0, t).norm() : 0.0;
   }
   std::vector<Vec<D>>& x = x_scratch_;  // rhs() fills it again before it reads it
+  if (velocity_.time_factor) {
+    // A separable field, u(x, t) = u(x, 0) g(t) bit for bit: the particles' u(x, 0) once for the positions of
+    // this step, then each of the CFL step's probe times (five a step) scales them, with no field evaluation.
+    if (shape_steps_ != steps_) {
+      unpack_positions(y_, x);
+      velocities(x, 0.0);
+      shape_.swap(u_scratch_);
+      shape_steps_ = steps_;
+    }
+    const double g = velocity_.time_factor(t);
+    double v = 0;
+    for (const auto& u : shape_) v = std::max(v, (u * g).norm());
+    return v;
+  }
   unpack_positions(y_, x);
   velocities(x, t);
   double v = 0;

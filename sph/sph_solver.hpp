@@ -140,6 +140,9 @@ class SphSolver final : public core::Solver<D> {
   std::vector<double> m_, h_, rho_, rho_out_, rho0_x0_;
   std::vector<double> y_;  // positions (N D), ln J (N), then rho (N) for continuity densities
   std::vector<Vec<D>> x_scratch_, u_scratch_;
+  // A separable field's u(x, 0) at the particles after shape_steps_ steps (max_speed; -1: none yet).
+  std::vector<Vec<D>> shape_;
+  long shape_steps_ = -1;
   std::vector<double> h_scratch_;
   std::unique_ptr<NeighbourList<D>> list_;
   std::unique_ptr<CellList<D>> cells_;  // summation density with a fixed h

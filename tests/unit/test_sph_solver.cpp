@@ -271,3 +271,46 @@ TEST_CASE("A snapshot where a reversing field is at rest does not hand SPH one h
   CHECK(std::abs(a.steps - b.steps) <= 3);
   CHECK(a.norms.L1 == Approx(b.norms.L1).epsilon(0.05));
 }
+
+TEST_CASE("A separable field's velocity is u(x, 0) g(t) bit for bit", "[unit][sph][solver][velocity]") {
+  // The contract of VelocityField::time_factor that SPH's CFL probes rely on (they scale u(x, 0)).
+  const auto swirl = tests::load<2>("swirl_2d");
+  const auto deformation = tests::load<3>("deformation_3d");
+  REQUIRE(swirl.velocity.time_factor);
+  REQUIRE(deformation.velocity.time_factor);
+  long checked = 0;
+  for (int i = 0; i < 200; ++i) {
+    const double t = 0.0137 * i, a = std::fmod(0.618034 * i, 1.0), b = std::fmod(0.414214 * i + 0.1, 1.0);
+    const core::Vec<2> x2(a, b);
+    const core::Vec<2> u2 = swirl.velocity.u(x2, 0.0) * swirl.velocity.time_factor(t);
+    const core::Vec<2> w2 = swirl.velocity.u(x2, t);
+    CHECK(std::memcmp(u2.data(), w2.data(), sizeof u2) == 0);
+    const core::Vec<3> x3(a, b, std::fmod(a + b, 1.0));
+    const core::Vec<3> u3 = deformation.velocity.u(x3, 0.0) * deformation.velocity.time_factor(t);
+    const core::Vec<3> w3 = deformation.velocity.u(x3, t);
+    CHECK(std::memcmp(u3.data(), w3.data(), sizeof u3) == 0);
+    checked += u2.norm() > 0 && u3.norm() > 0;
+  }
+  CHECK(checked > 150);  // points where the fields do not vanish
+}
+
+TEST_CASE("SPH steps under a separable field are those of the same field evaluated in full",
+          "[unit][sph][solver]") {
+  // Separable fields: the CFL probes scale the particles' u(x, 0), computed once a step. Without time_factor
+  // the probes evaluate u(x, t) at every particle each time: the same steps, bit for bit, and the same
+  // particles.
+  const auto c = tests::load<2>(
+      "swirl_2d", {"sph.particles=[24, 24]", "fv.cells=[12, 12]", "output.snapshots=[0.0, 0.75, 1.5]"});
+  auto plain = c;
+  plain.velocity.time_factor = {};
+  sph::SphSolver<2> a(c), b(plain);
+  for (double t : {0.3, 0.75, 1.5}) {
+    a.advance_to(t);
+    b.advance_to(t);
+    CHECK(a.steps() == b.steps());
+    const auto xa = a.positions(), xb = b.positions();
+    REQUIRE(xa.size() == xb.size());
+    CHECK(std::memcmp(xa.data(), xb.data(), xa.size() * sizeof(xa[0])) == 0);
+  }
+  CHECK(a.steps() > 30);
+}
