@@ -181,7 +181,7 @@ void ExplicitRungeKutta::step_local(std::span<double> y, double t, double dt, co
 void ExplicitRungeKutta::steps_local(std::span<double> y, std::span<const LocalStep> steps,
                                      const LocalRhsFunction& f, long block, bool parallel,
                                      const std::function<void(long, std::span<double>)>& finish,
-                                     bool rates_read_state) {
+                                     LocalRates rates) {
   const int s = tableau_.stages();
   const long n = static_cast<long>(y.size());
   if (static_cast<std::size_t>(n) > carry_.size())
@@ -206,7 +206,7 @@ void ExplicitRungeKutta::steps_local(std::span<double> y, std::span<const LocalS
       const auto [t, dt] = steps[q];
       for (int i = 0; i < s; ++i) {
         std::span<const double> input(yb, m);
-        if (i > 0 && rates_read_state) {
+        if (i > 0 && rates == LocalRates::kState) {
           double* stage = sc.stage.data();
           if (!for_increment(weights[q][i], sc, block, m,
                              [&](long u, double inc) { stage[u] = yb[u] + inc; }))
@@ -223,17 +223,53 @@ void ExplicitRungeKutta::steps_local(std::span<double> y, std::span<const LocalS
   };
   auto scratch = [&] { return Scratch{std::vector<double>(static_cast<std::size_t>(s) * block),
                                       std::vector<double>(block), std::vector<double>(block)}; };
-  if (parallel && n >= kParallelMinimumWork) {
-#pragma omp parallel
-    {
-      Scratch sc = scratch();
-#pragma omp for schedule(static)
-      for (long b = 0; b < blocks; ++b) run(b, sc);
-    }
-  } else {
+  // The same rates in every block: each step's increment of the first block, formed once (the same operations
+  // on the same rates as in every block), then added to each block's unknowns.
+  std::vector<double> shared_increment;
+  std::vector<char> shared_has_increment;
+  if (rates == LocalRates::kSameEveryBlock && n > 0) {
     Scratch sc = scratch();
-    for (long b = 0; b < blocks; ++b) run(b, sc);
+    const long m = std::min(n, block);
+    shared_increment.assign(steps.size() * static_cast<std::size_t>(block), 0.0);
+    shared_has_increment.assign(steps.size(), 0);
+    for (std::size_t q = 0; q < steps.size(); ++q) {
+      const auto [t, dt] = steps[q];
+      for (int i = 0; i < s; ++i)
+        f(t + tableau_.c[i] * dt, 0, std::span<const double>(y.data(), m),
+          std::span<double>(sc.k.data() + i * block, m));
+      double* inc = shared_increment.data() + q * block;
+      shared_has_increment[q] =
+          for_increment(weights[q][s], sc, block, m, [&](long u, double v) { inc[u] = v; });
+    }
   }
+  auto run_shared = [&](long b, Scratch&) {
+    const long lo = b * block, m = std::min(n, lo + block) - lo;
+    double* __restrict yb = y.data() + lo;
+    double* __restrict e = carry_.data() + lo;
+    for (std::size_t q = 0; q < steps.size(); ++q) {
+      const double* __restrict inc = shared_increment.data() + q * block;
+      const bool has = shared_has_increment[q] != 0;
+      for (long u = 0; u < m; ++u) yb[u] = add_compensated(yb[u], has ? inc[u] : 0.0, e[u]);
+      if (finish) finish(lo, std::span<double>(yb, m));
+    }
+  };
+  auto each_block = [&](auto&& one) {
+    if (parallel && n >= kParallelMinimumWork) {
+#pragma omp parallel
+      {
+        Scratch sc = scratch();
+#pragma omp for schedule(static)
+        for (long b = 0; b < blocks; ++b) one(b, sc);
+      }
+    } else {
+      Scratch sc = scratch();
+      for (long b = 0; b < blocks; ++b) one(b, sc);
+    }
+  };
+  if (rates == LocalRates::kSameEveryBlock)
+    each_block(run_shared);
+  else
+    each_block(run);
   evaluations_ += s * static_cast<long>(steps.size());
 }
 

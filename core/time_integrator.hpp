@@ -36,6 +36,13 @@ class TimeIntegrator {
 // each follow a prescribed velocity field, say): y and dydt are that range.
 using LocalRhsFunction = std::function<void(double t, long lo, std::span<const double> y, std::span<double> dydt)>;
 
+// What a local right-hand side reads (ExplicitRungeKutta::steps_local). kState: the unknowns (the stages'
+// states are formed). kNoState: its time and range only (a steady field's rates at fixed points): the states
+// are not formed, f sees the step's start. kSameEveryBlock: its time only, the same rates for every block (a
+// uniform velocity, rates periodic with a period that divides the block): f is called for the first block
+// alone, once a stage, and the step's increment it gives serves every block.
+enum class LocalRates { kState, kNoState, kSameEveryBlock };
+
 // One step of a batch (ExplicitRungeKutta::steps_local): from time t, of size dt.
 struct LocalStep {
   double t = 0, dt = 0;
@@ -56,12 +63,11 @@ class ExplicitRungeKutta final : public TimeIntegrator {
                   const std::function<void(long lo, std::span<double> y)>& finish = {});
   // step_local() for several steps in a row: each block takes every step of `steps` (and its finish after
   // each) before the next block starts, so that it stays in L1 between steps instead of a pass over y per
-  // step. The bits are those of step_local() once per step. rates_read_state = false promises that f ignores
-  // its y (a uniform velocity): the stages' states are then not formed, and f sees the step's start.
+  // step. The bits are those of step_local() once per step, whatever `rates` promises about f (LocalRates).
   void steps_local(std::span<double> y, std::span<const LocalStep> steps, const LocalRhsFunction& f,
                    long block, bool parallel,
                    const std::function<void(long lo, std::span<double> y)>& finish = {},
-                   bool rates_read_state = true);
+                   LocalRates rates = LocalRates::kState);
   std::string name() const override { return tableau_.name; }
   long rhs_evaluations() const override { return evaluations_; }
   const ButcherTableau& tableau() const { return tableau_; }

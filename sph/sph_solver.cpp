@@ -468,7 +468,8 @@ void SphSolver<D>::advance_to(double t_end) {
             local_rates(time, y, dydt);
           },
           kBlockParticles * D, parallel_velocity_ || velocity_.uniform,
-          [this](long, std::span<double> y) { wrap_(y); }, !velocity_.uniform);
+          [this](long, std::span<double> y) { wrap_(y); },
+          velocity_.uniform ? core::LocalRates::kSameEveryBlock : core::LocalRates::kState);
     } else {
       integrator_->step(y_, pass[0].t, pass[0].dt);
       wrap_positions();

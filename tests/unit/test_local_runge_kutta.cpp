@@ -88,8 +88,10 @@ TEST_CASE("A local step of a leading part leaves the trailing unknowns of rate 0
 TEST_CASE("Several local steps in one pass give the bits of one local step at a time",
           "[unit][runge_kutta]") {
   // Blocks that take every step of a pass before the next block starts: steps of unequal sizes (a plan's
-  // shorter last step), a wrap after each, on 1 and 2 threads; and rates that ignore y (rates_read_state =
-  // false: no stage states are formed) against step() of the same rates.
+  // shorter last step), a wrap after each, on 1 and 2 threads; rates that ignore y (LocalRates::kNoState: no
+  // stage states are formed) and rates that are the same in every block (kSameEveryBlock: one evaluation and
+  // one increment for all blocks; period 3, which divides the block of 96; n leaves a short last block)
+  // against step() of the same rates.
   const int threads = omp_get_max_threads();
   constexpr long n = 40009;
   std::vector<double> y0(n);
@@ -107,6 +109,14 @@ TEST_CASE("Several local steps in one pass give the bits of one local step at a 
   };
   auto steady_whole = [](double t, std::span<const double> y, std::span<double> dydt) {
     for (std::size_t m = 0; m < y.size(); ++m) dydt[m] = std::cos(5 * t) + 0.001 * static_cast<double>(m % 7);
+  };
+  auto uniform = [](double t, long, std::span<const double> y, std::span<double> dydt) {
+    for (std::size_t m = 0; m < y.size(); ++m)
+      dydt[m] = std::cos(5 * t) * (1.0 + 0.25 * static_cast<double>(m % 3));
+  };
+  auto uniform_whole = [](double t, std::span<const double> y, std::span<double> dydt) {
+    for (std::size_t m = 0; m < y.size(); ++m)
+      dydt[m] = std::cos(5 * t) * (1.0 + 0.25 * static_cast<double>(m % 3));
   };
   for (const auto& name : butcher_tableau_names()) {
     INFO(name);
@@ -126,9 +136,22 @@ TEST_CASE("Several local steps in one pass give the bits of one local step at a 
       CHECK(std::memcmp(a.data(), b.data(), sizeof(double) * n) == 0);
       CHECK(passes.carried_rounding() == one.carried_rounding());
       CHECK(passes.rhs_evaluations() == one.rhs_evaluations());
-      light.steps_local(d, pass, steady, 96, true, {}, false);
+      light.steps_local(d, pass, steady, 96, true, {}, LocalRates::kNoState);
       CHECK(std::memcmp(c.data(), d.data(), sizeof(double) * n) == 0);
       CHECK(light.carried_rounding() == plain.carried_rounding());
+      ExplicitRungeKutta whole(tableau, uniform_whole, n), shared(tableau, uniform_whole, n);
+      std::vector<double> e = y0, f = y0;
+      for (const auto& [t, dt] : pass) {
+        whole.step(e, t, dt);
+        for (double& v : e) v = wrap(v);
+      }
+      shared.steps_local(f, std::span<const LocalStep>(pass).first(3), uniform, 96, true, unwrapped,
+                         LocalRates::kSameEveryBlock);
+      shared.steps_local(f, std::span<const LocalStep>(pass).subspan(3), uniform, 96, true, unwrapped,
+                         LocalRates::kSameEveryBlock);
+      CHECK(std::memcmp(e.data(), f.data(), sizeof(double) * n) == 0);
+      CHECK(shared.carried_rounding() == whole.carried_rounding());
+      CHECK(shared.rhs_evaluations() == whole.rhs_evaluations());
     }
     omp_set_num_threads(threads);
   }
