@@ -350,7 +350,7 @@ void SphSolver<D>::rhs(double t, std::span<const double> y, std::span<double> dy
 }
 
 template <int D>
-void SphSolver<D>::local_rates(double t, std::span<const double> y, std::span<double> dydt) const {
+void SphSolver<D>::local_rates(double t, long lo, std::span<const double> y, std::span<double> dydt) const {
   // rhs() on the positions of whole particles: dx/dt = u (ln J, of rate 0 under a field that
   // keeps volumes, is not stepped).
   const long m = static_cast<long>(y.size());
@@ -365,6 +365,16 @@ void SphSolver<D>::local_rates(double t, std::span<const double> y, std::span<do
     for (; k + kGroup <= m; k += kGroup)
       for (long j = 0; j < kGroup; ++j) dydt[k + j] = pattern[j];
     for (; k < m; ++k) dydt[k] = pattern[k % D];
+    return;
+  }
+  if (velocity_.time_factor && shape_steps_ == steps_ && t == t_ && y.data() == y_.data() + lo) {
+    // The first stage of a step, at the state whose u(x, 0) the step's CFL probes left in shape_: u(x, t) is
+    // u(x, 0) g(t) bit for bit, with no field evaluation.
+    const double g = velocity_.time_factor(t);
+    for (long k = 0; k < m; k += D) {
+      const Vec<D> u = shape_[static_cast<std::size_t>((lo + k) / D)] * g;
+      for (int a = 0; a < D; ++a) dydt[k + a] = u[a];
+    }
     return;
   }
   for (long k = 0; k < m; k += D) {
@@ -464,8 +474,8 @@ void SphSolver<D>::advance_to(double t_end) {
       const long positions = static_cast<long>(n_) * D;
       local_rk_->steps_local(
           std::span<double>(y_).first(positions), pass,  // ln J: rate 0, stays 0
-          [this](double time, long, std::span<const double> y, std::span<double> dydt) {
-            local_rates(time, y, dydt);
+          [this](double time, long lo, std::span<const double> y, std::span<double> dydt) {
+            local_rates(time, lo, y, dydt);
           },
           kBlockParticles * D, parallel_velocity_ || velocity_.uniform,
           [this](long, std::span<double> y) { wrap_(y); },

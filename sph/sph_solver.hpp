@@ -140,7 +140,8 @@ class SphSolver final : public core::Solver<D> {
   std::vector<double> m_, h_, rho_, rho_out_, rho0_x0_;
   std::vector<double> y_;  // positions (N D), ln J (N), then rho (N) for continuity densities
   std::vector<Vec<D>> x_scratch_, u_scratch_;
-  // A separable field's u(x, 0) at the particles after shape_steps_ steps (max_speed; -1: none yet).
+  // A separable field's u(x, 0) at the particles after shape_steps_ steps (max_speed; -1: none yet), also the
+  // first stage's rates of the step from there (local_rates).
   std::vector<Vec<D>> shape_;
   long shape_steps_ = -1;
   std::vector<double> h_scratch_;
@@ -150,7 +151,8 @@ class SphSolver final : public core::Solver<D> {
   // Summation density under a volume-keeping field: each particle follows its own ODE, and the native
   // Runge-Kutta steps block by block, several steps a pass (steps_local); null otherwise.
   core::ExplicitRungeKutta* local_rk_ = nullptr;
-  void local_rates(double t, std::span<const double> y, std::span<double> dydt) const;
+  // dx/dt = u of the positions y, unknowns [lo, lo + y.size()) of the state.
+  void local_rates(double t, long lo, std::span<const double> y, std::span<double> dydt) const;
   // At most about this many particle-steps in one steps_local pass (about 0.2 s: Ctrl-C stays prompt).
   static constexpr long kPassParticleSteps = 1L << 26;
   static constexpr long kBlockParticles = 64;  // steps_local's block: its stages and steps stay in L1
