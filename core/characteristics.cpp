@@ -27,12 +27,15 @@ template <int D>
 int right_hand_side(double s, const double y[], double f[], void* params) {
   const auto* sys = static_cast<const System<D>*>(params);
   const int stride = sys->stride();
+  // A separable field: g(s) once for the batch, then u = shape(X) g(s), the bits of u(X, s).
+  const bool separable = sys->u->shape && sys->u->time_factor;
+  const double g = separable ? sys->u->time_factor(s) : 0.0;
   for (std::size_t p = 0; p < sys->points; ++p) {
     const double* yp = y + p * stride;
     double* fp = f + p * stride;
     Vec<D> X;
     for (int a = 0; a < D; ++a) X[a] = yp[a];
-    const Vec<D> v = sys->u->u(X, s);
+    const Vec<D> v = separable ? Vec<D>(sys->u->shape(X) * g) : sys->u->u(X, s);
     for (int a = 0; a < D; ++a) fp[a] = v[a];
     if (!v.allFinite()) return GSL_EBADFUNC;
     if (sys->with_factor) {

@@ -180,6 +180,7 @@ VelocityField<D> make_velocity(const std::string& name, Params& p, const std::st
         return Vec<D>(s2(x[0]) * std::sin(2 * kPi * x[1]), -s2(x[1]) * std::sin(2 * kPi * x[0]));
       };
       v.time_factor = [T](double t) { return std::cos(kPi * t / T); };
+      v.shape = shape;
       v.u = [=](const Vec<D>& x, double t) -> Vec<D> { return shape(x) * std::cos(kPi * t / T); };
       v.div = [](const Vec<D>&, double) { return 0.0; };
       v.stream_function = [=](const Vec<D>& x, double t) { return s2(x[0]) * s2(x[1]) * std::cos(kPi * t / T) / kPi; };
@@ -201,6 +202,7 @@ VelocityField<D> make_velocity(const std::string& name, Params& p, const std::st
                       -s(x[0]) * s(x[1]) * S(x[2]));
       };
       v.time_factor = [T](double t) { return std::cos(kPi * t / T); };
+      v.shape = shape;
       v.u = [=](const Vec<D>& x, double t) -> Vec<D> { return shape(x) * std::cos(kPi * t / T); };
       v.div = [](const Vec<D>&, double) { return 0.0; };
       v.vector_potential = [=](const Vec<D>& x, double t) {

@@ -39,6 +39,8 @@ struct VelocityField {
   // Separable fields u(x, t) = g(t) u(x, 0) with g(0) = 1: face velocities are computed once and scaled by g,
   // SPH's CFL probes scale the particles' u(x, 0). u(x, t) is u(x, 0) * g(t), bit for bit (the last product).
   std::function<double(double)> time_factor;
+  // Where set (with time_factor), u(x, 0) without evaluating g(0): shape(x) * g(t) is u(x, t), bit for bit.
+  std::function<Vec<D>(const Vec<D>&)> shape;
 };
 
 // Builds a catalogue field; unknown names or parameters are InputErrors naming `where`.

@@ -398,8 +398,15 @@ double SphSolver<D>::max_speed(double t) {
     // this step, then each of the CFL step's probe times (five a step) scales them, with no field evaluation.
     if (shape_steps_ != steps_) {
       unpack_positions(y_, x);
-      velocities(x, 0.0);
-      shape_.swap(u_scratch_);
+      const long n = static_cast<long>(n_);
+      shape_.resize(n_);
+      if (velocity_.shape) {
+#pragma omp parallel for schedule(static) if (parallel_velocity_ && worth_threads(n))
+        for (long i = 0; i < n; ++i) shape_[i] = velocity_.shape(x[i]);
+      } else {
+        velocities(x, 0.0);
+        shape_.swap(u_scratch_);
+      }
       shape_steps_ = steps_;
     }
     const double g = velocity_.time_factor(t);

@@ -273,22 +273,27 @@ TEST_CASE("A snapshot where a reversing field is at rest does not hand SPH one h
 }
 
 TEST_CASE("A separable field's velocity is u(x, 0) g(t) bit for bit", "[unit][sph][solver][velocity]") {
-  // The contract of VelocityField::time_factor that SPH's CFL probes rely on (they scale u(x, 0)).
+  // The contract of VelocityField::time_factor and shape that SPH's CFL probes and first stages (they scale
+  // u(x, 0)) and the traced characteristics (g once a batch) rely on.
   const auto swirl = tests::load<2>("swirl_2d");
   const auto deformation = tests::load<3>("deformation_3d");
-  REQUIRE(swirl.velocity.time_factor);
-  REQUIRE(deformation.velocity.time_factor);
+  REQUIRE((swirl.velocity.time_factor && swirl.velocity.shape));
+  REQUIRE((deformation.velocity.time_factor && deformation.velocity.shape));
   long checked = 0;
   for (int i = 0; i < 200; ++i) {
     const double t = 0.0137 * i, a = std::fmod(0.618034 * i, 1.0), b = std::fmod(0.414214 * i + 0.1, 1.0);
     const core::Vec<2> x2(a, b);
     const core::Vec<2> u2 = swirl.velocity.u(x2, 0.0) * swirl.velocity.time_factor(t);
-    const core::Vec<2> w2 = swirl.velocity.u(x2, t);
+    const core::Vec<2> w2 = swirl.velocity.u(x2, t),
+                       s2 = swirl.velocity.shape(x2) * swirl.velocity.time_factor(t);
     CHECK(std::memcmp(u2.data(), w2.data(), sizeof u2) == 0);
+    CHECK(std::memcmp(s2.data(), w2.data(), sizeof s2) == 0);
     const core::Vec<3> x3(a, b, std::fmod(a + b, 1.0));
     const core::Vec<3> u3 = deformation.velocity.u(x3, 0.0) * deformation.velocity.time_factor(t);
     const core::Vec<3> w3 = deformation.velocity.u(x3, t);
+    const core::Vec<3> s3 = deformation.velocity.shape(x3) * deformation.velocity.time_factor(t);
     CHECK(std::memcmp(u3.data(), w3.data(), sizeof u3) == 0);
+    CHECK(std::memcmp(s3.data(), w3.data(), sizeof s3) == 0);
     checked += u2.norm() > 0 && u3.norm() > 0;
   }
   CHECK(checked > 150);  // points where the fields do not vanish
