@@ -63,13 +63,19 @@ std::vector<double> exact_averages(const core::Case<D>& c, const core::Grid<D>& 
   return c.exact.cell_averages(grid, t, c.quadrature);
 }
 
+// Whether two grids have the same cells (ghost layers aside).
+template <int D>
+bool same_cells(const core::Grid<D>& a, const core::Grid<D>& b) {
+  return a.with_ghost(0) == b.with_ghost(0);
+}
+
 // The exact averages at t on `grid`: the reference grid's where it has the same cells and holds time t
 // (compare measures every solver on the default cells, which are the reference grid's too), else computed.
 // The same function of the same cells either way: the same bits, one quadrature instead of one per solver.
 template <int D>
 std::vector<double> exact_averages(const core::Case<D>& c, const core::Grid<D>& grid, double t,
                                    const ReferenceGrid<D>* reference) {
-  if (reference && reference->grid.with_ghost(0) == grid.with_ghost(0)) {
+  if (reference && same_cells(reference->grid, grid)) {
     const auto it = reference->exact.find(t);
     if (it != reference->exact.end()) return it->second;
   }
@@ -242,7 +248,9 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
     const bool initial_state = solver->steps() == 0 && cp.restart.empty();
     s.grid_rho = initial_state ? avg0 : solver->cell_averages(grid);
     s.grid_exact = exact_averages(c, grid, t, o.reference);
-    if (o.reference) s.ref_rho = solver->cell_averages(o.reference->grid);
+    // On the solver's own cells the reference averages are those just taken (SPH: a projection less).
+    if (o.reference)
+      s.ref_rho = same_cells(o.reference->grid, grid) ? s.grid_rho : solver->cell_averages(o.reference->grid);
     if constexpr (D == 1) {
       const auto n = native_samples(*solver, c, t);
       std::vector<std::size_t> idx(n.samples.values.size());

@@ -56,4 +56,7 @@ TEST_CASE("measure takes the exact averages of a reference grid with the solver'
   const SolverReport with_other = measured(c, &other);
   CHECK(with_other.norms.L1 == alone.norms.L1);
   CHECK(with_other.snapshots.back().grid_exact == alone.snapshots.back().grid_exact);
+  // The reference densities: the solver's own averages on its cells, its averages on the other cells there.
+  for (const auto& snapshot : with_same.snapshots) CHECK(snapshot.ref_rho == snapshot.grid_rho);
+  CHECK(with_other.snapshots.back().ref_rho.size() == 32u * 32u);
 }
