@@ -144,13 +144,13 @@ std::vector<double> project_impl(const core::Box<D>& box, const core::Grid<D>& g
         const double* zl = node[D - 1].data();
         auto sweep = [&](double r2_outer, double w_outer, std::size_t vc_outer) {
           if (r2_outer >= s2_outside) return;
-          // The nodes with z^2 < s2_outside - r2_outer, widened to whole lanes (the nodes ascend).
+          // The nodes with z^2 < s2_outside - r2_outer, widened to whole lanes (the nodes ascend), searched a
+          // lane at a time: lo starts the lane of the first node past -reach, hi ends the lane of the last
+          // one before reach. (Node by node, the searches' exits were a third of a projection's time.)
           const double reach = std::sqrt(s2_outside - r2_outer) * (1 + 1e-12);
-          std::size_t lo = 0, hi = nl;
-          while (lo < hi && zl[lo] <= -reach) ++lo;
-          while (hi > lo && zl[hi - 1] >= reach) --hi;
-          lo = lo / kLane * kLane;
-          hi = std::min(row, (hi + kLane - 1) / kLane * kLane);
+          std::size_t lo = 0, hi = row;
+          while (lo + kLane < nl && zl[lo + kLane - 1] <= -reach) lo += kLane;
+          while (hi > lo + kLane && zl[hi - kLane] >= reach) hi -= kLane;
           const double* __restrict zz = z2.data();
           const double* __restrict wl = w_last.data();
           double* __restrict acc = lanes.data() + vc_outer * row;
