@@ -308,6 +308,7 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
   wall = std::max(0.0, wall - history_s);
   if (comm) wall = comm->max(wall);  // the run lasts as long as its slowest rank
   r.wall_s = wall;
+  r.history_s = comm ? comm->max(history_s) : history_s;
   r.work = solver->work();
   if (comm) {
     core::ExactSum w;

@@ -55,6 +55,9 @@ struct SolverReport {
   // A distributed run: this rank's block of that grid (its snapshots hold these cells only); else empty.
   std::vector<int> block_first, block_cells;
   double wall_s = 0, work = 0, throughput = 0;  // throughput: work / wall_s, in work_unit per second
+  // What the step hook spent recording the mass history and writing checkpoints in this process, not in
+  // wall_s (SPH on an open box: a grid projection a history row).
+  double history_s = 0;
   std::string work_unit;
   std::vector<core::SolverExtra> extras;
   std::string cfl_regime;  // "stable", "above TVD bound", "unstable", or empty

@@ -82,7 +82,8 @@ std::string summary_json(const std::string& case_name, const std::vector<SolverR
     w.key("grid").begin_array();
     for (int n : r.grid_cells) w.value(n);
     w.end_array();
-    w.field("samples", r.samples).field("wall_s", r.wall_s).field("throughput_unit", r.work_unit + "/s");
+    w.field("samples", r.samples).field("wall_s", r.wall_s).field("history_s", r.history_s);
+    w.field("throughput_unit", r.work_unit + "/s");
     w.field(rate_key(r.work_unit), r.throughput);
     if (r.ranks > 1)  // the totals above are over the ranks; per rank, for scaling
       w.field("ranks", r.ranks).field(rate_key(r.work_unit) + "_per_rank", r.throughput / r.ranks);

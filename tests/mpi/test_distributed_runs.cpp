@@ -72,13 +72,14 @@ std::string read(const fs::path& f) {
   return s.str();
 }
 
-// summary.json without what differs by nature between runs: times, rates and the rank count.
-std::string summary_numbers(const fs::path& dir) {
-  std::istringstream in(read(dir / "summary.json"));
-  std::string line, kept;
-  const std::regex timing(R"re("(wall_s|ranks|[a-z_]*per_s[a-z_]*)")re");
-  while (std::getline(in, line))
-    if (!std::regex_search(line, timing)) kept += line + "\n";
+// summary.json without what differs by nature between runs: times, rates and the rank count, and the keys in
+// `also`. The file is one line: those fields are cut out of it (dropping the lines that hold them, as this
+// did before, left nothing to compare).
+std::string summary_numbers(const fs::path& dir, const std::string& also = "") {
+  const std::string json = read(dir / "summary.json");
+  const std::regex timing("\"(wall_s|history_s|ranks|[a-z_]*per_s[a-z_]*" + also + ")\": [^,}]*(, )?");
+  const std::string kept = std::regex_replace(json, timing, "");
+  REQUIRE(kept.find("\"L1\"") != std::string::npos);  // the norms are still there to compare
   return kept;
 }
 
@@ -159,8 +160,8 @@ TEST_CASE(
     "[mpi][verification]") {
   // Its inflow ghosts are exact cell averages of each side's ghost slab (one-dimensional rows of its
   // separable solution), positions from the global cell index: each rank's slab part holds the one-process
-  // values. The mass history's outflow column is left out: its per-rank sums differ from one process's in the
-  // last digit (as before the slabs; the mass column and the fields agree).
+  // values. The mass history's outflow column and the summary's outflow are left out: the per-rank sums
+  // differ from one process's in the last digit (as before the slabs; the mass column and the fields agree).
   const std::string args = fmt::format("run '{}' --set output.pictures=false --set fv.cells=[24,24,24]",
                                        masslab::tests::case_path("expansion_3d"));
   auto masses = [](const fs::path& dir) {
@@ -180,7 +181,7 @@ TEST_CASE(
     CAPTURE(ranks);
     const fs::path dir = base / fmt::format("ranks{}", ranks);
     run_ok(ranks, args, dir);
-    CHECK(summary_numbers(dir) == summary_numbers(base / "serial"));
+    CHECK(summary_numbers(dir, "|outflow") == summary_numbers(base / "serial", "|outflow"));
     CHECK(masses(dir) == masses(base / "serial"));
     CHECK(read(dir / "slice_fv_rho.csv") == read(base / "serial" / "slice_fv_rho.csv"));
     CHECK(vtk_read(dir / fmt::format("{}.pvti", field)) ==

@@ -205,8 +205,8 @@ constexpr double kTEnd = 0.5773502691896258;  // the case's t_end
 
 // Keys DESIGN section 6 lists for every solver's object; cell_updates_per_s for fv only (the strong form
 // counts point-stage updates, SPH pair interactions, each under its own *_per_s key).
-const std::vector<std::string> kNumberKeys = {"L1",  "L2",  "Linf",  "rel_L1", "rel_L2", "rel_Linf",
-                                              "mass_drift", "min", "max", "steps", "wall_s"};
+const std::vector<std::string> kNumberKeys = {"L1",         "L2",  "Linf", "rel_L1", "rel_L2", "rel_Linf",
+                                              "mass_drift", "min", "max",  "steps",  "wall_s", "history_s"};
 
 struct MassRow {
   double t, mass, drift;
@@ -301,6 +301,7 @@ void check_outputs(const fs::path& dir, const std::set<std::string>& solvers) {
     CHECK(steps >= 1);
     CHECK(steps == std::floor(steps));
     CHECK(number("wall_s") >= 0);
+    CHECK(number("history_s") >= 0);
     REQUIRE(o.count("interrupted"));
     CHECK(o.at("interrupted").is_bool());
 

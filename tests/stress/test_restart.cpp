@@ -232,7 +232,7 @@ std::map<std::string, std::string> summary_numbers(const fs::path& file) {
   const std::regex field("\"([a-zA-Z0-9_]+)\": (-?[0-9][0-9.eE+-]*|true|false)");
   for (auto it = std::sregex_iterator(json.begin(), json.end(), field); it != std::sregex_iterator(); ++it) {
     const std::string key = (*it)[1];
-    if (key == "wall_s" || key.find("_per_s") != std::string::npos) continue;
+    if (key == "wall_s" || key == "history_s" || key.find("_per_s") != std::string::npos) continue;  // times
     out[key] = (*it)[2];
   }
   return out;

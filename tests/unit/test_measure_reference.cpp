@@ -60,3 +60,16 @@ TEST_CASE("measure takes the exact averages of a reference grid with the solver'
   for (const auto& snapshot : with_same.snapshots) CHECK(snapshot.ref_rho == snapshot.grid_rho);
   CHECK(with_other.snapshots.back().ref_rho.size() == 32u * 32u);
 }
+
+TEST_CASE("measure reports what its mass history took besides the steps", "[unit][compare]") {
+  const auto c = masslab::tests::load<2>("rotation_2d", {"fv.cells=[24,24]", "output.pictures=false"});
+  MeasureOptions<2> o;
+  o.history = 200;
+  const SolverReport rows = masslab::compare::measure(masslab::compare::solver_entry("fv"), c, o);
+  REQUIRE(rows.mass_series.size() > 100);
+  CHECK(rows.history_s > 0);
+  o.history = 0;
+  const SolverReport none = masslab::compare::measure(masslab::compare::solver_entry("fv"), c, o);
+  CHECK(none.mass_series.size() < 10);  // the snapshot times only
+  CHECK(none.history_s == 0);
+}

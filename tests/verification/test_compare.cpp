@@ -39,8 +39,8 @@ TEST_CASE("compare on compressible_sine_1d writes fv, strong and sph side by sid
   std::stringstream ss;
   ss << in.rdbuf();
   const std::string json = ss.str();
-  for (const char* key :
-       {"\"fv\":", "\"strong\":", "\"sph\":", "\"reference\":", "\"native\":", "\"mass_drift\":"})
+  for (const char* key : {"\"fv\":", "\"strong\":", "\"sph\":", "\"reference\":", "\"native\":",
+                          "\"mass_drift\":", "\"history_s\":"})
     CHECK_THAT(json, Catch::Contains(key));
   std::ifstream mass(dir / "mass.csv");
   int rows = 0;
