@@ -98,3 +98,31 @@ TEST_CASE("3D lattice translated periodically keeps sum(m) to the last bit and t
   std::cout << "lattice_sph_3d 20^3: volume consistency " << *r.extra("volume_consistency") << ", grid mass drift "
             << r.mass_drift << ", " << (*r.extra("pair_interactions_per_s")) << " pair interactions/s\n";
 }
+
+TEST_CASE("SPH on an open line: the mass balance lags by a particle layer and shrinks at order 1 with h",
+          "[verification][sph][open]") {
+  // The outflow counts a particle's whole mass when its position leaves the box, while M(t) projects the
+  // kernels onto the grid: a kernel crossing a side loses mass from M before its particle is counted (and an
+  // inflow particle adds it before). (M + outflow - M0) / M0 is then of the order of the mass within h of the
+  // open sides, O(h), not round-off as for the grid solvers. sum(m) itself never changes.
+  std::vector<double> worst;
+  for (int n : {100, 200, 400}) {
+    const auto c = tests::load<1>("expansion_1d", {"sph.particles=" + std::to_string(n)});
+    compare::MeasureOptions<1> o;
+    o.history = 200;  // as `masslab run` records it
+    const auto r = compare::measure<1>(compare::solver_entry("sph"), c, o);
+    REQUIRE(r.open_domain);
+    CHECK(*r.extra("particle_mass_drift") == 0.0);
+    double w = 0;
+    for (const auto& s : r.mass_series) w = std::max(w, std::abs(s.balance));
+    std::cout << "expansion_1d SPH " << n << " particles: largest |mass balance| " << w << ", outflow "
+              << r.outflow << "\n";
+    worst.push_back(w);
+  }
+  for (std::size_t i = 1; i < worst.size(); ++i) {
+    const double order = std::log2(worst[i - 1] / worst[i]);
+    CHECK(order > 0.9);
+    CHECK(order < 1.1);
+  }
+  CHECK(worst.back() < 2e-3);
+}
