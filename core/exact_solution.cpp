@@ -126,7 +126,14 @@ std::vector<double> ExactSolution<D>::cell_averages(const Grid<D>& grid, double 
   if (D == 1 && box_.all_periodic()) return face_preimage_averages(grid, t, spec);
   const CharacteristicTracer<D> tracer(u_, box_);
   QuadratureSpec traced = spec;
-  if (D > 1) traced.points = spec.traced_points;
+  if (D > 1) {
+    // The traced rule, as it is: an expression profile's error control (this rule against one of two fewer
+    // points, to 1e-10) cannot pass with 3 points on any non-constant data, and bisected every cell to 1/64,
+    // 4096 sub-cells of traced nodes each (a 32^2 compare ran for over 10 minutes). Tracing itself is held to
+    // about 1e-10 (TraceTolerance), and exact.quadrature sets the points.
+    traced.points = spec.traced_points;
+    traced.error_controlled = false;
+  }
   return core::cell_averages<D>(
       grid,
       PointBatch<D>([&](std::span<const Vec<D>> x, std::span<double> out) {

@@ -252,3 +252,46 @@ TEST_CASE("Expressions know pi and e to double precision", "[unit][exact]") {
   CHECK(core::Expression("_e")(0, 0, 0, 0) == std::numbers::e);
   CHECK(std::abs(core::Expression("sin(2*_pi*x)")(1.0, 0, 0, 0)) <= 3e-16);
 }
+
+TEST_CASE("An expression profile under an expression field takes the traced rule as it is, in 2D and 3D",
+          "[unit][exact][quadrature]") {
+  // The profile's error control (its rule against one of two fewer points, to 1e-10) cannot pass with the
+  // traced 3 points: it bisected every cell down to 1/64 (4096 sub-cells of traced nodes; a 32^2 compare ran
+  // for over 10 minutes). The averages are the 3-point rule's, bit for bit, and accurate to that rule.
+  const auto check = [](const auto& expr_case, const auto& fixed_case, const auto& closed_case, int n) {
+    constexpr int D = std::decay_t<decltype(expr_case)>::kDim;
+    REQUIRE(expr_case.quadrature.error_controlled);
+    REQUIRE_FALSE(expr_case.exact.closed_form());
+    const auto grid = grid_of<D>(expr_case, n);
+    const auto got = expr_case.exact.cell_averages(grid, expr_case.t_end, expr_case.quadrature);
+    const auto rule = fixed_case.exact.cell_averages(grid, fixed_case.t_end, fixed_case.quadrature);
+    CHECK(largest_difference<D>(got, rule) == 0.0);
+    core::QuadratureSpec fine;
+    fine.points = 8;
+    const auto want = closed_case.exact.cell_averages(grid, closed_case.t_end, fine);
+    INFO(D << "D: largest difference from the closed form " << largest_difference<D>(got, want));
+    CHECK(largest_difference<D>(got, want) <= 1e-6 * largest(want));
+  };
+  const std::string head2 =
+      "name = \"t\"\ndim = 2\nt_end = 0.3\n[domain]\nlo = [0.0, 0.0]\nhi = [1.0, 1.0]\n"
+      "boundary = \"periodic\"\n[initial]\n";
+  const std::string bell2 = "expr = \"1 + 0.5*sin(2*_pi*x)*sin(2*_pi*y)\"\n";
+  const std::string u2 = "[velocity]\nexpr = [\"1\", \"0.5\"]\n";
+  const std::string closed_u2 = "[velocity]\nfield = \"uniform\"\nparams = { u = [1.0, 0.5] }\n";
+  const auto a2 = std::get<core::Case<2>>(core::load_case(write_case(head2 + bell2 + u2)));
+  const auto f2 =
+      std::get<core::Case<2>>(core::load_case(write_case(head2 + bell2 + u2), {"exact.quadrature=3"}));
+  const auto c2 = std::get<core::Case<2>>(core::load_case(write_case(head2 + bell2 + closed_u2)));
+  check(a2, f2, c2, 8);
+  const std::string head3 =
+      "name = \"t\"\ndim = 3\nt_end = 0.3\n[domain]\nlo = [0.0, 0.0, 0.0]\n"
+      "hi = [1.0, 1.0, 1.0]\nboundary = \"periodic\"\n[initial]\n";
+  const std::string bell3 = "expr = \"1 + 0.5*sin(2*_pi*x)*sin(2*_pi*y)*cos(2*_pi*z)\"\n";
+  const std::string u3 = "[velocity]\nexpr = [\"1\", \"0.5\", \"0.25\"]\n";
+  const std::string closed_u3 = "[velocity]\nfield = \"uniform\"\nparams = { u = [1.0, 0.5, 0.25] }\n";
+  const auto a3 = std::get<core::Case<3>>(core::load_case(write_case(head3 + bell3 + u3)));
+  const auto f3 =
+      std::get<core::Case<3>>(core::load_case(write_case(head3 + bell3 + u3), {"exact.quadrature=3"}));
+  const auto c3 = std::get<core::Case<3>>(core::load_case(write_case(head3 + bell3 + closed_u3)));
+  check(a3, f3, c3, 6);
+}
