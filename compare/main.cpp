@@ -741,10 +741,13 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   Common common;
   common.world = world;
-  auto add_common = [&](CLI::App* sub) {
+  // one_solver false: --solver is not an option of the command (hidden from its help; given, it is refused).
+  auto add_common = [&](CLI::App* sub, bool one_solver = true) {
     sub->add_option("case", common.case_file, "case file (TOML)")->required();
     sub->add_option("--set", common.sets, "override a case key, e.g. --set fv.scheme=ppm (repeatable)");
-    sub->add_option("--solver", common.solver, "solver: " + ml::compare::solver_names() + " (default fv)");
+    auto* solver = sub->add_option("--solver", common.solver,
+                                   "solver: " + ml::compare::solver_names() + " (default fv)");
+    if (!one_solver) solver->group("");
     sub->add_flag("--allow-unstable", common.allow_unstable,
                   "run above the linear stability limit of the CFL number");
     sub->add_flag("--progress", common.progress, "progress lines on stderr even when it is not a terminal");
@@ -771,7 +774,7 @@ int main(int argc, char** argv) {
   std::string format = "md";
   auto* compare =
       app.add_subcommand("compare", "run several solvers on one case side by side: one report, one table");
-  add_common(compare);
+  add_common(compare, false);
   compare->add_option("--solvers", common.solvers, "comma-separated (default: all)")->delimiter(',');
   compare->add_option("--out", out, "output directory (default: the case's output.dir)");
 
@@ -826,7 +829,7 @@ int main(int argc, char** argv) {
   std::string stability_cfl;
   auto* stability = app.add_subcommand(
       "stability", "CFL limits: von Neumann theory, TVD bounds, and both measured on a periodic grid");
-  add_common(stability);
+  add_common(stability, false);
   stability->add_option("--cfl", stability_cfl, "scanned CFL numbers a:b:step (default 0.05:3:0.05)");
   stability->add_option("--steps", stability_options.steps, "time steps per CFL number (default 200)");
   stability->add_option("--cells", stability_options.cells, "cells of the periodic grid (default 64)");
@@ -861,6 +864,21 @@ int main(int argc, char** argv) {
 
   try {
     check_command_line(common, bench_options, threads, figure_h);
+    // --solver names the one solver of run, converge and bench; a command that would not use it says so
+    // rather than run something else (compare ran all three under --solver sph).
+    for (CLI::App* sub : {compare, converge, bench, stability})
+      if (sub->parsed() && sub->count("--solver") > 0) {
+        if (sub == compare)
+          throw ml::core::InputError("command line", "--solver", common.solver,
+                                     "compare runs several solvers side by side: name them with --solvers "
+                                     "(comma-separated; default all)");
+        if (sub == stability && common.solver != "fv")
+          throw ml::core::InputError("command line", "--solver", common.solver,
+                                     "stability studies the finite-volume schemes only");
+        if (!common.solvers.empty())
+          throw ml::core::InputError("command line", "--solver", common.solver,
+                                     "give --solver or --solvers, not both");
+      }
     if (threads) omp_set_num_threads(*threads);
     install_stop_handlers();
     if (world->size() > 1 && (*stability || *kernels))

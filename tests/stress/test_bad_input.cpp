@@ -106,6 +106,16 @@ TEST_CASE("A malformed expression exits 2 naming the expression", "[stress][inpu
   expect_one_line_error(run("run " + f), {"bad_expr.toml:12", "initial.expr", "1 + sin(2*_pi*x", "malformed expression"});
 }
 
+TEST_CASE("A --solver that the command would not use exits 2 instead of running other solvers",
+          "[stress][input]") {
+  const std::string sine = masslab::tests::case_path("sine_1d");
+  // compare ran all three solvers under --solver sph.
+  expect_one_line_error(run("compare " + sine + " --solver sph"), {"--solver = sph", "--solvers"});
+  expect_one_line_error(run("converge " + sine + " --solver sph --solvers fv --levels 16,32"),
+                        {"--solver = sph", "not both"});
+  expect_one_line_error(run("stability " + sine + " --solver sph"), {"--solver = sph", "finite-volume"});
+}
+
 TEST_CASE("A missing case file exits 2 naming it", "[stress][input]") {
   expect_one_line_error(run("run /nonexistent/nowhere.toml"), {"/nonexistent/nowhere.toml", "no such file"});
 }
