@@ -417,10 +417,14 @@ int cmd_compare(const Common& o, const std::string& out) {
         for (const auto& r : reports)
           fmt::print("{:<8} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.2e} {:>11.2e} {:>8} {:>9.3g}  {}\n", r.solver,
                      r.reference_norms->L1, r.reference_norms->Linf, r.reference_norms->rel_L1, r.mass_drift,
-                     r.max_abs_mass_drift, r.steps, r.wall_s, r.settings);
+                     r.max_abs_mass_drift, r.steps, r.wall_s,
+                     r.settings + (r.interrupted ? fmt::format(" (stopped at t = {:g})", r.t_reached) : ""));
         fmt::print("wrote {} files to {} (open report.md)\n", files.size(), dir.string());
         if (reports.back().interrupted) {
-          fmt::print(stderr, "masslab: interrupted: outputs hold what was measured\n");
+          fmt::print(stderr,
+                     "masslab: interrupted: {} stopped at t = {:g} of t_end = {:g} (its row measures that "
+                     "state; the solvers after it were not run); outputs hold what was measured\n",
+                     reports.back().solver, reports.back().t_reached, c.t_end);
           return stopped_status();
         }
         return 0;

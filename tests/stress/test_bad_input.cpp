@@ -220,11 +220,14 @@ TEST_CASE("A run above the TVD bound or the stability limit says so on stderr an
 
 namespace {
 
-// Starts `masslab args...` (no shell), sends `signal` after `delay_ms`, returns the exit status (-1: not exited).
-int run_and_signal(const std::vector<std::string>& args, int signal, int delay_ms) {
+// Starts `masslab args...` (no shell), sends `signal` after `delay_ms`, returns the exit status (-1: not
+// exited). stdout and stderr go to `log` where one is given.
+int run_and_signal(const std::vector<std::string>& args, int signal, int delay_ms,
+                   const std::filesystem::path& log = {}) {
   const pid_t pid = ::fork();
   if (pid == 0) {
-    const int null = ::open("/dev/null", O_WRONLY);
+    const int null =
+        log.empty() ? ::open("/dev/null", O_WRONLY) : ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     ::dup2(null, 1);
     ::dup2(null, 2);
     std::vector<char*> argv{const_cast<char*>(MASSLAB_EXECUTABLE)};
@@ -261,4 +264,25 @@ TEST_CASE("Ctrl-C or SIGTERM stops a long run at a step boundary with a valid su
     for (const auto& e : std::filesystem::directory_iterator(out))
       CHECK(e.path().filename().string().find(".tmp") == std::string::npos);
   }
+}
+
+TEST_CASE("Ctrl-C during compare marks the stopped solver's row and names it and its time",
+          "[stress][interrupt]") {
+  // The table's header gives t_end: the row of the solver that was stopped measured an earlier state, and
+  // said nothing of it on the terminal (report.md and summary.json did).
+  const auto out = scratch() / "interrupt_compare";
+  const auto log = scratch() / "interrupt_compare.log";
+  std::filesystem::remove_all(out);
+  CHECK(run_and_signal({"compare", masslab::tests::case_path("square_1d"), "--solvers", "fv,strong", "--set",
+                        "t_end=20000", "--set", "output.snapshots=[0.0]", "--set", "output.pictures=false",
+                        "--out", out.string()},
+                       SIGINT, 1500, log) == 130);
+  std::ifstream in(log);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string text = ss.str();
+  INFO(text);
+  CHECK_THAT(text, Catch::Contains("interrupted: fv stopped at t = ") && Catch::Contains("of t_end = 20000"));
+  CHECK_THAT(text, Catch::Matches("[\\s\\S]*\\nfv .*\\(stopped at t = [0-9.e+-]+\\)\\n[\\s\\S]*"));
+  CHECK_THAT(text, !Catch::Contains("\nstrong "));  // not run after the stop
 }
