@@ -81,6 +81,7 @@ std::string json(const ConvergenceTable& t) {
   w.end_array();
   w.key("fitted_order").begin_object();
   w.field("L1", t.fitted_L1).field("L2", t.fitted_L2).field("Linf", t.fitted_Linf).end_object();
+  w.field("interrupted_at_N", t.interrupted_at ? std::optional<double>(*t.interrupted_at) : std::nullopt);
   w.end_object();
   return w.str() + "\n";
 }
@@ -105,6 +106,9 @@ std::string markdown(const ConvergenceTable& t) {
                      opt(l.order_Linf), l.mass_drift, l.max_abs_mass_drift, l.wall_s);
   s += fmt::format("\nFitted order (least squares over all levels): L1 {}, L2 {}, Linf {}\n",
                    opt(t.fitted_L1), opt(t.fitted_L2), opt(t.fitted_Linf));
+  if (t.interrupted_at)
+    s += fmt::format("\nInterrupted during N = {}: the levels above were measured, no finer one was run.\n",
+                     *t.interrupted_at);
   return s;
 }
 
@@ -154,8 +158,9 @@ std::string tex(const ConvergenceTable& t) {
                      opt(l.order_L1, "--"), tex_number(l.L2), opt(l.order_L2, "--"), tex_number(l.Linf),
                      opt(l.order_Linf, "--"));
   s += "\\hline\n\\end{tabular}\n";
-  s += fmt::format("\\caption{{{} on {} ({}); fitted $L_1$ order {}.}}\n\\end{{table}}\n",
-                   tex_escape(t.solver), tex_escape(t.case_name), tex_escape(t.settings), opt(t.fitted_L1));
+  s += fmt::format("\\caption{{{} on {} ({}); fitted $L_1$ order {}{}.}}\n\\end{{table}}\n",
+                   tex_escape(t.solver), tex_escape(t.case_name), tex_escape(t.settings), opt(t.fitted_L1),
+                   t.interrupted_at ? fmt::format("; interrupted during $N = {}$", *t.interrupted_at) : "");
   return s;
 }
 

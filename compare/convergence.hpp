@@ -26,6 +26,8 @@ struct ConvergenceTable {
   std::string case_name, solver, settings;  // settings: one line for the caption (scheme, integrator, CFL, ...)
   std::vector<Level> levels;
   std::optional<double> fitted_L1, fitted_L2, fitted_Linf;
+  // A stop (Ctrl-C) ended the study during this level: it is not in `levels`, and no finer level was run.
+  std::optional<int> interrupted_at;
 };
 
 double observed_order(double e_coarse, double e_fine, double dx_coarse, double dx_fine);

@@ -30,6 +30,7 @@ class JsonWriter {
   JsonWriter& value(const std::string& v) { return raw(quote(v)); }
   JsonWriter& value(const char* v) { return raw(quote(v)); }
   JsonWriter& value(const std::optional<double>& v) { return v ? value(*v) : raw("null"); }
+  JsonWriter& value(const std::optional<std::string>& v) { return v ? value(*v) : raw("null"); }
   template <class T>
   JsonWriter& field(const std::string& k, const T& v) {
     key(k);

@@ -482,15 +482,24 @@ int cmd_converge(const Common& o, const std::vector<int>& levels, std::optional<
         const auto dir = output_dir(out, c.output.dir, "converge");
         check_output_dir(dir, out, c);
         std::vector<ml::compare::ConvergenceTable> tables;
-        for (const auto* e : chosen_solvers(o, false))
+        for (const auto* e : chosen_solvers(o, false)) {
           tables.push_back(ml::compare::converge(*e, c, levels, dt_power, progress.callback(),
-                                                 ml::compare::TableNorms::kNative, o.world));
+                                                 ml::compare::TableNorms::kNative, o.world, stop_requested));
+          if (tables.back().interrupted_at) break;  // the solvers after it are not run
+        }
         fmt::print("{}", ml::compare::format_tables(tables, format));
-        if (o.world->rank() != 0) return 0;  // a distributed study: the tables are rank 0's to write
+        const auto& last = tables.back();
+        if (last.interrupted_at)
+          fmt::print(
+              stderr,
+              "masslab: interrupted during N = {} of {}: the tables hold the levels measured before it\n",
+              *last.interrupted_at, last.solver);
+        const int status = last.interrupted_at ? stopped_status() : 0;
+        if (o.world->rank() != 0) return status;  // a distributed study: the tables are rank 0's to write
         for (const std::string f : {"md", "csv", "json", "tex"})
           ml::compare::write_file_atomic(dir / ("convergence." + f), ml::compare::format_tables(tables, f));
         write_convergence_plot(c.name, tables, dir, c.output.picture_format);
-        return 0;
+        return status;
       },
       any);
 }
@@ -645,6 +654,7 @@ int cmd_bench(const Common& o, const BenchOptions& b) {
         wo.dt_power = b.dt_power;
         wo.budget_s = b.budget_s;
         wo.repeats = b.repeats;
+        wo.stop_requested = stop_requested;
         if (o.progress || ::isatty(2))
           wo.progress = [](const std::string& line) { fmt::print(stderr, "{}\n", line); };
         const auto study = ml::compare::work_precision<CaseT::kDim>(
@@ -664,6 +674,11 @@ int cmd_bench(const Common& o, const BenchOptions& b) {
                                                        ml::compare::work_precision_gnuplot(study, format), format);
         fmt::print("\nwrote work_precision.md, .csv, .json{} to {}\n",
                    picture.empty() ? "" : ", " + ml::compare::picture_extension(format), dir.string());
+        if (!study.interrupted_at.empty()) {
+          fmt::print(stderr, "masslab: interrupted during {}: the files hold the points measured before it\n",
+                     study.interrupted_at);
+          return stopped_status();
+        }
         return 0;
       },
       any);

@@ -349,7 +349,8 @@ MeasureOptions<D> StudyLevels<D>::options(int n) {
 template <int D>
 ConvergenceTable converge(const SolverEntry& entry, const core::Case<D>& base, const std::vector<int>& levels,
                           std::optional<double> dt_power, ProgressFn progress, TableNorms norms,
-                          std::shared_ptr<const core::Communicator> comm) {
+                          std::shared_ptr<const core::Communicator> comm,
+                          std::function<bool()> stop_requested) {
   ConvergenceTable table;
   table.case_name = base.name;
   table.solver = entry.name();
@@ -362,7 +363,13 @@ ConvergenceTable converge(const SolverEntry& entry, const core::Case<D>& base, c
       o.progress = [&, n](const std::string& label, double t, double t_end, long steps) {
         progress(fmt::format("{} N={}", label, n), t, t_end, steps);
       };
+    o.stop_requested = stop_requested;
+    o.stop_during_setup = static_cast<bool>(stop_requested);
     const SolverReport r = measure(entry, c, o);
+    if (r.interrupted) {  // a level stopped part way measures another time: left out, and the study ends
+      table.interrupted_at = n;
+      break;
+    }
     if (table.settings.empty()) {
       const bool native = norms == TableNorms::kNative && r.native_norms;
       table.settings =
@@ -395,8 +402,8 @@ ConvergenceTable converge(const SolverEntry& entry, const core::Case<D>& base, c
   template SolverReport run_solver<D>(const std::string&, const core::Case<D>&, bool, std::optional<double>, \
                                       ProgressFn);                                                           \
   template ConvergenceTable converge<D>(const SolverEntry&, const core::Case<D>&, const std::vector<int>&,   \
-                                        std::optional<double>, ProgressFn, TableNorms,                     \
-                                        std::shared_ptr<const core::Communicator>);
+                                        std::optional<double>, ProgressFn, TableNorms,                       \
+                                        std::shared_ptr<const core::Communicator>, std::function<bool()>);
 MASSLAB_INSTANTIATE(1)
 MASSLAB_INSTANTIATE(2)
 MASSLAB_INSTANTIATE(3)

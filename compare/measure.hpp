@@ -161,7 +161,8 @@ template <int D>
 ConvergenceTable converge(const SolverEntry& entry, const core::Case<D>& c, const std::vector<int>& levels,
                           std::optional<double> dt_power = std::nullopt, ProgressFn progress = {},
                           TableNorms norms = TableNorms::kNative,
-                          std::shared_ptr<const core::Communicator> comm = nullptr);
+                          std::shared_ptr<const core::Communicator> comm = nullptr,
+                          std::function<bool()> stop_requested = {});
 
 // L1, L2 (weighted by `weights`, normalised by their sum) and Linf of numeric - exact, with relative norms.
 ErrorNorms weighted_error_norms(std::span<const double> numeric, std::span<const double> exact,

@@ -70,7 +70,9 @@ WorkPrecisionStudy work_precision(const std::function<core::Case<D>(const std::v
         const core::Case<D> c = levels.level_case();
         for (std::size_t level = 0; level < o.levels.size(); ++level) {
           const int n = o.levels[level];
-          const MeasureOptions<D> mo = levels.options(n);
+          MeasureOptions<D> mo = levels.options(n);
+          mo.stop_requested = o.stop_requested;
+          mo.stop_during_setup = static_cast<bool>(o.stop_requested);
           WorkPrecisionPoint p;
           p.solver = e->name();
           p.N = n;
@@ -78,6 +80,11 @@ WorkPrecisionStudy work_precision(const std::function<core::Case<D>(const std::v
           for (int k = 0; k < o.repeats; ++k) {
             const auto start = std::chrono::steady_clock::now();
             const SolverReport r = measure(*e, c, mo);
+            if (r.interrupted) {
+              study.interrupted_at = fmt::format("{} N = {}", method.empty() ? e->name() : method, n);
+              mark_pareto(study.points);
+              return study;
+            }
             const double wall =
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
             p.wall_s = std::min(p.wall_s, wall);
@@ -145,6 +152,10 @@ std::string work_precision_markdown(const WorkPrecisionStudy& s) {
   md += "\n";
   if (!s.stopped_by_budget.empty())
     md += fmt::format("\nStopped by --budget-s {:g}: {}\n", s.budget_s, fmt::join(s.stopped_by_budget, "; "));
+  if (!s.interrupted_at.empty())
+    md +=
+        fmt::format("\nInterrupted during {}: the points above were measured, nothing after them was run.\n",
+                    s.interrupted_at);
   return md;
 }
 
@@ -183,7 +194,9 @@ std::string work_precision_json(const WorkPrecisionStudy& s) {
     }
     w.end_object().end_object();
   }
-  w.end_array().end_object();
+  w.end_array();
+  w.field("interrupted_at", s.interrupted_at.empty() ? std::optional<std::string>() : s.interrupted_at);
+  w.end_object();
   return w.str() + "\n";
 }
 

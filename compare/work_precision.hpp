@@ -31,6 +31,7 @@ struct WorkPrecisionStudy {
   std::vector<WorkPrecisionPoint> points;
   std::vector<std::string> methods;            // in sweep order
   std::vector<std::string> stopped_by_budget;  // methods whose sweep the budget cut short (and at which N)
+  std::string interrupted_at;  // "METHOD N = n": a stop (Ctrl-C) ended the sweep there (that run left out)
 };
 
 struct WorkPrecisionOptions {
@@ -42,6 +43,8 @@ struct WorkPrecisionOptions {
   double budget_s = 60;  // a method's sweep stops after a level that took longer
   int repeats = 3;
   std::function<void(const std::string&)> progress;
+  std::function<bool()>
+      stop_requested;  // polled by every run: true ends the sweep (the run stopped is left out)
 };
 
 // `load(extra_sets)` builds the case with further --set overrides (scheme and integrator of a method).

@@ -286,3 +286,50 @@ TEST_CASE("Ctrl-C during compare marks the stopped solver's row and names it and
   CHECK_THAT(text, Catch::Matches("[\\s\\S]*\\nfv .*\\(stopped at t = [0-9.e+-]+\\)\\n[\\s\\S]*"));
   CHECK_THAT(text, !Catch::Contains("\nstrong "));  // not run after the stop
 }
+
+namespace {
+std::string file_text(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+}  // namespace
+
+TEST_CASE("Ctrl-C during converge or a bench sweep ends it with the levels measured and exit 130",
+          "[stress][interrupt]") {
+  // Both caught the signal (the handler was installed) and ran on: a first Ctrl-C did nothing.
+  const std::vector<std::string> sets{"--set", "t_end=20000",          "--set", "output.snapshots=[0.0]",
+                                      "--set", "output.pictures=false"};
+  {
+    const auto out = scratch() / "interrupt_converge";
+    const auto log = scratch() / "interrupt_converge.log";
+    std::filesystem::remove_all(out);
+    std::vector<std::string> args{
+        "converge", masslab::tests::case_path("square_1d"), "--levels", "100,200", "--out", out.string()};
+    args.insert(args.end(), sets.begin(), sets.end());
+    CHECK(run_and_signal(args, SIGINT, 1500, log) == 130);
+    const std::string err = file_text(log), json = file_text(out / "convergence.json");
+    INFO(err << json);
+    CHECK_THAT(err, Catch::Contains("masslab: interrupted during N = "));
+    CHECK_THAT(json, Catch::Matches("[\\s\\S]*\"interrupted_at_N\": (100|200)[\\s\\S]*"));
+    CHECK_THAT(file_text(out / "convergence.md"), Catch::Contains("Interrupted during N = "));
+  }
+  {
+    const auto out = scratch() / "interrupt_bench";
+    const auto log = scratch() / "interrupt_bench.log";
+    std::filesystem::remove_all(out);
+    std::vector<std::string> args{"bench",     masslab::tests::case_path("square_1d"),
+                                  "--levels",  "100,200",
+                                  "--schemes", "donor",
+                                  "--repeats", "1",
+                                  "--out",     out.string()};
+    args.insert(args.end(), sets.begin(), sets.end());
+    CHECK(run_and_signal(args, SIGINT, 1500, log) == 130);
+    const std::string err = file_text(log), json = file_text(out / "work_precision.json");
+    INFO(err << json);
+    CHECK_THAT(err, Catch::Contains("masslab: interrupted during fv donor"));
+    CHECK_THAT(json,
+               Catch::Matches("[\\s\\S]*\"interrupted_at\": \"fv donor, ssprk3 N = (100|200)\"[\\s\\S]*"));
+  }
+}
