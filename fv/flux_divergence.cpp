@@ -511,12 +511,13 @@ double FluxDivergence<D>::sweep(double t, double* q, unsigned char* row_nonzero,
   update_faces(t);
   if (halo_) halo_->begin(q);  // in flight while the inner units are swept (stage below)
   // x ghosts are read only by the x faces of their own row: sweep_unit fills them just before, while the row
-  // is in cache, except where inflow data (serial) may be needed. Inflow ghosts (serial) first; the periodic,
-  // wall and outflow ghost rows of y and z below, so a stage forks threads once.
-  std::array<bool, D> serial_ghosts{};
-  for (int a = 0; a < D; ++a) serial_ghosts[a] = ghosts_.needs_inflow(a);
+  // is in cache, except where inflow data may be needed. Inflow ghosts first (fill_axis, its own parallel
+  // loop where they are many); the periodic, wall and outflow ghost rows of y and z below, so a stage forks
+  // threads once.
+  std::array<bool, D> inflow_ghosts{};
+  for (int a = 0; a < D; ++a) inflow_ghosts[a] = ghosts_.needs_inflow(a);
   for (int a = 0; a < D; ++a)
-    if (faces_.active(a) && serial_ghosts[a]) ghosts_.fill_axis(a, t, q, row_nonzero);
+    if (faces_.active(a) && inflow_ghosts[a]) ghosts_.fill_axis(a, t, q, row_nonzero);
   if (x_bounds_.size() > 2 && faces_.active(0) && !x_inflow_) ghosts_.fill_x_row(0, 0.0, q, row_nonzero);
   // Where most rows hold data (a smooth field), the spans of sparse mode are whole rows and their pass costs a
   // barrier for nothing: they are made when at most half the interior rows are flagged. Either way the same
@@ -547,7 +548,7 @@ double FluxDivergence<D>::sweep(double t, double* q, unsigned char* row_nonzero,
   unit_ghosts_ = {};
   long ghost_cells = 0;
   for (int a = 1; a < D; ++a) {
-    if (!faces_.active(a) || serial_ghosts[a]) continue;
+    if (!faces_.active(a) || inflow_ghosts[a]) continue;
     if (!spans_)
       unit_ghosts_[a] = true;
     else
@@ -556,7 +557,7 @@ double FluxDivergence<D>::sweep(double t, double* q, unsigned char* row_nonzero,
   const bool ghosts_in_region = threaded_ && ghost_cells > kSerialGhostCells;
   auto fill_ghosts = [&] {
     for (int a = 1; a < D; ++a) {
-      if (!faces_.active(a) || serial_ghosts[a] || unit_ghosts_[a]) continue;
+      if (!faces_.active(a) || inflow_ghosts[a] || unit_ghosts_[a]) continue;
       const int other = D == 3 ? grid_.cells(3 - a) : 1;
       const long count = 2L * kGhostLayers * other;
 #pragma omp for schedule(static)

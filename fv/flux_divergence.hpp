@@ -117,7 +117,7 @@ class FluxDivergence {
   double reduced_time_;                   // the time of the last reduction of the active axes
   std::array<bool, 3> open_lo_{}, open_hi_{};  // sides on the box's open boundary (outflow tallies)
   bool x_periodic_ = false;  // periodic x within this block: a row's x ghosts are copies of its own ends
-  bool x_inflow_ = false;  // an x side may take inflow data (filled before the sweep, serially)
+  bool x_inflow_ = false;    // an x side may take inflow data (filled before the sweep: GhostFill::fill_axis)
   double zero_below_ = 0;  // set_zero_below
   bool threaded_ = false;  // the sweep forks threads: enough work per stage (kThreadedWork)
   long units_ = 1;

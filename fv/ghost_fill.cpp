@@ -208,33 +208,38 @@ void GhostFill<D>::fill_row(int a, int side, int k, int other, double t, double*
 
 template <int D>
 void GhostFill<D>::fill_axis(int a, double t, double* q, unsigned char* row_nonzero) {
-  // Inflow data come from the exact solution, whose evaluation is not known to be thread-safe: serial there.
-  bool serial = false;
-  for (int side = 0; side < 2; ++side) {
-    const Boundary kind = box_.boundary[a][side];
-    serial |= kind == Boundary::kInflow || kind == Boundary::kInflowOutflow;
-  }
   // Where the source offers it, each inflow side's ghost slab in one call, read by ghost_value below.
+  const bool inflow = needs_inflow(a);
+  bool per_cell_inflow = false;  // an inflow side whose ghosts each take a quadrature of the inflow data
   slab_axis_ = -1;
-  if (serial && slab_inflow_) {
+  if (inflow) {
     slab_axis_ = a;
     for (int side = 0; side < 2; ++side) {
       const Boundary kind = box_.boundary[a][side];
       slab_[side].clear();
       if (exchanged_[a][side] || (kind != Boundary::kInflow && kind != Boundary::kInflowOutflow)) continue;
-      if (auto v = slab_inflow_(grid_.beside(a, side, kGhostLayers), t)) slab_[side] = std::move(*v);
+      if (slab_inflow_)
+        if (auto v = slab_inflow_(grid_.beside(a, side, kGhostLayers), t)) slab_[side] = std::move(*v);
+      per_cell_inflow |= slab_[side].empty();
     }
   }
-  const long work = serial ? 0 : static_cast<long>(grid_.interior_size());
+  // Ghosts in parallel where there is work enough: a ghost cell whose inflow datum is a tensor quadrature of
+  // the exact solution counts as kInflowCellWork (an expression profile's inflow at 32^3 was 99 % of the run,
+  // on one thread). The inflow data must be safe to call from several threads (CellInflow).
+  constexpr long kInflowCellWork = 64;
+  const long ghost_cells = 2L * kGhostLayers * static_cast<long>(grid_.interior_size() / grid_.cells(a));
+  const long work =
+      per_cell_inflow ? ghost_cells * kInflowCellWork : static_cast<long>(grid_.interior_size());
   if (a == 0) {
     core::parallel_for(rows_.rows(), work, [&](long r) { fill_x_row(r, t, q, row_nonzero); });
   } else {
     const int other = D == 3 ? grid_.cells(3 - a) : 1;
     const long count = 2L * kGhostLayers * other;
+    // Both sides in every thread's share of the rows: one side may be inflow (costly), the other outflow.
     core::parallel_for(count, work, [&](long u) {
-      const int side = static_cast<int>(u / (kGhostLayers * other));
-      const int k = 1 + static_cast<int>(u / other) % kGhostLayers;
-      fill_row(a, side, k, static_cast<int>(u % other), t, q, row_nonzero);
+      const int side = static_cast<int>(u % 2);
+      const int k = 1 + static_cast<int>(u / 2) % kGhostLayers;
+      fill_row(a, side, k, static_cast<int>(u / (2 * kGhostLayers)), t, q, row_nonzero);
     });
   }
   slab_axis_ = -1;

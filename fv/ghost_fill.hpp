@@ -18,7 +18,8 @@
 
 namespace masslab::fv {
 
-// Cell average of the inflow density over the cell [lo, hi] at time t.
+// Cell average of the inflow density over the cell [lo, hi] at time t. Called from several OpenMP threads at
+// once (fill_axis), as the exact solution may be.
 template <int D>
 using CellInflow = std::function<double(const core::Vec<D>& lo, const core::Vec<D>& hi, double t)>;
 
@@ -34,15 +35,15 @@ class GhostFill {
   GhostFill(const core::Grid<D>& ghosted, const core::Box<D>& box, const FaceVelocities<D>& faces,
             const RowLayout<D>& rows, int extrapolation_degree, CellInflow<D> inflow);
 
-  // Every ghost of `axis` (parallel unless inflow data, whose evaluation is not known to be thread-safe, are
-  // needed on that axis). row_nonzero: the row mask (sparse mode) or nullptr.
+  // Every ghost of `axis`, in parallel where the work is enough (inflow data by quadrature weigh more). Not
+  // from inside a parallel region. row_nonzero: the row mask (sparse mode) or nullptr.
   void fill_axis(int axis, double t, double* q, unsigned char* row_nonzero);
   // The x ghosts of interior row r, both sides.
   void fill_x_row(long r, double t, double* q, unsigned char* row_nonzero);
   // Ghost row k (1 = next to the boundary) on `side` of y or z (axis 1 or 2), `other` the index along the
   // third axis (3D), x contiguous.
   void fill_row(int axis, int side, int k, int other, double t, double* q, unsigned char* row_nonzero);
-  // True where a side of `axis` may take inflow data: those ghosts are filled serially, before a sweep.
+  // True where a side of `axis` may take inflow data: those ghosts are filled by fill_axis, before a sweep.
   bool needs_inflow(int axis) const;
   // A distributed block: the ghosts of `side` of `axis` come from a neighbouring rank (fv/halo_exchange.hpp)
   // and are left alone here.

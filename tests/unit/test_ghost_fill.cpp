@@ -2,8 +2,12 @@
 // polynomial of the scheme's extrapolation degree in the cell index, on every side of every axis (x ghosts of
 // a row, y and z ghost rows alike), and an inflow-outflow side takes its inflow averages exactly where the
 // boundary face carries flow inwards.
+#include <omp.h>
+
+#include <atomic>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstring>
 #include <optional>
 #include <vector>
 
@@ -104,4 +108,48 @@ TEST_CASE(
   }
   CHECK(wrong == 0);
   CHECK(inflow_cells > 100);  // both kinds on the x and y sides, inflow at the low z side
+}
+
+TEST_CASE(
+    "Inflow ghosts by quadrature are filled by every thread, one inflow side or two, with the same bits",
+    "[unit][fv]") {
+  // Serial before: an expression profile's inflow on expansion_3d at 32^3 was 99 % of the run, on one thread.
+  const std::array<int, 3> cells{40, 40, 40};
+  core::Box<3> box;
+  box.lo = core::Vec<3>(0, 0, 0);
+  box.hi = core::Vec<3>(1, 1, 1);
+  for (int a = 0; a < 3; ++a) box.boundary[a] = {core::Boundary::kInflow, core::Boundary::kOutflow};
+  const core::Grid<3> grid(box.lo, box.hi, cells);
+  const core::Grid<3> ghosted = grid.with_ghost(fv::kGhostLayers);
+  const fv::RowLayout<3> rows(ghosted);
+  core::VelocityField<3> velocity;
+  velocity.name = "uniform";
+  velocity.u = [](const core::Vec<3>&, double) { return core::Vec<3>(1.0, 0.5, 0.25); };
+  velocity.div = [](const core::Vec<3>&, double) { return 0.0; };
+  const fv::FaceVelocities<3> faces(ghosted, box, velocity);
+  std::array<std::atomic<long>, 2> calls{};
+  auto inflow = [&calls](const core::Vec<3>& lo, const core::Vec<3>& hi, double t) {
+    const int thread = omp_get_thread_num();
+    if (thread < 2) ++calls[thread];
+    return std::sin(3 * lo[0] + 2 * hi[1] - lo[2] + t);
+  };
+  auto fill = [&](int threads, int axis) {
+    std::vector<double> q(ghosted.padded_size(), 0.5);
+    for (auto& c : calls) c = 0;
+    const int before = omp_get_max_threads();
+    omp_set_num_threads(threads);
+    fv::GhostFill<3> g(ghosted, box, faces, rows, 4, inflow);
+    g.fill_axis(axis, 0.25, q.data(), nullptr);
+    omp_set_num_threads(before);
+    return q;
+  };
+  for (int axis = 0; axis < 3; ++axis) {
+    INFO("axis " << axis);
+    const auto one = fill(1, axis);
+    CHECK(calls[1] == 0);
+    const auto two = fill(2, axis);
+    CHECK(calls[0] > 0);
+    CHECK(calls[1] > 0);  // y and z: the inflow side's rows were all one thread's (static halves by side)
+    CHECK(std::memcmp(one.data(), two.data(), one.size() * sizeof(double)) == 0);
+  }
 }
