@@ -4,6 +4,7 @@ add_library(masslab_fv
   scheme_ppm.cpp
   face_velocities.cpp
   ghost_fill.cpp
+  inflow_rule.cpp
   halo_exchange.cpp
   flux_divergence.cpp
   fused_runge_kutta.cpp

@@ -1,20 +1,21 @@
 // FvSolver: setting validation, initial exact cell averages, time stepping with CFL control and NaN detection.
 #include "fv/fv_solver.hpp"
 
-#include "core/grid_solver_state.hpp"
+#include <fmt/format.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
-#include <fmt/format.h>
 #include <stdexcept>
 
+#include "core/grid_solver_state.hpp"
 #include "core/make_time_integrator.hpp"
 #include "core/quadrature.hpp"
 #include "core/remap.hpp"
 #include "core/step_plan.hpp"
 #include "core/summation.hpp"
+#include "fv/inflow_rule.hpp"
 #include "fv/stability_limit.hpp"
 
 namespace masslab::fv {
@@ -85,7 +86,7 @@ FvSolver<D>::FvSolver(const core::Case<D>& c, FvRunOptions options)
     const double v = *c.inflow_value;
     inflow = [v](const Vec<D>&, const Vec<D>&, double) { return v; };
   } else {
-    const core::GaussLegendre rule(c.quadrature.points);
+    const core::GaussLegendre rule(inflow_rule_points<D>(c, make_grid(c, fv_), c.quadrature.points));
     inflow = [exact = c.exact, rule](const Vec<D>& lo, const Vec<D>& hi, double t) {
       return core::cell_average<D>([&](const Vec<D>& x) { return exact(x, t); }, lo, hi, rule);
     };

@@ -12,6 +12,7 @@ masslab_test_executable(masslab_unit_tests unit
   test_reconstruction.cpp
   test_face_velocities.cpp
   test_ghost_fill.cpp
+  test_inflow_rule.cpp
   test_flux_divergence.cpp
   test_fused_runge_kutta.cpp
   test_local_runge_kutta.cpp
