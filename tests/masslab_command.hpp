@@ -23,6 +23,14 @@ struct CommandResult {
   std::string out, err;
 };
 
+// The whole file, as bytes ("" where it cannot be read).
+inline std::string file_text(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
 inline CommandResult masslab_command(const std::string& args, const std::filesystem::path& dir) {
   const auto err_file = dir / "stderr.txt";
   const std::string cmd = std::string(MASSLAB_EXECUTABLE) + " " + args + " 2>" + err_file.string();
@@ -32,10 +40,7 @@ inline CommandResult masslab_command(const std::string& args, const std::filesys
   std::array<char, 512> buf;
   while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
   const int status = ::pclose(p);
-  std::ifstream in(err_file);
-  std::stringstream err;
-  err << in.rdbuf();
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out, err.str()};
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out, file_text(err_file)};
 }
 
 }  // namespace masslab::tests

@@ -277,24 +277,12 @@ TEST_CASE("Ctrl-C during compare marks the stopped solver's row and names it and
                         "t_end=20000", "--set", "output.snapshots=[0.0]", "--set", "output.pictures=false",
                         "--out", out.string()},
                        SIGINT, 1500, log) == 130);
-  std::ifstream in(log);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
+  const std::string text = masslab::tests::file_text(log);
   INFO(text);
   CHECK_THAT(text, Catch::Contains("interrupted: fv stopped at t = ") && Catch::Contains("of t_end = 20000"));
   CHECK_THAT(text, Catch::Matches("[\\s\\S]*\\nfv .*\\(stopped at t = [0-9.e+-]+\\)\\n[\\s\\S]*"));
   CHECK_THAT(text, !Catch::Contains("\nstrong "));  // not run after the stop
 }
-
-namespace {
-std::string file_text(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-}  // namespace
 
 TEST_CASE("Ctrl-C during converge or a bench sweep ends it with the levels measured and exit 130",
           "[stress][interrupt]") {
@@ -309,11 +297,12 @@ TEST_CASE("Ctrl-C during converge or a bench sweep ends it with the levels measu
         "converge", masslab::tests::case_path("square_1d"), "--levels", "100,200", "--out", out.string()};
     args.insert(args.end(), sets.begin(), sets.end());
     CHECK(run_and_signal(args, SIGINT, 1500, log) == 130);
-    const std::string err = file_text(log), json = file_text(out / "convergence.json");
+    const std::string err = masslab::tests::file_text(log),
+                      json = masslab::tests::file_text(out / "convergence.json");
     INFO(err << json);
     CHECK_THAT(err, Catch::Contains("masslab: interrupted during N = "));
     CHECK_THAT(json, Catch::Matches("[\\s\\S]*\"interrupted_at_N\": (100|200)[\\s\\S]*"));
-    CHECK_THAT(file_text(out / "convergence.md"), Catch::Contains("Interrupted during N = "));
+    CHECK_THAT(masslab::tests::file_text(out / "convergence.md"), Catch::Contains("Interrupted during N = "));
   }
   {
     const auto out = scratch() / "interrupt_bench";
@@ -326,7 +315,8 @@ TEST_CASE("Ctrl-C during converge or a bench sweep ends it with the levels measu
                                   "--out",     out.string()};
     args.insert(args.end(), sets.begin(), sets.end());
     CHECK(run_and_signal(args, SIGINT, 1500, log) == 130);
-    const std::string err = file_text(log), json = file_text(out / "work_precision.json");
+    const std::string err = masslab::tests::file_text(log),
+                      json = masslab::tests::file_text(out / "work_precision.json");
     INFO(err << json);
     CHECK_THAT(err, Catch::Contains("masslab: interrupted during fv donor"));
     CHECK_THAT(json,

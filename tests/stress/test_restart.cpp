@@ -2,12 +2,11 @@
 // bit for bit where the uninterrupted run ends - fields, mass history, norms, steps - for the weak form in 1D and
 // 3D, the strong form and SPH, native and ARKODE integrators; through the real executable with SIGINT; and a
 // truncated, corrupt or foreign checkpoint, or a SIGINT during set-up, exits as documented.
-#include <catch2/catch.hpp>
-
 #include <fcntl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <catch2/catch.hpp>
 #include <chrono>
 #include <csignal>
 #include <cstring>
@@ -23,6 +22,7 @@
 #include "compare/measure.hpp"
 #include "compare/solver_registry.hpp"
 #include "tests/case_path.hpp"
+#include "tests/masslab_command.hpp"
 
 #ifndef MASSLAB_EXECUTABLE
 #error "MASSLAB_EXECUTABLE must be defined by the build"
@@ -217,11 +217,8 @@ Exit run_masslab(const std::vector<std::string>& args) {
   return run_masslab(args, [](pid_t) {});
 }
 
-std::string read(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+std::string read(const std::filesystem::path& p) {
+  return masslab::tests::file_text(p);
 }
 
 // The numbers and flags of summary.json by key, as written (shortest round-trip: equal text, equal bits); wall

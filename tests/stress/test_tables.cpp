@@ -14,6 +14,7 @@
 
 #include "compare/gnuplot.hpp"
 #include "tests/case_path.hpp"
+#include "tests/masslab_command.hpp"
 
 namespace {
 
@@ -31,10 +32,7 @@ int shell(const std::string& cmd) {
 }
 
 std::string read(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  return masslab::tests::file_text(p);
 }
 
 }  // namespace

@@ -14,13 +14,7 @@ using namespace masslab;
 
 namespace {
 
-std::string write_case(const std::string& text) {
-  static int counter = 0;  // unique names within this test process
-  const auto path = std::filesystem::temp_directory_path() /
-                    ("masslab_case_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".toml");
-  std::ofstream(path) << text;
-  return path.string();
-}
+using tests::write_case;
 
 const char* kMinimal = R"(name = "t"
 dim = 1

@@ -17,32 +17,13 @@
 
 using namespace masslab;
 
-namespace {
-
-template <int D>
-core::Case<D> case_from_text(const std::string& text) {
-  static int counter = 0;
-  const auto path =
-      std::filesystem::temp_directory_path() /
-      ("masslab_inflow_rule_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".toml");
-  std::ofstream(path) << text;
-  return std::get<core::Case<D>>(core::load_case(path.string()));
-}
-
-template <int D>
-core::Grid<D> grid_of(const core::Case<D>& c, int n) {
-  core::Index<D> cells;
-  cells.fill(n);
-  return core::Grid<D>(c.box.lo, c.box.hi, cells);
-}
-
-}  // namespace
+using tests::grid_of;
 
 TEST_CASE("Inflow ghosts take fewer points where smooth data agree and the full rule across a jump",
           "[unit][fv][quadrature]") {
   // expansion_3d with its Gaussian written as an expression: no separable form, so every ghost cell is
   // averaged at every stage, by the 8^3 default rule before.
-  const auto smooth = case_from_text<3>(R"toml(name = "t"
+  const auto smooth = tests::load_text<3>(R"toml(name = "t"
 dim = 3
 t_end = 0.5
 [domain]
@@ -77,7 +58,7 @@ params = { a = [1.0, 0.5, 0.25], x0 = [-1.5, -2.0, -3.0] }
   CHECK(worst <= 10 * fv::kInflowRuleAgreement * scale);
 
   // A jump that the ghost cells' characteristics cross at t = t_end / 2: no smaller rule agrees.
-  const auto jump = case_from_text<1>(R"toml(name = "t"
+  const auto jump = tests::load_text<1>(R"toml(name = "t"
 dim = 1
 t_end = 0.5
 [domain]

@@ -28,18 +28,8 @@ using fv::StrongSolver;
 
 namespace {
 
-std::string write_case(const std::string& text) {
-  static int counter = 0;  // unique names within this test process
-  const auto path = std::filesystem::temp_directory_path() / ("masslab_strong_" + std::to_string(::getpid()) +
-                                                              "_" + std::to_string(counter++) + ".toml");
-  std::ofstream(path) << text;
-  return path.string();
-}
-
-template <int D>
-core::Case<D> load_text(const std::string& text, const std::vector<std::string>& sets = {}) {
-  return std::get<core::Case<D>>(core::load_case(write_case(text), sets));
-}
+using tests::load_text;
+using tests::write_case;
 
 // A Gaussian of width w at the centre of the periodic unit box [0, 1]^D, carried by u = (1, ..., 1).
 std::string gaussian_case(int dim, double width, double t_end) {

@@ -1,11 +1,10 @@
 // Exact solutions of fields given only as expressions: backward characteristics in batches, 1D face preimages,
 // the numerical divergence, the up-front refusal of a field that cannot be traced, and the error-controlled
 // quadrature that finds the cells a jump of an expression profile cuts. The closed forms are the reference.
-#include <catch2/catch.hpp>
-
 #include <unistd.h>
 
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -17,19 +16,15 @@
 #include "core/errors.hpp"
 #include "core/expression.hpp"
 #include "core/quadrature.hpp"
+#include "tests/case_path.hpp"
 
 using namespace masslab;
 using core::Vec;
 
 namespace {
 
-std::string write_case(const std::string& text) {
-  static int counter = 0;
-  const auto path = std::filesystem::temp_directory_path() /
-                    ("masslab_traced_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".toml");
-  std::ofstream(path) << text;
-  return path.string();
-}
+using tests::grid_of;
+using tests::write_case;
 
 std::string case_1d(const std::string& velocity, const std::string& initial, double lo, double hi, double t_end) {
   std::string s = "name = \"t\"\ndim = 1\n";
@@ -51,13 +46,6 @@ double largest(const std::vector<double>& a) {
   double m = 0.0;
   for (double v : a) m = std::max(m, std::abs(v));
   return m;
-}
-
-template <int D>
-core::Grid<D> grid_of(const core::Case<D>& c, int n) {
-  core::Index<D> cells;
-  cells.fill(n);
-  return core::Grid<D>(c.box.lo, c.box.hi, cells);
 }
 
 }  // namespace
