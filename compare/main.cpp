@@ -254,12 +254,18 @@ void print_report(const ml::compare::SolverReport& r) {
   warn_cfl_regime(r);
   fmt::print("{}: {} on grid {} ({} {})\n", r.solver, r.settings, fmt::join(r.grid_cells, "x"), r.samples,
              r.native_kind == "cell averages" ? "cells" : "samples");
-  if (r.native_norms)
+  if (r.native_norms && !r.exact_skipped)
     fmt::print("  native ({} against exact point values): L1 {:.4e}  L2 {:.4e}  Linf {:.4e}\n", r.native_kind,
                r.native_norms->L1, r.native_norms->L2, r.native_norms->Linf);
   const auto& n = r.reference_norms ? *r.reference_norms : r.norms;
-  fmt::print("  {}: L1 {:.4e}  L2 {:.4e}  Linf {:.4e}  (relative L1 {:.3e})\n",
-             r.reference_norms ? "on the reference grid" : "cell averages", n.L1, n.L2, n.Linf, n.rel_L1);
+  if (r.exact_skipped)
+    fmt::print(
+        "  errors not measured: stopped at t = {:g}, where the exact solution has no closed form (a "
+        "characteristic traced per quadrature node would take minutes)\n",
+        r.t_reached);
+  else
+    fmt::print("  {}: L1 {:.4e}  L2 {:.4e}  Linf {:.4e}  (relative L1 {:.3e})\n",
+               r.reference_norms ? "on the reference grid" : "cell averages", n.L1, n.L2, n.Linf, n.rel_L1);
   fmt::print("  mass drift {:.3e}  min {:.6g}  max {:.6g}\n", r.mass_drift, r.min, r.max);
   if (r.open_domain)
     fmt::print("  open boundary: outflow {:.6g}, mass balance (M + outflow - M0) / M0 {:.3e}\n", r.outflow,

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <numeric>
 #include <set>
 #include <stdexcept>
@@ -271,15 +272,28 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
   r.t_reached = solver->time();
   const double t_final = r.t_reached;
   const bool at_end = !r.snapshots.empty() && r.snapshots.back().t == t_final;
-  const std::vector<double> grid_rho = at_end ? r.snapshots.back().grid_rho : solver->cell_averages(grid);
-  const std::vector<double> exact =
-      at_end ? r.snapshots.back().grid_exact : exact_averages(c, grid, t_final, o.reference);
-  r.norms = error_norms(grid_rho, exact, grid.volume(), grid.domain_volume(), comm);
-  if (solver->sample_kind() == core::SampleKind::kPointValues) {
+  // A Ctrl-C between periods of a reversing field (deformation_3d at 48^3: a characteristic per node, about
+  // 3e6) must not keep the user waiting for minutes: the state reached is written, its errors are not
+  // measured.
+  r.exact_skipped = r.interrupted && !at_end && c.exact.traced_at(t_final);
+  if (r.exact_skipped) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    r.norms = ErrorNorms{nan, nan, nan, nan, nan, nan};
+    if (solver->sample_kind() == core::SampleKind::kPointValues) r.native_norms = r.norms;
+    if (o.reference) r.reference_norms = r.norms;
+  }
+  const std::vector<double> grid_rho = at_end            ? r.snapshots.back().grid_rho
+                                       : r.exact_skipped ? std::vector<double>()
+                                                         : solver->cell_averages(grid);
+  const std::vector<double> exact = at_end            ? r.snapshots.back().grid_exact
+                                    : r.exact_skipped ? std::vector<double>()
+                                                      : exact_averages(c, grid, t_final, o.reference);
+  if (!r.exact_skipped) r.norms = error_norms(grid_rho, exact, grid.volume(), grid.domain_volume(), comm);
+  if (!r.exact_skipped && solver->sample_kind() == core::SampleKind::kPointValues) {
     const auto n = native_samples(*solver, c, t_final);
     r.native_norms = weighted_error_norms(n.samples.values, n.exact, n.samples.volumes);
   }
-  if (o.reference) {
+  if (o.reference && !r.exact_skipped) {
     const auto ref = at_end ? r.snapshots.back().ref_rho : solver->cell_averages(o.reference->grid);
     const auto it = o.reference->exact.find(t_final);
     const auto ref_exact = it != o.reference->exact.end() ? it->second : exact_averages(c, o.reference->grid, t_final);

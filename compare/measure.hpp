@@ -67,6 +67,9 @@ struct SolverReport {
   std::vector<Snapshot> snapshots;
   bool interrupted = false;
   double t_reached = 0;  // t_end, or the time the run was stopped at
+  // An interrupted run stopped where the exact solution has no closed form (2D, 3D): tracing it for every
+  // node would take minutes, so its norms are NaN (null in summary.json) and not measured.
+  bool exact_skipped = false;
 
   // The extra `key`, or std::nullopt.
   std::optional<double> extra(const std::string& key) const;

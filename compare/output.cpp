@@ -102,7 +102,9 @@ std::string summary_json(const std::string& case_name, const std::vector<SolverR
       norms_fields(w, *r.reference_norms);
       w.end_object();
     }
-    w.field("interrupted", r.interrupted).field("t_reached", r.t_reached);
+    w.field("interrupted", r.interrupted)
+        .field("t_reached", r.t_reached)
+        .field("exact_skipped", r.exact_skipped);
     if (r.mass_series.empty()) w.field("measured", false);  // stopped during set-up
     w.end_object();
   }
@@ -297,7 +299,14 @@ std::vector<std::filesystem::path> write_run_outputs(const core::Case<D>& c,
   // report.md: the case, the side-by-side table, the pictures, the settings.
   report = fmt::format("# {}\n\n{}\n\n", c.name, c.description) + unmeasured;
   for (const auto& r : reports)
-    if (r.interrupted)
+    if (r.exact_skipped)
+      report += fmt::format(
+          "**Interrupted**: {} was stopped at t = {:g} of t_end = {:g}, where the exact solution "
+          "has no closed form: its errors are not measured (nan; null in summary.json), since "
+          "a characteristic traced back from every quadrature node would take minutes. Its "
+          "mass history and its extrema are those of the state it reached.\n\n",
+          r.solver, r.t_reached, c.t_end);
+    else if (r.interrupted)
       report += fmt::format("**Interrupted**: {} was stopped at t = {:g} of t_end = {:g}; its numbers measure the "
                             "state it reached, against the exact solution at that time.\n\n",
                             r.solver, r.t_reached, c.t_end);

@@ -80,8 +80,15 @@ WorkPrecisionStudy work_precision(const std::function<core::Case<D>(const std::v
           for (int k = 0; k < o.repeats; ++k) {
             const auto start = std::chrono::steady_clock::now();
             const SolverReport r = measure(*e, c, mo);
-            if (r.interrupted) {
-              study.interrupted_at = fmt::format("{} N = {}", method.empty() ? e->name() : method, n);
+            // The settings line names scheme, integrator and CFL; its first two parts name the method.
+            const auto cut = r.settings.find(", CFL");
+            const std::string named = cut == std::string::npos ? r.settings : r.settings.substr(0, cut);
+            if (r.interrupted) {  // stopped in its set-up (no settings line yet) or while stepping
+              study.interrupted_at = fmt::format("{} N = {}",
+                                                 !method.empty()  ? method
+                                                 : !named.empty() ? named
+                                                                  : e->name(),
+                                                 n);
               mark_pareto(study.points);
               return study;
             }
@@ -92,9 +99,7 @@ WorkPrecisionStudy work_precision(const std::function<core::Case<D>(const std::v
             p.L1 = r.norms.L1;
             p.steps = r.steps;
             if (method.empty()) {
-              // The settings line names scheme, integrator and CFL; keep its first two parts.
-              const auto cut = r.settings.find(", CFL");
-              method = cut == std::string::npos ? r.settings : r.settings.substr(0, cut);
+              method = named;
               study.methods.push_back(method);
             }
             if (wall > o.budget_s) break;  // a repeat over the budget is not repeated

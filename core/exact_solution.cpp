@@ -104,6 +104,13 @@ std::optional<std::vector<double>> ExactSolution<D>::separable_averages(const Gr
 }
 
 template <int D>
+bool ExactSolution<D>::traced_at(double t) const {
+  if (D == 1 || t == 0.0 || !u_.u) return false;
+  const Vec<D> centre = 0.5 * (box_.lo + box_.hi);
+  return !(use_closed_form_ && u_.characteristic(centre, t));  // cell_averages' test for its closed form
+}
+
+template <int D>
 std::vector<double> ExactSolution<D>::cell_averages(const Grid<D>& grid, double t, const QuadratureSpec& spec) const {
   if (t == 0.0) return initial_averages(grid, spec);
   // A closed form, unless it does not apply at this time (a reversing field between periods).

@@ -45,6 +45,9 @@ class ExactSolution {
   // too stiff for the step budget) throws TraceError within seconds, before any run starts.
   void check_traceable(double t_end) const;
   bool closed_form() const { return use_closed_form_; }
+  // Whether cell_averages at t traces a characteristic back from every quadrature node (2D and 3D, no closed
+  // form at t): an ODE solve a node, minutes on a 48^3 grid.
+  bool traced_at(double t) const;
   const Profile<D>& initial() const { return rho0_; }
 
  private:

@@ -1,12 +1,13 @@
-// Bad input through the real command line (issue 2, acceptance 7): each case exits 2 with exactly one line that
-// names the file, the key and the value; a numerical failure exits 1; a failed run leaves no file behind.
-#include <catch2/catch.hpp>
-
+// Bad input through the real command line (issue 2, acceptance 7): each case exits 2 with exactly one line
+// that names the file, the key and the value; a numerical failure exits 1; a failed run leaves no file
+// behind.
 #include <fcntl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <array>
+#include <catch2/catch.hpp>
+#include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -221,9 +222,12 @@ TEST_CASE("A run above the TVD bound or the stability limit says so on stderr an
 namespace {
 
 // Starts `masslab args...` (no shell), sends `signal` after `delay_ms`, returns the exit status (-1: not
-// exited). stdout and stderr go to `log` where one is given.
+// exited). stdout and stderr go to `log` where one is given; with `wait_for`, the delay starts once the log
+// holds that text (a progress line: the run is stepping, however fast the build), polled for up to 120 s.
+// after_signal_s: where given, the seconds from the signal to the exit.
 int run_and_signal(const std::vector<std::string>& args, int signal, int delay_ms,
-                   const std::filesystem::path& log = {}) {
+                   const std::filesystem::path& log = {}, const std::string& wait_for = {},
+                   double* after_signal_s = nullptr) {
   const pid_t pid = ::fork();
   if (pid == 0) {
     const int null =
@@ -236,10 +240,16 @@ int run_and_signal(const std::vector<std::string>& args, int signal, int delay_m
     ::execv(MASSLAB_EXECUTABLE, argv.data());
     ::_exit(127);
   }
+  if (!wait_for.empty())
+    for (int k = 0; k < 12000 && masslab::tests::file_text(log).find(wait_for) == std::string::npos; ++k)
+      ::usleep(10000);
   ::usleep(static_cast<useconds_t>(delay_ms) * 1000);
   ::kill(pid, signal);
+  const auto signalled = std::chrono::steady_clock::now();
   int status = 0;
   ::waitpid(pid, &status, 0);
+  if (after_signal_s)
+    *after_signal_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - signalled).count();
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
@@ -275,8 +285,8 @@ TEST_CASE("Ctrl-C during compare marks the stopped solver's row and names it and
   std::filesystem::remove_all(out);
   CHECK(run_and_signal({"compare", masslab::tests::case_path("square_1d"), "--solvers", "fv,strong", "--set",
                         "t_end=20000", "--set", "output.snapshots=[0.0]", "--set", "output.pictures=false",
-                        "--out", out.string()},
-                       SIGINT, 1500, log) == 130);
+                        "--progress", "--out", out.string()},
+                       SIGINT, 200, log, "[fv] t = ") == 130);
   const std::string text = masslab::tests::file_text(log);
   INFO(text);
   CHECK_THAT(text, Catch::Contains("interrupted: fv stopped at t = ") && Catch::Contains("of t_end = 20000"));
@@ -318,8 +328,30 @@ TEST_CASE("Ctrl-C during converge or a bench sweep ends it with the levels measu
     const std::string err = masslab::tests::file_text(log),
                       json = masslab::tests::file_text(out / "work_precision.json");
     INFO(err << json);
-    CHECK_THAT(err, Catch::Contains("masslab: interrupted during fv donor"));
+    CHECK_THAT(err, Catch::Contains("masslab: interrupted during fv"));
     CHECK_THAT(json,
-               Catch::Matches("[\\s\\S]*\"interrupted_at\": \"fv donor, ssprk3 N = (100|200)\"[\\s\\S]*"));
+               Catch::Matches("[\\s\\S]*\"interrupted_at\": \"fv( donor, ssprk3)? N = (100|200)\"[\\s\\S]*"));
   }
+}
+
+TEST_CASE("Ctrl-C between periods of a reversing field exits at once, its errors not measured",
+          "[stress][interrupt]") {
+  // deformation_3d has no closed form between its periods: measuring the state reached traced a
+  // characteristic from every quadrature node (about 3e6 at 48^3), minutes after the Ctrl-C.
+  const auto out = scratch() / "interrupt_traced";
+  const auto log = scratch() / "interrupt_traced.log";
+  std::filesystem::remove_all(out);
+  double seconds = -1;
+  CHECK(run_and_signal({"run", masslab::tests::case_path("deformation_3d"), "--set", "fv.cells=[32,32,32]",
+                        "--set", "t_end=300", "--set", "output.snapshots=[0.0]", "--set",
+                        "output.pictures=false", "--progress", "--out", out.string()},
+                       SIGINT, 0, log, "[fv] t = ", &seconds) == 130);
+  const std::string text = masslab::tests::file_text(log),
+                    json = masslab::tests::file_text(out / "summary.json");
+  INFO(text << json);
+  CHECK(seconds >= 0);
+  CHECK(seconds < 20);  // the outputs of the state reached: well under a second here
+  CHECK_THAT(text, Catch::Contains("errors not measured: stopped at t = "));
+  CHECK_THAT(json, Catch::Contains("\"exact_skipped\": true") && Catch::Contains("\"L1\": null"));
+  CHECK_THAT(masslab::tests::file_text(out / "report.md"), Catch::Contains("its errors are not measured"));
 }
