@@ -281,24 +281,23 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
     r.norms = ErrorNorms{nan, nan, nan, nan, nan, nan};
     if (solver->sample_kind() == core::SampleKind::kPointValues) r.native_norms = r.norms;
     if (o.reference) r.reference_norms = r.norms;
-  }
-  const std::vector<double> grid_rho = at_end            ? r.snapshots.back().grid_rho
-                                       : r.exact_skipped ? std::vector<double>()
-                                                         : solver->cell_averages(grid);
-  const std::vector<double> exact = at_end            ? r.snapshots.back().grid_exact
-                                    : r.exact_skipped ? std::vector<double>()
-                                                      : exact_averages(c, grid, t_final, o.reference);
-  if (!r.exact_skipped) r.norms = error_norms(grid_rho, exact, grid.volume(), grid.domain_volume(), comm);
-  if (!r.exact_skipped && solver->sample_kind() == core::SampleKind::kPointValues) {
-    const auto n = native_samples(*solver, c, t_final);
-    r.native_norms = weighted_error_norms(n.samples.values, n.exact, n.samples.volumes);
-  }
-  if (o.reference && !r.exact_skipped) {
-    const auto ref = at_end ? r.snapshots.back().ref_rho : solver->cell_averages(o.reference->grid);
-    const auto it = o.reference->exact.find(t_final);
-    const auto ref_exact = it != o.reference->exact.end() ? it->second : exact_averages(c, o.reference->grid, t_final);
-    r.reference_norms = error_norms(ref, ref_exact, o.reference->grid.volume(),
-                                    o.reference->grid.domain_volume());
+  } else {
+    const std::vector<double> grid_rho = at_end ? r.snapshots.back().grid_rho : solver->cell_averages(grid);
+    const std::vector<double> exact =
+        at_end ? r.snapshots.back().grid_exact : exact_averages(c, grid, t_final, o.reference);
+    r.norms = error_norms(grid_rho, exact, grid.volume(), grid.domain_volume(), comm);
+    if (solver->sample_kind() == core::SampleKind::kPointValues) {
+      const auto n = native_samples(*solver, c, t_final);
+      r.native_norms = weighted_error_norms(n.samples.values, n.exact, n.samples.volumes);
+    }
+    if (o.reference) {
+      const auto ref = at_end ? r.snapshots.back().ref_rho : solver->cell_averages(o.reference->grid);
+      const auto it = o.reference->exact.find(t_final);
+      const auto ref_exact =
+          it != o.reference->exact.end() ? it->second : exact_averages(c, o.reference->grid, t_final);
+      r.reference_norms =
+          error_norms(ref, ref_exact, o.reference->grid.volume(), o.reference->grid.domain_volume());
+    }
   }
   for (const auto& m : r.mass_series) r.max_abs_mass_drift = std::max(r.max_abs_mass_drift, std::abs(m.drift));
   const auto& last = r.mass_series.back();
