@@ -1,5 +1,5 @@
 # masslab_sph: SPH particles, kernels, neighbour search, densities and the particle solver.
-add_library(masslab_sph cell_sort.cpp neighbours.cpp particles.cpp periodic_wrap.cpp density.cpp projection.cpp kernel_properties.cpp sph_settings.cpp sph_solver.cpp)
+add_library(masslab_sph cell_sort.cpp kernel_box_fraction.cpp neighbours.cpp particles.cpp periodic_wrap.cpp density.cpp projection.cpp kernel_properties.cpp sph_settings.cpp sph_solver.cpp)
 add_library(masslab::sph ALIAS masslab_sph)
 target_link_libraries(masslab_sph PUBLIC masslab_core fmt::fmt OpenMP::OpenMP_CXX PRIVATE masslab_warnings masslab_tuning)
 # sqrt without errno, and no trapping floating-point exceptions assumed, so the pair loops vectorise: without

@@ -68,6 +68,7 @@ SphSolver<D>::SphSolver(const core::Case<D>& c, SphRunOptions options)
       grid_(projection_grid(c, sph_)),
       options_(std::move(options)) {
   kernel_ = sph_.kernel_kind;
+  box_fraction_ = KernelBoxFraction<D>(kernel_);
   method_ = sph_.method;
   variable_h_ = sph_.variable_h;
   shepard_ = sph_.shepard;
@@ -593,12 +594,35 @@ std::vector<char> SphSolver<D>::inside_mask() const {
 
 template <int D>
 double SphSolver<D>::mass() const {
-  // On a periodic box the renormalised projection hands out every particle's whole mass, so the projected mass
-  // is sum m_j up to the rounding of the grid sum: that sum is taken instead of a projection per history row
-  // (a 3D projection costs about a second at 24^3 particles). With open sides the part of a kernel outside the
-  // grid is lost, and only the projection measures it.
+  // On a periodic box every particle's kernel lies in the box: the mass is sum m_j. With open sides it is the
+  // interpolant's integral over the box, sum m_j phi_j with phi_j the part of kernel j inside
+  // (sph/kernel_box_fraction.hpp, to about 1e-12): the integral that the projection on the cells approximates
+  // (to its tensor rule's 1e-5 or so), at a small part of its cost (a 3D projection took about 0.4 s a
+  // history row at 32^3 particles; cell_averages still projects for the errors and the fields).
   if (box_.all_periodic()) return particle_mass();
-  return core::neumaier_sum(cell_averages(grid_), grid_.volume());
+  constexpr double kNoFace = std::numeric_limits<double>::infinity();
+  std::vector<double> part(n_, 0.0);
+  const long n = static_cast<long>(n_);
+#pragma omp parallel for schedule(dynamic, 256) if (worth_threads(n))
+  for (long j = 0; j < n; ++j) {
+    if (m_[j] == 0) continue;
+    const double h = variable_h_ ? h_[j] : h0_;
+    std::array<std::array<double, 2>, D> distance;
+    bool finite = std::isfinite(h) && h > 0;
+    for (int a = 0; a < D; ++a) {
+      const double x = y_[j * D + a];
+      finite = finite && std::isfinite(x);
+      distance[a] = box_.periodic(a) ? std::array<double, 2>{kNoFace, kNoFace}
+                                     : std::array<double, 2>{(x - box_.lo[a]) / h, (box_.hi[a] - x) / h};
+    }
+    part[j] = finite ? m_[j] * box_fraction_(distance) : std::numeric_limits<double>::quiet_NaN();
+  }
+  const double m = core::neumaier_sum(part);
+  if (!std::isfinite(m))
+    throw std::invalid_argument(
+        "SPH mass: a particle has a non-finite position or a smoothing length not positive "
+        "and finite");
+  return m;
 }
 
 template <int D>

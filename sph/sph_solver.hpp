@@ -19,6 +19,7 @@
 #include "core/solver.hpp"
 #include "core/time_integrator.hpp"
 #include "sph/kernel.hpp"
+#include "sph/kernel_box_fraction.hpp"
 #include "sph/neighbours.hpp"
 #include "sph/particles.hpp"
 #include "sph/periodic_wrap.hpp"
@@ -133,6 +134,7 @@ class SphSolver final : public core::Solver<D> {
   core::Grid<D> grid_;
   SphRunOptions options_;
   KernelKind kernel_ = KernelKind::kCubic;
+  KernelBoxFraction<D> box_fraction_{KernelKind::kCubic};  // of kernel_: the interpolant's mass in the box
   DensityMethod method_ = DensityMethod::kSummation;
   bool variable_h_ = false, shepard_ = false, dehnen_aly_ = false, parallel_velocity_ = true, divergence_free_ = false;
   double eta_ = 0, h_tolerance_ = 1e-10, cfl_ = 0.4, dx_ = 0, h0_ = 0, min_spacing_ = 0, cell_volume_ = 0;

@@ -23,6 +23,7 @@ masslab_test_executable(masslab_unit_tests unit
   test_sph_kernels.cpp
   test_sph_neighbours.cpp
   test_sph_density.cpp
+  test_kernel_box_fraction.cpp
   test_sph_solver.cpp
   test_strong_form.cpp
   test_measure_reference.cpp
