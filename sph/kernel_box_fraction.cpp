@@ -208,13 +208,14 @@ double connected_sphere_beyond(const std::array<double, 3>& c) {
   return std::max(0.0, 2.0 * kPi * (2 - cycles) - curvature - exterior);
 }
 
-// Any part {x_a > c_a}. With three planes and every c_a in (-1, 0) the part can fall in two (a small triangle
-// left between three overlapping caps of the complement): it is then taken through its complement, whose
-// planes -c_a are positive, by inclusion-exclusion, area(c) = 4 pi - area(-c) - sum_a cap(c_a) + sum_{a<b}
-// area(c_a, c_b).
+// Any part {x_a > c_a}. With every c_a in (-1, 0), the complement's caps x_a < c_a overlapping pairwise
+// (c_a^2 + c_b^2 < 1) and |c| > 1 (so that c / |c| lies in the part), the part is in two: a small triangle
+// left between the three caps. It is then taken through its complement, whose planes -c_a are positive, by
+// inclusion-exclusion, area(c) = 4 pi - area(-c) - sum_a cap(c_a) + sum_{a<b} area(c_a, c_b).
 double sphere_beyond(const std::array<double, 3>& c) {
-  bool split = true;
-  for (double e : c) split = split && e > -1.0 && e < 0.0;
+  bool split = c[0] * c[0] + c[1] * c[1] + c[2] * c[2] > 1.0;
+  for (int a = 0; a < 3; ++a)
+    split = split && c[a] > -1.0 && c[a] < 0.0 && c[a] * c[a] + c[(a + 1) % 3] * c[(a + 1) % 3] < 1.0;
   if (!split) return connected_sphere_beyond(c);
   double area = 4.0 * kPi - connected_sphere_beyond({-c[0], -c[1], -c[2]});
   for (int a = 0; a < 3; ++a) {
@@ -238,6 +239,11 @@ struct RadialMass {
     } else if constexpr (D == 2) {
       return circle_beyond(c[0] / r, c[1] / r);
     } else {
+      const int planes = (c[0] != kNone) + (c[1] != kNone) + (c[2] != kNone);
+      if (planes == 1) {  // a cap (Archimedes: 2 pi times its height), most particles near the box's sides
+        const double e = std::max({c[0], c[1], c[2]}) / r;
+        return 2.0 * kPi * (1.0 - std::clamp(e, -1.0, 1.0));
+      }
       return sphere_beyond({c[0] / r, c[1] / r, c[2] / r});
     }
   }
