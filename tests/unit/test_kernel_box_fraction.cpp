@@ -181,4 +181,15 @@ TEST_CASE(
   // would be 8 % off.
   CHECK(std::abs(by_fraction - projected) <= 1e-6 * projected);
   CHECK(solver.particle_mass() > 1.05 * by_fraction);
+  // The parts are summed in particle order: the same bits on 1 and 2 threads (about 7,000 particles, above the
+  // threading threshold of 4096).
+  REQUIRE(solver.positions().size() > 4096);
+  const int previous = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const double one = solver.mass();
+  omp_set_num_threads(2);
+  const double two = solver.mass();
+  omp_set_num_threads(previous);
+  CHECK(std::memcmp(&one, &two, sizeof one) == 0);
+  CHECK(std::memcmp(&one, &by_fraction, sizeof one) == 0);
 }
