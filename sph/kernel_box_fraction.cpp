@@ -208,6 +208,24 @@ double connected_sphere_beyond(const std::array<double, 3>& c) {
   return std::max(0.0, 2.0 * kPi * (2 - cycles) - curvature - exterior);
 }
 
+// Two planes, {x > a, y > b} (most particles near the box's edges), in closed form: Gauss-Bonnet over the
+// lens between the circles where they meet (a^2 + b^2 < 1), else a cap, nothing, or the sphere less two caps.
+double lens_beyond(double a, double b) {
+  auto cap = [](double c) { return c <= -1.0 ? 4.0 * kPi : 2.0 * kPi * (1.0 - c); };
+  if (a >= 1.0 || b >= 1.0) return 0.0;
+  if (a <= -1.0) return cap(b);
+  if (b <= -1.0) return cap(a);
+  if (a * a + b * b >= 1.0) {
+    if (a >= 0.0 && b >= 0.0) return 0.0;
+    if (a < 0.0 && b < 0.0) return -2.0 * kPi * (a + b);
+    return cap(std::max(a, b));  // the cap of the positive one lies beyond the other plane
+  }
+  const double rho_a = std::sqrt(1.0 - a * a), rho_b = std::sqrt(1.0 - b * b);
+  return std::max(0.0, 2.0 * std::acos(std::clamp(a * b / (rho_a * rho_b), -1.0, 1.0)) -
+                           2.0 * a * std::acos(std::clamp(b / rho_a, -1.0, 1.0)) -
+                           2.0 * b * std::acos(std::clamp(a / rho_b, -1.0, 1.0)));
+}
+
 // Any part {x_a > c_a}. With every c_a in (-1, 0), the complement's caps x_a < c_a overlapping pairwise
 // (c_a^2 + c_b^2 < 1) and |c| > 1 (so that c / |c| lies in the part), the part is in two: a small triangle
 // left between the three caps. It is then taken through its complement, whose planes -c_a are positive, by
@@ -243,6 +261,10 @@ struct RadialMass {
       if (planes == 1) {  // a cap (Archimedes: 2 pi times its height), most particles near the box's sides
         const double e = std::max({c[0], c[1], c[2]}) / r;
         return 2.0 * kPi * (1.0 - std::clamp(e, -1.0, 1.0));
+      }
+      if (planes == 2) {
+        const int missing = c[0] == kNone ? 0 : c[1] == kNone ? 1 : 2;
+        return lens_beyond(c[(missing + 1) % 3] / r, c[(missing + 2) % 3] / r);
       }
       return sphere_beyond({c[0] / r, c[1] / r, c[2] / r});
     }
