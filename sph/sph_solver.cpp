@@ -596,9 +596,10 @@ template <int D>
 double SphSolver<D>::mass() const {
   // On a periodic box every particle's kernel lies in the box: the mass is sum m_j. With open sides it is the
   // interpolant's integral over the box, sum m_j phi_j with phi_j the part of kernel j inside
-  // (sph/kernel_box_fraction.hpp, to about 1e-12): the integral that the projection on the cells approximates
-  // (to its tensor rule's 1e-5 or so), at a small part of its cost (a 3D projection took about 0.4 s a
-  // history row at 32^3 particles; cell_averages still projects for the errors and the fields).
+  // (sph/kernel_box_fraction.hpp, to about 1e-11): the integral that the projection on the cells approximates
+  // (to its tensor rule's error, 1.3e-6 of M on expansion_3d), at a small part of its cost (a 3D projection
+  // took about 0.4 s a history row at 32^3 particles; cell_averages still projects for the errors and
+  // fields).
   if (box_.all_periodic()) return particle_mass();
   constexpr double kNoFace = std::numeric_limits<double>::infinity();
   std::vector<double> part(n_, 0.0);
