@@ -2,10 +2,11 @@
 // edges and corners; the 2^D parts that D planes through one point cut sum to one (every topology of the 3D
 // parts, the two-piece one between three caps included); agreement with nested adaptive quadrature (GSL QAG)
 // of W over the box; and SphSolver::mass(), which sums m_j phi_j, against the grid projection on an open box.
+#include <catch2/catch.hpp>
+
 #include <omp.h>
 
 #include <array>
-#include <catch2/catch.hpp>
 #include <cmath>
 #include <cstring>
 #include <functional>
