@@ -274,8 +274,8 @@ void print_report(const ml::compare::SolverReport& r) {
   fmt::print("  {} steps in {:.3f} s: {:.3e} {}/s{}{}\n", r.steps, r.wall_s, r.throughput, r.work_unit,
              per_step ? fmt::format(" ({:.3e} particle-steps/s)", *per_step) : "",
              r.ranks > 1 ? fmt::format(" ({} ranks, {:.3e} per rank)", r.ranks, r.throughput / r.ranks) : "");
-  // Where the history costs more than a tenth of the steps (SPH on an open box projects its particles for
-  // each row), the time it took besides them.
+  // Where the history costs more than a tenth of the steps (SPH on an open box integrates every particle's
+  // kernel over the box for each row), the time it took besides them.
   if (r.history_s > 0.1 * r.wall_s && r.history_s >= 0.01)
     fmt::print("  mass history: {} rows in {:.3f} s more (the steps' time above leaves them out)\n",
                r.mass_series.size(), r.history_s);

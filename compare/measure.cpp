@@ -199,7 +199,7 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
   for (int a = 0; a < D; ++a) r.grid_cells.push_back(grid.global_cells()[a]);
   if (comm)
     for (int a = 0; a < D; ++a) r.block_first.push_back(grid.first()[a]), r.block_cells.push_back(grid.cells(a));
-  r.open_domain = !c.box.all_periodic();
+  r.open_domain = c.box.has_open_side();  // walls keep the mass in: no outflow to report
   r.work_unit = solver->work_unit();
   const std::vector<double> avg0 = solver->cell_averages(grid);
   r.mass0 = mass0 = solver->mass();

@@ -29,6 +29,13 @@ struct Box {
       if (!periodic(a)) return false;
     return true;
   }
+  // Whether mass can cross a side: some side is neither periodic nor a wall.
+  bool has_open_side() const {
+    for (int a = 0; a < D; ++a)
+      for (Boundary b : boundary[a])
+        if (b != Boundary::kPeriodic && b != Boundary::kWall) return true;
+    return false;
+  }
 
   Vec<D> wrap(Vec<D> x) const {
     for (int a = 0; a < D; ++a)

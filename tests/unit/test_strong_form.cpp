@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "compare/measure.hpp"
 #include "core/butcher_tableau.hpp"
 #include "core/case.hpp"
 #include "core/quadrature.hpp"
@@ -289,6 +290,13 @@ expr = ["sin(_pi*x)"]
     CHECK(std::abs(s.mass() - m0) / m0 <= 1e-13);
     CHECK(std::abs(s.outflow()) <= 1e-14);
   }
+  // A walled box is not open: the run line and summary.json report no outflow or mass balance for it (the run
+  // line said "open boundary: outflow 0").
+  auto c = load_text<1>(text, {"strong.form=conservative"});
+  c.output.snapshots = {c.t_end};
+  CHECK_FALSE(compare::run_solver("strong", c, false).open_domain);
+  c.box.boundary[0][1] = core::Boundary::kOutflow;
+  CHECK(compare::run_solver("strong", c, false).open_domain);
 }
 
 TEST_CASE("Strong form: walls in 2D (the swirl has no normal velocity on the unit square)",
