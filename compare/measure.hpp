@@ -47,8 +47,8 @@ struct SolverReport {
   double max_abs_mass_drift = 0;  // over the whole history, not only at t_end
   // Open domains: mass that left through the boundary, and (M(t) + outflow - M(0)) / scale, the conservation
   // statement that still holds to round-off when mass_drift does not (flux forms: FV, the conservative strong
-  // form; not the advective strong form; SPH counts a particle out when its position leaves while M projects
-  // its kernel, so its balance is O(h), not round-off).
+  // form; not the advective strong form; SPH counts a particle out when its position leaves while M integrates
+  // its kernel over the box, so its balance is O(h), not round-off). Walls and periodic sides only: not open.
   double outflow = 0, mass_balance = 0;
   bool open_domain = false;
   long steps = 0, stage_evaluations = 0, cells = 0, samples = 0;
