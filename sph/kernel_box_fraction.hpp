@@ -1,8 +1,8 @@
 // The part of one particle's kernel inside an axis-aligned box, phi_j = integral over the box of W(x - x_j,
 // h_j) dx, so that the SPH interpolant rho(x) = sum_j m_j W(x - x_j, h_j) holds M = sum_j m_j phi_j inside a
 // box with open sides, with no grid: the projection on cells (sph/projection.*) summed over a grid that spans
-// the box is the same integral up to its tensor rule's error (1.5e-7 of M on expansion_3d at 12^3), at a
-// sixth of the cost (expansion_3d at 32^3 particles: 72 history rows in 4.2 s against 27 s).
+// the box is the same integral up to its tensor rule's error (1.5e-7 of M on expansion_3d at 12^3, 1.3e-6 at
+// 32^3), at a ninth of the cost (expansion_3d at 32^3 particles: 72 history rows in 3.1 s against 27 s).
 //
 // In units of h, with the box's faces at distances d_a along the axes (one face an axis within the support),
 // the inside is {x_a < d_a} and, W being radial, phi is one integral over the radius,
