@@ -219,25 +219,27 @@ long summation_list(const NeighbourList<D>& list, std::span<const Vec<D>> x, std
 }
 
 template <class S, int D>
-VariableHResult variable_h_impl(const NeighbourList<D>& list, double reach, std::span<const Vec<D>> x,
-                                std::span<const double> m, double eta, double tolerance, int max_iterations,
-                                std::span<double> h, std::span<double> rho) {
+VariableHResult variable_h_impl(const NeighbourList<D>& list, std::span<double> reach,
+                                std::span<const Vec<D>> x, std::span<const double> m, double eta,
+                                double tolerance, int max_iterations, std::span<double> h,
+                                std::span<double> rho) {
   using K = Kernel<S, D>;
   const auto order = list.order();
   const int n = static_cast<int>(order.size());
   const auto xs = gather(x, order);
   const auto ms = gather(m, order);
   const auto& box = list.box();
-  const double h_max = reach / S::kSupport;
   VariableHResult result;
-  long pairs = 0;
+  long pairs = 0, beyond = 0;
   int iterations = 0;
-  bool needs_reach = false, converged = true;
-  double wanted = reach;
-#pragma omp parallel for schedule(dynamic, 256) reduction(+ : pairs) reduction(max : iterations, wanted) \
-    reduction(|| : needs_reach) reduction(&& : converged) if (worth_threads(n))
+  bool converged = true;
+  double widest = 0;
+#pragma omp parallel for schedule(dynamic, 256) reduction(+ : pairs, beyond) reduction(max : iterations, widest) \
+    reduction(&& : converged) if (worth_threads(n))
   for (int k = 0; k < n; ++k) {
     const int i = order[k];
+    const double h_max = reach[i] / S::kSupport;
+    bool needs_reach = false;
     const auto nb = list.neighbours(k);
     // Distances once; h changes, the positions do not.
     std::vector<double> r(nb.size());
@@ -266,7 +268,8 @@ VariableHResult variable_h_impl(const NeighbourList<D>& list, double reach, std:
       next = std::clamp(next, 0.5 * hk, 2.0 * hk);
       if (next > h_max) {
         needs_reach = true;
-        wanted = std::max(wanted, 1.25 * K::support(next));
+        ++beyond;
+        reach[i] = 1.25 * K::support(next);
         next = h_max;
         hk = next;
         break;
@@ -279,11 +282,13 @@ VariableHResult variable_h_impl(const NeighbourList<D>& list, double reach, std:
     h[i] = hk;
     rho[i] = rho_s;
     iterations = std::max(iterations, it);
+    widest = std::max(widest, reach[i]);
   }
   result.pairs = pairs;
   result.iterations = iterations;
-  result.needs_reach = needs_reach;
-  result.reach = wanted;
+  result.needs_reach = beyond > 0;
+  result.particles_beyond = beyond;
+  result.reach = widest;
   result.converged = converged;
   return result;
 }
@@ -360,9 +365,10 @@ long summation_density(KernelKind kernel, const NeighbourList<D>& list, std::spa
 }
 
 template <int D>
-VariableHResult variable_h_summation(KernelKind kernel, const NeighbourList<D>& list, double reach,
+VariableHResult variable_h_summation(KernelKind kernel, const NeighbourList<D>& list, std::span<double> reach,
                                      std::span<const Vec<D>> x, std::span<const double> m, double eta,
-                                     double tolerance, int max_iterations, std::span<double> h, std::span<double> rho) {
+                                     double tolerance, int max_iterations, std::span<double> h,
+                                     std::span<double> rho) {
   return with_kernel(kernel, [&](auto s) {
     return variable_h_impl<decltype(s), D>(list, reach, x, m, eta, tolerance, max_iterations, h, rho);
   });
@@ -415,21 +421,21 @@ void dehnen_aly_correction(KernelKind kernel, double h_over_spacing, std::span<c
   }
 }
 
-#define MASSLAB_INSTANTIATE(D)                                                                                      \
-  template long summation_density<D>(KernelKind, const CellList<D>&, std::span<const double>,                       \
-                                     std::span<const double>, std::span<double>);                                  \
-  template long summation_density<D>(KernelKind, const NeighbourList<D>&, std::span<const Vec<D>>,                  \
-                                     std::span<const double>, std::span<const double>, std::span<double>);         \
-  template VariableHResult variable_h_summation<D>(KernelKind, const NeighbourList<D>&, double,                     \
-                                                   std::span<const Vec<D>>, std::span<const double>, double, double, \
-                                                   int, std::span<double>, std::span<double>);                     \
-  template long continuity_rate<D>(KernelKind, bool, const NeighbourList<D>&, std::span<const Vec<D>>,              \
-                                   std::span<const Vec<D>>, std::span<const double>, std::span<const double>,       \
-                                   std::span<const double>, std::span<double>);                                    \
-  template long shepard_filter<D>(KernelKind, const CellList<D>&, std::span<const double>, std::span<const double>, \
-                                  std::span<const double>, std::span<double>);                                     \
-  template void dehnen_aly_correction<D>(KernelKind, double, std::span<const double>, std::span<const double>,      \
-                                         std::span<double>);
+#define MASSLAB_INSTANTIATE(D)                                                                               \
+  template long summation_density<D>(KernelKind, const CellList<D>&, std::span<const double>,                \
+                                     std::span<const double>, std::span<double>);                            \
+  template long summation_density<D>(KernelKind, const NeighbourList<D>&, std::span<const Vec<D>>,           \
+                                     std::span<const double>, std::span<const double>, std::span<double>);   \
+  template VariableHResult variable_h_summation<D>(KernelKind, const NeighbourList<D>&, std::span<double>,   \
+                                                   std::span<const Vec<D>>, std::span<const double>, double, \
+                                                   double, int, std::span<double>, std::span<double>);       \
+  template long continuity_rate<D>(KernelKind, bool, const NeighbourList<D>&, std::span<const Vec<D>>,       \
+                                   std::span<const Vec<D>>, std::span<const double>,                         \
+                                   std::span<const double>, std::span<const double>, std::span<double>);     \
+  template long shepard_filter<D>(KernelKind, const CellList<D>&, std::span<const double>,                   \
+                                  std::span<const double>, std::span<const double>, std::span<double>);      \
+  template void dehnen_aly_correction<D>(KernelKind, double, std::span<const double>,                        \
+                                         std::span<const double>, std::span<double>);
 MASSLAB_INSTANTIATE(1)
 MASSLAB_INSTANTIATE(2)
 MASSLAB_INSTANTIATE(3)

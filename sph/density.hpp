@@ -29,19 +29,23 @@ long summation_density(KernelKind kernel, const NeighbourList<D>& list, std::spa
 struct VariableHResult {
   long pairs = 0;
   int iterations = 0;      // largest Newton iteration count of any particle
-  bool needs_reach = false;  // some h_i wanted a support beyond the lists: enlarge to `reach` and call again
-  double reach = 0;
+  bool needs_reach =
+      false;         // some h_i wanted a support beyond its list: reach_i enlarged, update, call again
+  double reach = 0;  // the largest reach_i on return
+  long particles_beyond = 0;  // how many wanted more
   bool converged = true;
 };
 
 // Solves rho_i = sum_j m_j W(r_ij, h_i) together with h_i = eta (m_i / rho_i)^(1/D) for every particle by
-// Newton-Raphson on F(h) = rho_sum(h) - m (eta / h)^D, to |dh| / h < tolerance; h holds the start values on input.
-// The lists must hold every pair closer than `reach`; a particle whose support would pass it stops there and the
-// result asks for a larger reach.
+// Newton-Raphson on F(h) = rho_sum(h) - m (eta / h)^D, to |dh| / h < tolerance; h holds the start values on
+// input. Particle i's list must hold every pair closer than reach_i (particle order; NeighbourList::update
+// with these radii); a particle whose support would pass it stops there, and reach_i is set to 1.25 of the
+// support it wanted and the result asks for another call.
 template <int D>
-VariableHResult variable_h_summation(KernelKind kernel, const NeighbourList<D>& list, double reach,
+VariableHResult variable_h_summation(KernelKind kernel, const NeighbourList<D>& list, std::span<double> reach,
                                      std::span<const Vec<D>> x, std::span<const double> m, double eta,
-                                     double tolerance, int max_iterations, std::span<double> h, std::span<double> rho);
+                                     double tolerance, int max_iterations, std::span<double> h,
+                                     std::span<double> rho);
 
 // d rho_i / dt = sum_j m_j (u_i - u_j) . grad_i W_ij, or with the gradient correction
 // d rho_i / dt = rho_i tr(M_i^-1 G_i), M_i = sum_j m_j grad_i W_ij (x_j - x_i)^T, G_i = sum_j m_j grad_i W_ij (u_i - u_j)^T,

@@ -32,10 +32,25 @@ int clamped_floor(double v, int lo, int hi) {
 }  // namespace
 
 template <int D>
-CellList<D>::CellList(const core::Box<D>& box, double radius) : box_(box), radius_(radius) {
-  if (!(radius > 0) || !std::isfinite(radius))
+CellList<D>::CellList(const core::Box<D>& box, double radius, double widest) : box_(box), radius_(radius) {
+  if (!(radius > 0) || !std::isfinite(radius) || !(widest <= radius || std::isfinite(widest)))
     throw std::invalid_argument("CellList: the search radius must be positive and finite, got " +
-                                std::to_string(radius));
+                                std::to_string(radius) + " (widest " + std::to_string(widest) + ")");
+  size_periodic_cells(radius);
+  if (widest <= radius) return;
+  // A periodic axis needs 2 reach_for(widest) + 1 cells, else one cell would be visited twice: cells for
+  // widest.
+  for (int a = 0; a < D; ++a)
+    if (periodic_[a] && n_[a] < 2 * static_cast<int>(std::ceil(widest / cell_size_[a])) + 1) {
+      radius_ = widest;
+      size_periodic_cells(widest);
+      return;
+    }
+}
+
+template <int D>
+void CellList<D>::size_periodic_cells(double radius) {
+  const core::Box<D>& box = box_;
   for (int a = 0; a < D; ++a) {
     periodic_[a] = box.periodic(a);
     if (periodic_[a] && radius > 0.5 * box.length(a))
@@ -166,7 +181,21 @@ NeighbourList<D>::NeighbourList(const core::Box<D>& box, double radius) : box_(b
 
 template <int D>
 void NeighbourList<D>::build(std::span<const Vec<D>> x) {
-  CellList<D> cells(box_, radius_);
+  radii_.clear();
+  build_lists<false>(x);
+}
+
+template <int D>
+template <bool kPerParticle>
+void NeighbourList<D>::build_lists(std::span<const Vec<D>> x) {
+  double cell_radius = radius_;
+  if constexpr (kPerParticle) {
+    // Cells for the median radius; the widest particles search further.
+    std::vector<double> r(radii_);
+    std::nth_element(r.begin(), r.begin() + static_cast<std::ptrdiff_t>(r.size() / 2), r.end());
+    cell_radius = r.empty() ? radius_ : r[r.size() / 2];
+  }
+  CellList<D> cells(box_, cell_radius, radius_);
   cells.build(x);
   const int n = static_cast<int>(x.size());
   order_.assign(cells.order().begin(), cells.order().end());
@@ -193,10 +222,16 @@ void NeighbourList<D>::build(std::span<const Vec<D>> x) {
       // Branch-free compaction: every candidate is written, the count advances only for neighbours.
       std::array<const double*, D> axis;
       for (int a = 0; a < D; ++a) axis[a] = cells.sorted_axis(a).data();
-      const double r2max = radius_ * radius_;
+      double r2max = radius_ * radius_;
+      int reach = cells.reach_cells();
       for (int k = begin; k < end; ++k) {
         start[k - begin] = used;
-        cells.for_each_segment(k, [&](int b, int e, const Vec<D>& shift) {
+        if constexpr (kPerParticle) {
+          const double r = radii_[order_[k]];
+          r2max = r * r;
+          reach = cells.reach_for(r);
+        }
+        cells.for_each_segment(k, reach, [&](int b, int e, const Vec<D>& shift) {
           room(static_cast<std::size_t>(e - b));
           int* out = buf.data() + used;
           std::size_t count = 0;
@@ -216,7 +251,10 @@ void NeighbourList<D>::build(std::span<const Vec<D>> x) {
     } else {
       for (int k = begin; k < end; ++k) {
         start[k - begin] = used;
-        cells.for_each_neighbour(k, [&](int k2, const Vec<D>&, double) {
+        // Cells for the widest radius here (CellList: minimum image); cut at the particle's own.
+        const double r = kPerParticle ? radii_[order_[k]] : radius_;
+        cells.for_each_neighbour(k, [&](int k2, const Vec<D>&, double r2) {
+          if (!(r2 < r * r)) return;
           room(1);
           buf[used++] = k2;
         });
@@ -231,13 +269,19 @@ void NeighbourList<D>::build(std::span<const Vec<D>> x) {
 }
 
 template <int D>
-bool NeighbourList<D>::stale(std::span<const Vec<D>> x, double reach) const {
-  if (x.size() != reference_.size()) return true;
+double NeighbourList<D>::displacement(std::span<const Vec<D>> x) const {
+  if (x.size() != reference_.size()) return std::numeric_limits<double>::infinity();
   double d2max = 0;
   const int n = static_cast<int>(x.size());
 #pragma omp parallel for schedule(static) reduction(max : d2max) if (worth_threads(n))
   for (int i = 0; i < n; ++i) d2max = std::max(d2max, squared_norm<D>(box_.minimum_image(x[i] - reference_[i])));
-  return 2.0 * std::sqrt(d2max) + reach > radius_;
+  return std::sqrt(d2max);
+}
+
+template <int D>
+bool NeighbourList<D>::stale(std::span<const Vec<D>> x, double reach) const {
+  if (!radii_.empty()) return true;  // built with radii per particle
+  return 2.0 * displacement(x) + reach > radius_;
 }
 
 template <int D>
@@ -247,6 +291,39 @@ bool NeighbourList<D>::update(std::span<const Vec<D>> x, double reach, double sk
   for (int a = 0; a < D; ++a)
     if (box_.periodic(a)) radius_ = std::min(radius_, std::max(reach, 0.5 * box_.length(a)));
   build(x);
+  return true;
+}
+
+template <int D>
+bool NeighbourList<D>::stale(std::span<const Vec<D>> x, std::span<const double> reach) const {
+  if (radii_.size() != x.size() || reach.size() != x.size()) return true;
+  const double moved = 2.0 * displacement(x);
+  const int n = static_cast<int>(x.size());
+  bool missing = false;
+#pragma omp parallel for schedule(static) reduction(|| : missing) if (worth_threads(n))
+  for (int i = 0; i < n; ++i) missing = missing || moved + reach[i] > radii_[i];
+  return missing;
+}
+
+template <int D>
+bool NeighbourList<D>::update(std::span<const Vec<D>> x, std::span<const double> reach, double skin) {
+  if (reach.size() != x.size())
+    throw std::invalid_argument("NeighbourList: " + std::to_string(reach.size()) + " radii for " +
+                                std::to_string(x.size()) + " particles");
+  if (builds_ > 0 && !stale(x, reach)) return false;
+  double half_period = std::numeric_limits<double>::infinity();
+  for (int a = 0; a < D; ++a)
+    if (box_.periodic(a)) half_period = std::min(half_period, 0.5 * box_.length(a));
+  radii_.resize(x.size());
+  radius_ = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    if (!(reach[i] > 0) || !std::isfinite(reach[i]))
+      throw std::invalid_argument("NeighbourList: the reach of particle " + std::to_string(i) +
+                                  " must be positive and finite, got " + std::to_string(reach[i]));
+    radii_[i] = std::min(reach[i] + skin, std::max(reach[i], half_period));
+    radius_ = std::max(radius_, radii_[i]);
+  }
+  build_lists<true>(x);
   return true;
 }
 

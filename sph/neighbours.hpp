@@ -27,17 +27,20 @@ inline double squared_norm(const Vec<D>& d) {
   return s;
 }
 
-// Particles binned into cells of size >= radius / R, sorted by cell (counting sort) with a wrapped copy of their
-// positions in that order, so pair loops read memory in cell order; a particle's candidates are the (2R + 1)^D
-// cells around its own. R = 2 (half-size cells) where every periodic axis has at least 5 of them: the searched
-// volume is then (5/2)^D radius^D instead of 3^D radius^D, 1.7x fewer candidates in 3D; else R = 1. Periodic
-// axes need 2R + 1 cells or more; with fewer than 3 (radius > L/3) that axis collapses to one cell searched with
-// the minimum image, which is exact while radius <= L/2; beyond that a particle meets several images of one
-// neighbour and the constructor throws.
+// Particles binned into cells of size >= radius / R, sorted by cell (counting sort) with a wrapped copy of
+// their positions in that order, so pair loops read memory in cell order; a particle's candidates are the (2R
+// + 1)^D cells around its own. R = 2 (half-size cells) where every periodic axis has at least 5 of them: the
+// searched volume is then (5/2)^D radius^D instead of 3^D radius^D, 1.7x fewer candidates in 3D; else R = 1.
+// Periodic axes need 2R + 1 cells or more; with fewer than 3 (radius > L/3) that axis collapses to one cell
+// searched with the minimum image, which is exact while radius <= L/2; beyond that a particle meets several
+// images of one neighbour and the constructor throws. A search wider than `radius` for some particles
+// (variable h: a few particles of large h among many of small h) searches ceil(r / cell size) cells on each
+// side of those (reach_for(r), for_each_segment(k, reach, g)), up to `widest`; where a periodic axis has too
+// few cells for that reach, the cells are sized by `widest`.
 template <int D>
 class CellList {
  public:
-  CellList(const core::Box<D>& box, double radius);
+  CellList(const core::Box<D>& box, double radius, double widest = 0);
 
   // Bins the particles. Positions may lie outside the box on periodic axes (they are wrapped) and anywhere on
   // open axes (the cells then span the particles' extent).
@@ -68,6 +71,13 @@ class CellList {
   }
 
   int reach_cells() const { return reach_; }  // R: cells searched on each side
+  // The cells to search on each side for neighbours within r (<= widest; after build): R up to the radius.
+  int reach_for(double r) const {
+    if (r <= radius_) return reach_;
+    int cells = reach_;
+    for (int a = 0; a < D; ++a) cells = std::max(cells, static_cast<int>(std::ceil(r / cell_size_[a])));
+    return cells;
+  }
   // Runs of consecutive sorted particles around sorted particle k: calls g(begin, end, shift) for every run of
   // neighbouring cells along x (up to 2R + 1 cells; split where the periodic wrap changes the image), each with its one
   // image shift, so that d = (x_k + shift) - x_k2. Particle k itself lies in one of the runs. Needs
@@ -75,18 +85,27 @@ class CellList {
   bool segments_exact() const { return !any_minimum_image_; }
   template <class G>
   void for_each_segment(int k, G&& g) const {
-    for_each_cell_segment(cell_[k], g);
+    for_each_cell_segment(cell_[k], reach_, g);
+  }
+  // The same over `reach` cells on each side (reach_for of the particle's radius).
+  template <class G>
+  void for_each_segment(int k, int reach, G&& g) const {
+    for_each_cell_segment(cell_[k], reach, g);
   }
   // The same runs for every particle of cell `cell` (they depend on the cell alone).
   template <class G>
   void for_each_cell_segment(int cell, G&& g) const {
+    for_each_cell_segment(cell, reach_, g);
+  }
+  template <class G>
+  void for_each_cell_segment(int cell, int reach, G&& g) const {
     std::array<int, D> c;
     int rest = cell;
     for (int a = 0; a < D; ++a) {
       c[a] = rest % n_[a];
       rest /= n_[a];
     }
-    rows<D - 1>(c, 0, Vec<D>::Zero(), g);
+    rows<D - 1>(c, 0, Vec<D>::Zero(), reach, g);
   }
   // The particles of cell `cell` are the sorted positions [cell_begin(cell), cell_begin(cell + 1)).
   int cell_begin(int cell) const { return start_[cell]; }
@@ -136,9 +155,9 @@ class CellList {
   }
 
   template <int A, class G>
-  void rows(const std::array<int, D>& c, int cell, Vec<D> shift, G& g) const {
+  void rows(const std::array<int, D>& c, int cell, Vec<D> shift, int R, G& g) const {
     if constexpr (A == 0) {
-      const int n = n_[0], cx = c[0], R = reach_;
+      const int n = n_[0], cx = c[0];
       auto run = [&](int c_lo, int c_hi, double sx) {
         Vec<D> s = shift;
         s[0] += sx;
@@ -156,10 +175,10 @@ class CellList {
         run(cx - R, cx + R, 0.0);
       }
     } else {
-      for (int o = -reach_; o <= reach_; ++o) {
+      for (int o = -R; o <= R; ++o) {
         int cn;
         Vec<D> s = shift;
-        if (neighbour_cell(A, c[A] + o, cn, s[A])) rows<A - 1>(c, cell + cn * stride_[A], s, g);
+        if (neighbour_cell(A, c[A] + o, cn, s[A])) rows<A - 1>(c, cell + cn * stride_[A], s, R, g);
       }
     }
   }
@@ -203,6 +222,8 @@ class CellList {
     }
   }
 
+  void size_periodic_cells(double radius);
+
   core::Box<D> box_;
   double radius_;
   int reach_ = 1;
@@ -224,9 +245,13 @@ std::vector<std::vector<int>> brute_force_neighbours(const core::Box<D>& box, st
 template <int D>
 std::vector<std::vector<int>> cell_list_neighbours(const CellList<D>& cells);
 
-// Verlet lists: for every particle the neighbours within radius = reach + skin at the time of the build. The lists
-// stay complete for pairs closer than `reach_now` while 2 max|x - x_build| + reach_now <= radius, since two
-// particles can close their distance by at most twice the largest displacement.
+// Verlet lists: for every particle the neighbours within radius = reach + skin at the time of the build. The
+// lists stay complete for pairs closer than `reach_now` while 2 max|x - x_build| + reach_now <= radius, since
+// two particles can close their distance by at most twice the largest displacement. Or a radius per particle
+// (variable h, a gather sum over the neighbours within particle i's support): particle i's list holds the
+// neighbours within radius_i = reach_i + skin. Cells are sized by the median radius and a particle of larger
+// radius searches more of them (CellList::reach_for), so that a few particles of large h do not make every
+// particle search their volume.
 template <int D>
 class NeighbourList {
  public:
@@ -237,8 +262,12 @@ class NeighbourList {
   bool stale(std::span<const Vec<D>> x, double reach) const;
   // Rebuilds (with a larger radius if reach + skin needs it) when stale; returns whether it rebuilt.
   bool update(std::span<const Vec<D>> x, double reach, double skin);
+  // Radii per particle (particle order): stale when some particle's list misses a pair within its reach_i;
+  // a rebuild gives particle i the radius reach_i + skin (at most half a periodic length).
+  bool stale(std::span<const Vec<D>> x, std::span<const double> reach) const;
+  bool update(std::span<const Vec<D>> x, std::span<const double> reach, double skin);
 
-  double radius() const { return radius_; }
+  double radius() const { return radius_; }  // the largest radius of any particle's list
   long builds() const { return builds_; }
   std::size_t size() const { return order_.size(); }
   std::span<const int> order() const { return order_; }
@@ -248,8 +277,14 @@ class NeighbourList {
   const core::Box<D>& box() const { return box_; }
 
  private:
+  double displacement(
+      std::span<const Vec<D>> x) const;  // max |x - x_build|; infinity where the count changed
+  template <bool kPerParticle>
+  void build_lists(std::span<const Vec<D>> x);
+
   core::Box<D> box_;
   double radius_;
+  std::vector<double> radii_;  // per particle (particle order), or empty: radius_ for all
   long builds_ = 0;
   std::vector<int> order_;
   // Lists of contiguous blocks of sorted particles, one block per thread, kept between builds so a rebuild reuses

@@ -524,19 +524,23 @@ void SphSolver<D>::summation(const std::vector<Vec<D>>& x) {
     cells_->build(x);
     pairs_ += static_cast<double>(summation_density<D>(kernel_, *cells_, m_, std::span<const double>(&h0_, 1), rho_));
   } else {
+    // Each particle searches 1.25 supports of its own h plus the skin (a list radius per particle): the few
+    // particles of large h at the corners of an inflow reservoir no longer set every particle's search
+    // volume.
     const double skin = kSkinFraction * support_q * h0_;
-    double reach = 1.25 * support_q * *std::max_element(h_.begin(), h_.end());
-    if (!list_) list_ = std::make_unique<NeighbourList<D>>(box_, reach + skin);
+    search_reach_.resize(n_);
+    for (std::size_t i = 0; i < n_; ++i) search_reach_[i] = 1.25 * support_q * h_[i];
+    if (!list_) list_ = std::make_unique<NeighbourList<D>>(box_, 1.25 * support_q * h0_ + skin);
     for (int attempt = 0;; ++attempt) {
-      in_neighbour_search(steps_, t_, [&] { list_->update(x, reach, skin); });
+      in_neighbour_search(steps_, t_, [&] { list_->update(x, search_reach_, skin); });
       const VariableHResult r =
-          variable_h_summation<D>(kernel_, *list_, reach, x, m_, eta_, h_tolerance_, 100, h_, rho_);
+          variable_h_summation<D>(kernel_, *list_, search_reach_, x, m_, eta_, h_tolerance_, 100, h_, rho_);
       pairs_ += static_cast<double>(r.pairs);
       if (!r.needs_reach && r.converged) break;
       if (attempt == 20 || (!r.needs_reach && !r.converged))
-        throw core::NumericalError(steps_, t_, "variable-h iteration",
-                                   fmt::format("h = eta (m/rho)^(1/D) did not converge to {:g}", h_tolerance_));
-      reach = r.reach;
+        throw core::NumericalError(
+            steps_, t_, "variable-h iteration",
+            fmt::format("h = eta (m/rho)^(1/D) did not converge to {:g}", h_tolerance_));
     }
   }
   if (dehnen_aly_)

@@ -147,6 +147,7 @@ class SphSolver final : public core::Solver<D> {
   std::vector<Vec<D>> shape_;
   long shape_steps_ = -1;
   std::vector<double> h_scratch_;
+  std::vector<double> search_reach_;  // variable-h summation: each particle's list reach (summation())
   std::unique_ptr<NeighbourList<D>> list_;
   std::unique_ptr<CellList<D>> cells_;  // summation density with a fixed h
   std::unique_ptr<core::TimeIntegrator> integrator_;

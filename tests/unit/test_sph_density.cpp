@@ -165,9 +165,9 @@ TEMPLATE_TEST_CASE_SIG("Variable h solves h = eta (m/rho)^(1/D) to the tolerance
     for (int a = 0; a < D; ++a) volume *= box.length(a) / n;
     const double dx = std::pow(volume, 1.0 / D);
     std::vector<double> h(x.size(), eta * dx), rho(x.size());
-    const double reach = 1.5 * 2 * eta * dx;
-    sph::NeighbourList<D> list(box, reach);
-    list.build(x);
+    std::vector<double> reach(x.size(), 1.5 * 2 * eta * dx);
+    sph::NeighbourList<D> list(box, reach[0]);
+    list.update(x, reach, 0.0);
     const auto r = sph::variable_h_summation<D>(KernelKind::kCubic, list, reach, x, m, eta, tol, 50, h, rho);
     CHECK(r.converged);
     CHECK_FALSE(r.needs_reach);

@@ -147,6 +147,99 @@ TEMPLATE_TEST_CASE_SIG("Verlet lists stay complete until a particle has moved ha
   CHECK(verlet_sets<D>(list, x, reach) == sph::brute_force_neighbours<D>(box, x, reach));
 }
 
+TEMPLATE_TEST_CASE_SIG("Verlet lists with a radius per particle hold exactly each particle's own neighbours",
+                       "[unit][sph][neighbours]", ((int D), D), 1, 2, 3) {
+  // Variable h: most particles search r0, a few (every 17th) 1.7, 2.6 or 4 r0, so that they reach past the 2
+  // half-size cells of the median radius; in the periodic box with r0 = 0.12 the widest (0.48 and its skin,
+  // capped at half the axis 1.0 long) needs more cells on each side than the axis has: cells sized by it.
+  for (bool periodic : {true, false}) {
+    const auto box = test_box<D>(periodic);
+    auto x = random_points(box, D == 1 ? 300 : 600, 31 + D);
+    for (double r0 : {0.05, 0.12}) {
+      INFO((periodic ? "periodic" : "open") << " r0 " << r0);
+      std::vector<double> reach(x.size(), r0);
+      for (std::size_t i = 0; i < x.size(); i += 17)
+        reach[i] = (i % 3 == 0 ? 1.7 : i % 3 == 1 ? 2.6 : 4.0) * r0;
+      const double skin = 0.2 * r0;
+      sph::NeighbourList<D> list(box, r0);
+      CHECK(list.update(x, reach, skin));
+      auto own_sets = [&](std::span<const Vec<D>> p, bool cut) {  // the list's sets, cut at reach_i or not
+        std::vector<std::vector<int>> out(p.size());
+        const auto order = list.order();
+        for (int k = 0; k < static_cast<int>(p.size()); ++k) {
+          const int i = order[k];
+          for (int k2 : list.neighbours(k)) {
+            const int j = order[k2];
+            if (!cut || sph::squared_norm<D>(box.minimum_image(p[i] - p[j])) < reach[i] * reach[i])
+              out[i].push_back(j);
+          }
+          std::sort(out[i].begin(), out[i].end());
+        }
+        return out;
+      };
+      double half = 1.0;  // half the shortest periodic axis: no radius above it (unless its reach is)
+      for (int a = 0; a < D; ++a) half = std::min(half, periodic ? 0.5 * box.length(a) : 1.0);
+      // Brute force within reach_i + extra, capped at half.
+      auto oracle = [&](std::span<const Vec<D>> p, double extra) {
+        std::vector<std::vector<int>> out(p.size());
+        for (std::size_t i = 0; i < p.size(); ++i) {
+          const double r = std::min(reach[i] + extra, std::max(reach[i], half));
+          for (std::size_t j = 0; j < p.size(); ++j)
+            if (j != i && sph::squared_norm<D>(box.minimum_image(box.wrap(p[i]) - box.wrap(p[j]))) < r * r)
+              out[i].push_back(static_cast<int>(j));
+        }
+        return out;
+      };
+      CHECK(own_sets(x, false) == oracle(x, skin));  // exactly the pairs within reach_i + skin, nothing more
+      CHECK(list.radius() == Approx(std::min(4.0 * r0 + skin, half)).epsilon(0).margin(1e-15));
+      // Moving every particle by less than skin / 2 keeps them complete; a larger reach makes them stale.
+      std::mt19937_64 engine(7);
+      std::uniform_real_distribution<double> jiggle(-1.0, 1.0);
+      auto moved = x;
+      for (auto& p : moved) {
+        Vec<D> d;
+        for (int a = 0; a < D; ++a) d[a] = jiggle(engine);
+        p += (0.49 * skin / 2) * d.normalized();
+      }
+      CHECK_FALSE(list.stale(moved, reach));
+      CHECK_FALSE(list.update(moved, reach, skin));
+      CHECK(own_sets(moved, true) == oracle(moved, 0.0));
+      reach[5] += 0.6 * skin;  // beyond what the moves left of its skin
+      CHECK(list.stale(moved, reach));
+      CHECK(list.update(moved, reach, skin));
+      CHECK(own_sets(moved, false) == oracle(moved, skin));
+    }
+  }
+}
+
+TEST_CASE("A radius per particle near half the period along x: cells sized by the widest",
+          "[unit][sph][neighbours]") {
+  // 25 cells of r0 / 2 on a periodic axis 1.25 long; a reach of 0.62 needs 13 on each side, 27 > 25: a row of
+  // cells searched from both ends at once would run past its last cell. The constructor sizes the cells by
+  // it.
+  core::Box<1> box;
+  box.lo[0] = 0.0;
+  box.hi[0] = 1.25;
+  box.boundary[0] = {core::Boundary::kPeriodic, core::Boundary::kPeriodic};
+  auto x = random_points(box, 200, 41);
+  x[0][0] = 0.62;  // in cell 12, the one whose 13 cells each side wrap past both ends
+  std::vector<double> reach(x.size(), 0.1);
+  reach[0] = 0.62;
+  sph::NeighbourList<1> list(box, 0.1);
+  list.update(x, reach, 0.0);
+  const auto order = list.order();
+  std::vector<std::vector<int>> got(x.size()), oracle(x.size());
+  for (int k = 0; k < static_cast<int>(x.size()); ++k) {
+    for (int k2 : list.neighbours(k)) got[order[k]].push_back(order[k2]);
+    std::sort(got[order[k]].begin(), got[order[k]].end());
+  }
+  for (std::size_t i = 0; i < x.size(); ++i)
+    for (std::size_t j = 0; j < x.size(); ++j)
+      if (j != i && sph::squared_norm<1>(box.minimum_image(x[i] - x[j])) < reach[i] * reach[i])
+        oracle[i].push_back(static_cast<int>(j));
+  CHECK(got == oracle);
+}
+
 TEMPLATE_TEST_CASE_SIG("A vanishing radius or far-off particles keep the cell counts inside an int",
                        "[unit][sph][neighbours]", ((int D), D), 1, 2, 3) {
   // L / radius = 1e300 cells per periodic axis, and particles 1e300 apart on open axes, used to be converted
