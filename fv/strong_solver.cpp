@@ -154,6 +154,8 @@ class StrongOperator {
       longest = std::max(longest, ax.n);
     }
     if (analytic_div_) div_.assign(size_, 0.0);
+    for (int o = -kStrongReach; o <= kStrongReach; ++o)
+      if (diff_.plus[o + kStrongReach] != 0 || diff_.minus[o + kStrongReach] != 0) taps_at_[taps_++] = o;
     line_size_ = longest + 2 * kStrongReach;
     evaluate_velocities(0.0);
     for (int a = 0; a < D; ++a) {
@@ -199,8 +201,13 @@ class StrongOperator {
       if (!active_[a]) continue;
       Axis& ax = axes_[a];
       fill_inflow(a, t, scale);
-      core::parallel_for(ax.pencils, static_cast<long>(size_) * diff_.width,
-                         [&](long p) { line(a, p, scale, rho, out, buffers_[omp_get_thread_num()].data()); });
+      if (ax.stride > 1 && !conservative_) {
+        strided_rates(a, scale, rho, out);  // y and z: row by row
+      } else {
+        core::parallel_for(ax.pencils, static_cast<long>(size_) * diff_.width, [&](long p) {
+          line(a, p, scale, rho, out, buffers_[omp_get_thread_num()].data());
+        });
+      }
       if (ax.kind[0] != Boundary::kPeriodic)
         for (long p = 0; p < ax.pencils; ++p)
           outflow_rate += ax.rate[p];  // in pencil order: thread-independent
@@ -221,6 +228,8 @@ class StrongOperator {
     std::array<std::vector<double>, 2> ghost_u, face_u, ghost_rho;
     std::array<std::vector<char>, 2> inflow;
     std::vector<double> rate;  // per pencil: net outflow rate through its two boundary faces
+    // Open sides of a strided axis (strided_rates): the ghost rows, [k - 1][pencil].
+    std::array<std::vector<double>, 2> ghost_row_rho, ghost_row_u;
     std::ptrdiff_t base(long p) const {
       return (p % stride) + (p / stride) * stride * static_cast<std::ptrdiff_t>(n);
     }
@@ -287,23 +296,12 @@ class StrongOperator {
     }
   }
 
-  // One pencil along axis a: copy rho and u_a into a line with ghosts, difference, accumulate into out.
-  void line(int a, long p, double scale, const double* rho, double* out, double* buffer) {
-    Axis& ax = axes_[a];
+  // The ghosts of pencil p's line, r[j] and v[j] for j = -R .. -1 and n .. n + R - 1, from its points
+  // r[0 .. n-1] and v[0 .. n-1]: periodic copy, wall mirror, inflow values, outflow extrapolation; zero
+  // beyond the difference's reach (weight 0).
+  void fill_ghosts(const Axis& ax, long p, double scale, double* r, double* v) const {
     const int n = ax.n, R = kStrongReach, g = diff_.reach;
-    const std::ptrdiff_t s = ax.stride, base = ax.base(p);
-    double* r = buffer + R;  // r[-R .. n + R)
-    double* v = r + line_size_;
-    double* fp = v + line_size_;
-    double* fm = fp + line_size_;
-    double* face = fm + line_size_;  // face[i] = F_{i+1/2}, i = -1 .. n-1 (conservative form)
-    const std::vector<double>& u = u_[a];
-    for (int j = 0; j < n; ++j) {
-      r[j] = rho[base + j * s];
-      v[j] = scale * u[base + j * s];
-    }
-    for (int k = g + 1; k <= R; ++k)
-      r[-k] = v[-k] = r[n - 1 + k] = v[n - 1 + k] = 0.0;  // beyond reach: weight 0
+    for (int k = g + 1; k <= R; ++k) r[-k] = v[-k] = r[n - 1 + k] = v[n - 1 + k] = 0.0;
     for (int side = 0; side < 2; ++side) {
       for (int k = 1; k <= g; ++k) {
         const int gi = ghost_index(ax, side, k);
@@ -334,28 +332,217 @@ class StrongOperator {
         }
       }
     }
-    const double inv_dx = 1.0 / ax.dx;
-    const double* plus = diff_.plus.data() + R;  // plus[o], o = -R..R
-    const double* minus = diff_.minus.data() + R;
-    if (!conservative_) {
-      const bool discrete_div = !analytic_div_;
-      for (int j = 0; j < n; ++j) {
-        const double* d = v[j] >= 0 ? plus : minus;
-        double dr = 0, du = 0;
-        for (int o = -R; o <= R; ++o) dr += d[o] * r[j + o];
-        double rate = v[j] * dr;
-        if (discrete_div) {
-          for (int o = -R; o <= R; ++o) du += d[o] * v[j + o];
-          rate += r[j] * du;
+  }
+
+  // A row of a strided axis: the `stride` points of one index j along it and one outer index, adjacent in
+  // memory. Each point of the difference's stencil is a whole row: an interior row of rho and u_a, or a ghost
+  // row (periodic: the row it copies; wall: the mirror row with -u; open sides: rows made by ghost_rows()).
+  // v = factor u, which gives line()'s bits: -(scale u) = (-scale) u exactly.
+  struct RowRef {
+    const double* rho;
+    const double* u;
+    double factor;
+  };
+
+  // The ghost rows of the open sides of a strided axis, for all pencils (index p): the inflow values or the
+  // outflow extrapolation of fill_ghosts(), row by row; u_a at the ghost points as stored.
+  void ghost_rows(Axis& ax, const double* rho) {
+    const int n = ax.n, g = diff_.reach;
+    const std::ptrdiff_t s = ax.stride;
+    for (int side = 0; side < 2; ++side) {
+      if (!open(ax.kind[side])) continue;
+      ax.ghost_row_rho[side].resize(static_cast<std::size_t>(ax.pencils) * g);
+      ax.ghost_row_u[side].resize(static_cast<std::size_t>(ax.pencils) * g);
+      for (int k = 1; k <= g; ++k) {
+        double* gr = ax.ghost_row_rho[side].data() + static_cast<std::size_t>(k - 1) * ax.pencils;
+        double* gu = ax.ghost_row_u[side].data() + static_cast<std::size_t>(k - 1) * ax.pencils;
+        const auto& e = extrapolation_[k - 1];
+        for (long p = 0; p < ax.pencils; ++p) {
+          const std::size_t slot = static_cast<std::size_t>(p) * g + k - 1;
+          gu[p] = ax.ghost_u[side][slot];
+          if (ax.inflow[side][p]) {
+            gr[p] = ax.ghost_rho[side][slot];
+            continue;
+          }
+          const std::ptrdiff_t base = ax.base(p);
+          double x = 0;
+          for (std::size_t j = 0; j < e.size(); ++j)
+            x += e[j] * rho[base + (side == 0 ? static_cast<std::ptrdiff_t>(j)
+                                              : n - 1 - static_cast<std::ptrdiff_t>(j)) *
+                                       s];
+          gr[p] = x;
         }
-        out[base + j * s] -= rate * inv_dx;
       }
     }
+  }
+
+  // The row of index j (-reach .. n + reach - 1) along a strided axis for outer index `outer`.
+  RowRef row_ref(const Axis& ax, long outer, int j, double scale, const double* rho, const double* u) const {
+    const int n = ax.n;
+    const std::ptrdiff_t s = ax.stride, first = outer * s * n;  // the outer index's first point
+    if (j >= 0 && j < n) return {rho + first + j * s, u + first + j * s, scale};
+    const int side = j < 0 ? 0 : 1, k = j < 0 ? -j : j - n + 1;
+    switch (ax.kind[side]) {
+      case Boundary::kPeriodic: {
+        const int src = side == 0 ? n - k : k - 1;
+        return {rho + first + src * s, u + first + src * s, scale};
+      }
+      case Boundary::kWall: {
+        const int src = side == 0 ? k - 1 : n - k;
+        return {rho + first + src * s, u + first + src * s, -scale};
+      }
+      default: {
+        const std::size_t at =
+            static_cast<std::size_t>(k - 1) * ax.pencils + static_cast<std::size_t>(outer * s);
+        return {ax.ghost_row_rho[side].data() + at, ax.ghost_row_u[side].data() + at, scale};
+      }
+    }
+  }
+
+  // The advective rates of m points into out[i * out_stride], by the arithmetic of the rate at a point:
+  // dr = sum_o d[o] r_{j+o} with d = plus where v_j >= 0 and minus elsewhere (both formed, the one for the
+  // sign taken, so that the points vectorise), over the offsets where plus or minus has a non-zero weight
+  // (taps_at_): a zero weight adds +-0, which changes no finite sum (the sums start at +0). rows[t] holds the
+  // points at offset taps_at_[t], v = factor u; centre the points themselves, v_j = scale u_j.
+  template <int kTaps>
+  void rates_of_taps(const std::array<RowRef, 2 * kStrongReach + 1>& rows, const RowRef& centre, double scale,
+                     long m, double* out, std::ptrdiff_t out_stride, double inv_dx) const {
+    std::array<const double*, kTaps> rp, up;
+    std::array<double, kTaps> f, wp, wm;
+    for (int t = 0; t < kTaps; ++t) {
+      rp[t] = rows[t].rho, up[t] = rows[t].u, f[t] = rows[t].factor;
+      wp[t] = diff_.plus[taps_at_[t] + kStrongReach], wm[t] = diff_.minus[taps_at_[t] + kStrongReach];
+    }
+    const double* rj = centre.rho;
+    const double* uj = centre.u;
+    if (analytic_div_) {
+      for (long i = 0; i < m; ++i) {
+        double dr_p = 0, dr_m = 0;
+        for (int t = 0; t < kTaps; ++t) {
+          dr_p += wp[t] * rp[t][i];
+          dr_m += wm[t] * rp[t][i];
+        }
+        const double v = scale * uj[i];
+        out[i * out_stride] -= (v * (v >= 0 ? dr_p : dr_m)) * inv_dx;
+      }
+      return;
+    }
+    for (long i = 0; i < m; ++i) {
+      double dr_p = 0, dr_m = 0, du_p = 0, du_m = 0;
+      for (int t = 0; t < kTaps; ++t) {
+        dr_p += wp[t] * rp[t][i];
+        dr_m += wm[t] * rp[t][i];
+        const double vt = f[t] * up[t][i];
+        du_p += wp[t] * vt;
+        du_m += wm[t] * vt;
+      }
+      const double v = scale * uj[i];
+      const bool right = v >= 0;
+      double rate = v * (right ? dr_p : dr_m);
+      rate += rj[i] * (right ? du_p : du_m);
+      out[i * out_stride] -= rate * inv_dx;
+    }
+  }
+
+  void rates_of(int taps, const std::array<RowRef, 2 * kStrongReach + 1>& rows, const RowRef& centre,
+                double scale, long m, double* out, std::ptrdiff_t out_stride, double inv_dx) const {
+    switch (taps) {
+      case 1:
+        return rates_of_taps<1>(rows, centre, scale, m, out, out_stride, inv_dx);
+      case 2:
+        return rates_of_taps<2>(rows, centre, scale, m, out, out_stride, inv_dx);
+      case 3:
+        return rates_of_taps<3>(rows, centre, scale, m, out, out_stride, inv_dx);
+      case 4:
+        return rates_of_taps<4>(rows, centre, scale, m, out, out_stride, inv_dx);
+      default:
+        return rates_of_taps<5>(rows, centre, scale, m, out, out_stride, inv_dx);
+    }
+  }
+
+  // A strided axis (y or z), advective form: row by row, each row's stencil points whole rows of memory (a
+  // pencil at a time would read one cache line per point); then, on open axes, each pencil's outflow rate
+  // from the rows next to its two boundary faces.
+  void strided_rates(int a, double scale, const double* rho, double* out) {
+    Axis& ax = axes_[a];
+    const int n = ax.n, R = kStrongReach;
+    ghost_rows(ax, rho);
+    const double* u = u_[a].data();
+    const long outers = ax.pencils / ax.stride, rows = outers * n;
+    const double inv_dx = 1.0 / ax.dx;
+    core::parallel_for(rows, static_cast<long>(size_) * diff_.width, [&](long k) {
+      const long outer = k / n;
+      const int j = static_cast<int>(k % n);
+      std::array<RowRef, 2 * kStrongReach + 1> refs;
+      for (int t = 0; t < taps_; ++t) refs[t] = row_ref(ax, outer, j + taps_at_[t], scale, rho, u);
+      const std::ptrdiff_t at = outer * ax.stride * n + j * ax.stride;
+      rates_of(taps_, refs, {rho + at, u + at, scale}, scale, ax.stride, out + at, 1, inv_dx);
+    });
+    if (ax.kind[0] == Boundary::kPeriodic) return;
+    // The outflow rate needs the point fluxes near the two ends only: the line of each pencil is filled there
+    // (rows -R .. R + 1 and n - R - 2 .. n + R - 1), the rest of it is not read.
+    core::parallel_for(ax.pencils, ax.pencils * 8 * R, [&](long p) {
+      double* buffer = buffers_[omp_get_thread_num()].data();
+      double* r = buffer + R;
+      double* v = r + line_size_;
+      const long outer = p / ax.stride, inner = p % ax.stride;
+      for (int j = -R; j < n + R; ++j) {
+        if (j > R + 1 && j < n - R - 2) {
+          j = n - R - 3;
+          continue;
+        }
+        const RowRef ref = row_ref(ax, outer, j, scale, rho, u);
+        r[j] = ref.rho[inner];
+        v[j] = ref.factor * ref.u[inner];
+      }
+      fluxes(ax, p, r, v, buffer, out, ax.base(p), 1.0 / ax.dx, true);
+    });
+  }
+
+  // One pencil along axis a: copy rho and u_a into a line with ghosts, difference, accumulate into out.
+  void line(int a, long p, double scale, const double* rho, double* out, double* buffer) {
+    Axis& ax = axes_[a];
+    const int n = ax.n, R = kStrongReach;
+    const std::ptrdiff_t s = ax.stride, base = ax.base(p);
+    double* r = buffer + R;  // r[-R .. n + R)
+    double* v = r + line_size_;
+    const std::vector<double>& u = u_[a];
+    for (int j = 0; j < n; ++j) {
+      r[j] = rho[base + j * s];
+      v[j] = scale * u[base + j * s];
+    }
+    fill_ghosts(ax, p, scale, r, v);
+    const double inv_dx = 1.0 / ax.dx;
+    if (!conservative_) {
+      // The rate of point j: v_j dr + r_j du (du: the discrete divergence, unless analytic), dr =
+      // sum_o d[o] r_{j+o} and du = sum_o d[o] v_{j+o} with d = plus where v_j >= 0, minus elsewhere.
+      RowRef ref{r, v, 1.0};
+      std::array<RowRef, 2 * kStrongReach + 1> rows;
+      for (int t = 0; t < taps_; ++t) rows[t] = {r + taps_at_[t], v + taps_at_[t], 1.0};
+      rates_of(taps_, rows, ref, 1.0, n, out + base, s, inv_dx);
+    }
+    if (!conservative_ && ax.kind[0] == Boundary::kPeriodic) return;
+    fluxes(ax, p, r, v, buffer, out, base, inv_dx);
+  }
+
+  // The flux part of pencil p from its line r, v (ghosts filled; buffer as in line()): the conservative
+  // form's difference F_{j+1/2} - F_{j-1/2} into out, and on open axes the net outflow rate of the pencil.
+  // ends_only: the advective form's outflow rate from a line filled near its ends only (strided_rates).
+  void fluxes(Axis& ax, long p, const double* r, const double* v, double* buffer, double* out,
+              std::ptrdiff_t base, double inv_dx, bool ends_only = false) {
+    const int n = ax.n, R = kStrongReach;
+    const std::ptrdiff_t s = ax.stride;
+    double* fp = buffer + R + 2 * line_size_;
+    double* fm = fp + line_size_;
+    double* face = fm + line_size_;  // face[i] = F_{i+1/2}, i = -1 .. n-1 (conservative form)
     const bool periodic = ax.kind[0] == Boundary::kPeriodic;
-    if (!conservative_ && periodic) return;
     // Fluxes at the points: f = rho u, split f+ = max(u, 0) rho and f- = min(u, 0) rho for the upwind
     // differences (the advective form needs them for the boundary flux only).
     for (int j = -R; j < n + R; ++j) {
+      if (ends_only && j > R + 1 && j < n - R - 2) {
+        j = n - R - 3;
+        continue;
+      }
       if (diff_.upwind) {
         fp[j] = std::max(v[j], 0.0) * r[j];
         fm[j] = std::min(v[j], 0.0) * r[j];
@@ -407,6 +594,9 @@ class StrongOperator {
   std::optional<double> evaluated_at_;
   int line_size_ = 0;
   std::vector<std::vector<double>> buffers_;  // per OpenMP thread: r, v, f+, f- lines with ghosts
+  // The offsets o = -R..R where diff_.plus or diff_.minus has a non-zero weight, ascending (rates_of).
+  std::array<int, 2 * kStrongReach + 1> taps_at_{};
+  int taps_ = 0;
 };
 
 template <int D>

@@ -547,3 +547,63 @@ TEST_CASE("Strong form: results do not depend on the number of OpenMP threads", 
     CHECK(one == four);  // bit-identical
   }
 }
+
+TEST_CASE("Strong form: a 3D flow along one axis gives the 1D solution in every pencil, bit for bit",
+          "[strong][unit]") {
+  // rho0 = 2 + sin(pi x_a), u = c e_a: every pencil along axis a is the 1D problem. The x pencils are
+  // differenced one by one, the y and z ones row by row (whole rows of memory at each stencil offset, ghost
+  // rows of the open sides made apart): the same arithmetic point by point, so the same bits, for every
+  // boundary kind, both flow directions (inflow and outflow sides swap), both forms (the advective one with
+  // the discrete divergence too, which reads u at the ghosts), and differences of reach 2 (two ghost layers,
+  // the outflow extrapolation of degree 3). The outflow through the open sides: the pencils' sum, to
+  // rounding.
+  auto text = [](int dim, int axis, double c, const std::string& boundary) {
+    auto list = [&](double along, double other) {
+      std::string s = "[";
+      for (int a = 0; a < dim; ++a) s += (a ? ", " : "") + std::to_string(a == axis ? along : other);
+      return s + "]";
+    };
+    return "name = \"strong_pencils\"\ndim = " + std::to_string(dim) +
+           "\nt_end = 0.15\n[domain]\nlo = " + list(0.0, 0.0) + "\nhi = " + list(1.0, 1.0) +
+           "\nboundary = \"" + boundary +
+           "\"\n[initial]\nprofile = \"sine\"\nparams = { offset = 2.0, amplitude = 1.0, wavenumber = " +
+           list(1.0, 0.0) + " }\n[velocity]\nfield = \"uniform\"\nparams = { u = " + list(c, 0.0) + " }\n";
+  };
+  const int n = 24, m = 4;  // points along the flow, and across it
+  for (const char* boundary : {"inflow-outflow", "periodic", "wall"})
+    for (double c : {1.0, -1.0})
+      for (const char* difference : {"upwind1", "upwind3", "central4"})
+        for (const char* form : {"advective", "discrete", "conservative"}) {
+          std::vector<std::string> sets{std::string("strong.difference=") + difference,
+                                        "strong.allow_unstable=true"};
+          sets.push_back(std::string("strong.form=") +
+                         (form == std::string("discrete") ? "advective" : form));
+          if (form == std::string("discrete")) sets.push_back("strong.divergence=discrete");
+          auto line_sets = sets;
+          line_sets.push_back("strong.cells=[" + std::to_string(n) + "]");
+          StrongSolver<1> one(load_text<1>(text(1, 0, c, boundary), line_sets), {});
+          one.advance_to(0.15);
+          const auto reference = one.density();
+          for (int axis = 0; axis < 3; ++axis) {
+            INFO(boundary << ", u = " << c << ", " << difference << ", " << form << ", axis " << axis);
+            std::string cells = "strong.cells=[";
+            for (int a = 0; a < 3; ++a) cells += (a ? ", " : "") + std::to_string(a == axis ? n : m);
+            auto box_sets = sets;
+            box_sets.push_back(cells + "]");
+            StrongSolver<3> three(load_text<3>(text(3, axis, c, boundary), box_sets), {});
+            three.advance_to(0.15);
+            CHECK(three.steps() == one.steps());
+            const auto rho = three.density();
+            long mismatches = 0;
+            for (std::size_t i = 0; i < rho.size(); ++i) {
+              std::size_t along = i;  // the index along `axis`, x fastest
+              for (int a = 0; a < axis; ++a) along /= m;
+              along %= n;
+              mismatches += rho[i] != reference[along];
+            }
+            CHECK(mismatches == 0);
+            CHECK(three.outflow() == Approx(one.outflow()).epsilon(0).margin(1e-13));
+            if (boundary == std::string("inflow-outflow")) CHECK(std::abs(one.outflow()) > 0.05);
+          }
+        }
+}
