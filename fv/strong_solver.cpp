@@ -783,20 +783,39 @@ std::vector<double> StrongSolver<D>::cell_averages(const core::Grid<D>& grid) co
   const auto rho = density();
   std::array<std::ptrdiff_t, D> stride;
   for (int a = 0; a < D; ++a) stride[a] = interior_stride(grid_, a);
-  std::vector<double> out;
-  out.reserve(grid.interior_size());
-  grid.for_each_cell([&](const Index<D>& c) {
-    // sum over the tensor product of the per-axis weight lists, axis D-1 outermost.
-    double sum = 0;
-    auto rec = [&](auto&& self, int a, std::ptrdiff_t offset, double w) -> void {
-      if (a < 0) {
-        sum += w * rho[offset];
-        return;
+  std::vector<double> out(grid.interior_size());
+  // Rows of target cells along x in parallel (x fastest in out); each cell's sum over the tensor product of
+  // the per-axis weight lists, axis D-1 outermost, the weight ((1 w_{D-1}) ...) w_0: the same terms in the
+  // same order on any number of threads.
+  const int nx = grid.cells(0);
+  const long rows = static_cast<long>(grid.interior_size()) / nx;
+  long terms = 1;
+  for (int a = 0; a < D; ++a) terms *= static_cast<long>(weights[a].empty() ? 1 : weights[a][0].size());
+  core::parallel_for(rows, static_cast<long>(grid.interior_size()) * terms, [&](long row) {
+    Index<D> c{};
+    long rest = row;
+    for (int a = 1; a < D; ++a) {
+      c[a] = static_cast<int>(rest % grid.cells(a));
+      rest /= grid.cells(a);
+    }
+    for (int x = 0; x < nx; ++x) {
+      c[0] = x;
+      double sum = 0;
+      const auto& w0 = weights[0][x];
+      auto along_x = [&](std::ptrdiff_t offset, double w) {
+        for (const auto& [j, wj] : w0) sum += (w * wj) * rho[offset + j];
+      };
+      if constexpr (D == 1) {
+        along_x(0, 1.0);
+      } else if constexpr (D == 2) {
+        for (const auto& [j1, w1] : weights[1][c[1]]) along_x(j1 * stride[1], 1.0 * w1);
+      } else {
+        for (const auto& [j2, w2] : weights[2][c[2]])
+          for (const auto& [j1, w1] : weights[1][c[1]])
+            along_x(j2 * stride[2] + j1 * stride[1], (1.0 * w2) * w1);
       }
-      for (const auto& [j, wj] : weights[a][c[a]]) self(self, a - 1, offset + j * stride[a], w * wj);
-    };
-    rec(rec, D - 1, 0, 1.0);
-    out.push_back(sum);
+      out[static_cast<std::size_t>(row) * nx + x] = sum;
+    }
   });
   return out;
 }

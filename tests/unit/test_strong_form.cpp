@@ -540,10 +540,15 @@ TEST_CASE("Strong form: results do not depend on the number of OpenMP threads", 
       omp_set_num_threads(threads);
       StrongSolver<3> s(c, o);
       s.advance_to(c.t_end);
+      // And the cell averages of the points on another grid (rows of cells in parallel).
+      auto values = std::vector<double>(s.density().begin(), s.density().end());
+      const auto averages = s.cell_averages(core::Grid<3>(c.box.lo, c.box.hi, core::Index<3>{36, 44, 40}));
+      values.insert(values.end(), averages.begin(), averages.end());
       omp_set_num_threads(before);
-      return std::vector<double>(s.density().begin(), s.density().end());
+      return values;
     };
     const auto one = run(1), four = run(4);
+    CHECK(one.size() == 40 * 40 * 40 + 36 * 44 * 40);
     CHECK(one == four);  // bit-identical
   }
 }
