@@ -189,29 +189,26 @@ class StrongOperator {
     const double scale = velocity_scale(t);
     const double* rho = y.data();
     double* out = dydt.data();
-    if (analytic_div_)
-      for (std::size_t i = 0; i < size_; ++i) out[i] = -rho[i] * scale * div_[i];
-    else
-      std::fill(out, out + size_, 0.0);
     const int threads = std::max(1, omp_get_max_threads());
     if (buffers_.size() < static_cast<std::size_t>(threads))
       buffers_.resize(threads, std::vector<double>(5 * static_cast<std::size_t>(line_size_), 0.0));
-    double outflow_rate = 0.0;
-    for (int a = 0; a < D; ++a) {
-      if (!active_[a]) continue;
-      Axis& ax = axes_[a];
-      fill_inflow(a, t, scale);
-      if (ax.stride > 1 && !conservative_) {
-        strided_rates(a, scale, rho, out);  // y and z: row by row
-      } else {
-        core::parallel_for(ax.pencils, static_cast<long>(size_) * diff_.width, [&](long p) {
+    if (!conservative_) {
+      advective_pass(t, scale, rho, out);
+    } else {
+      std::fill(out, out + size_, 0.0);
+      for (int a = 0; a < D; ++a) {
+        if (!active_[a]) continue;
+        fill_inflow(a, t, scale);
+        core::parallel_for(axes_[a].pencils, static_cast<long>(size_) * diff_.width, [&](long p) {
           line(a, p, scale, rho, out, buffers_[omp_get_thread_num()].data());
         });
       }
-      if (ax.kind[0] != Boundary::kPeriodic)
-        for (long p = 0; p < ax.pencils; ++p)
-          outflow_rate += ax.rate[p];  // in pencil order: thread-independent
     }
+    double outflow_rate = 0.0;
+    for (int a = 0; a < D; ++a)
+      if (active_[a] && axes_[a].kind[0] != Boundary::kPeriodic)
+        for (long p = 0; p < axes_[a].pencils; ++p)
+          outflow_rate += axes_[a].rate[p];  // axis by axis, in pencil order: thread-independent
     dydt[size_] = outflow_rate;
   }
 
@@ -460,27 +457,64 @@ class StrongOperator {
     }
   }
 
-  // A strided axis (y or z), advective form: row by row, each row's stencil points whole rows of memory (a
-  // pencil at a time would read one cache line per point); then, on open axes, each pencil's outflow rate
-  // from the rows next to its two boundary faces.
-  void strided_rates(int a, double scale, const double* rho, double* out) {
+  // The advective form in one pass over memory, x-row by x-row: the row's initial value (0, or the analytic
+  // -rho (div u) term), then each active axis's rates subtracted in axis order, as separate passes over the
+  // axes would subtract them point by point (the same bits, at about a third of the memory traffic). The x
+  // part goes through line() (a contiguous pencil); along y and z each stencil point is a whole row of memory
+  // (row_ref: interior rows, periodic and mirror rows, the open sides' ghost rows made first). The outflow
+  // rates of open y and z sides after, from the rows next to each pencil's two boundary faces.
+  void advective_pass(double t, double scale, const double* rho, double* out) {
+    for (int a = 0; a < D; ++a) {
+      if (!active_[a]) continue;
+      fill_inflow(a, t, scale);
+      if (a > 0) ghost_rows(axes_[a], rho);
+    }
+    const int nx = grid_.cells(0);
+    const long rows = static_cast<long>(size_) / nx;
+    int active = 0;
+    for (int a = 0; a < D; ++a) active += active_[a];
+    core::parallel_for(rows, static_cast<long>(size_) * diff_.width * std::max(active, 1), [&](long row) {
+      const std::ptrdiff_t base = row * nx;
+      double* o = out + base;
+      if (analytic_div_)
+        for (int i = 0; i < nx; ++i) o[i] = -rho[base + i] * scale * div_[base + i];
+      else
+        std::fill(o, o + nx, 0.0);
+      if (active_[0]) line(0, row, scale, rho, out, buffers_[omp_get_thread_num()].data());
+      std::array<int, D> c{};  // the row's index along each axis but x
+      long rest = row;
+      for (int a = 1; a < D; ++a) {
+        c[a] = static_cast<int>(rest % grid_.cells(a));
+        rest /= grid_.cells(a);
+      }
+      for (int a = 1; a < D; ++a) {
+        if (!active_[a]) continue;
+        const Axis& ax = axes_[a];
+        // Within axis a's rows (the `stride` points of one index along a and one outer index): the outer
+        // index (axes above a), and where this x-row starts (axes below a).
+        long outer = 0, inner = 0;
+        for (int b = D - 1; b > a; --b) outer = outer * grid_.cells(b) + c[b];
+        for (int b = a - 1; b >= 1; --b) inner = inner * grid_.cells(b) + c[b];
+        inner *= nx;
+        const double* u = u_[a].data();
+        std::array<RowRef, 2 * kStrongReach + 1> refs;
+        for (int k = 0; k < taps_; ++k) {
+          refs[k] = row_ref(ax, outer, c[a] + taps_at_[k], scale, rho, u);
+          refs[k].rho += inner, refs[k].u += inner;
+        }
+        rates_of(taps_, refs, {rho + base, u + base, scale}, scale, nx, o, 1, 1.0 / ax.dx);
+      }
+    });
+    for (int a = 1; a < D; ++a)
+      if (active_[a] && axes_[a].kind[0] != Boundary::kPeriodic) open_side_rates(a, scale, rho, out);
+  }
+
+  // The outflow rate of every pencil of a strided axis with open sides: the point fluxes near the two ends
+  // only (the pencil's line filled at rows -R .. R + 1 and n - R - 2 .. n + R - 1, the rest not read).
+  void open_side_rates(int a, double scale, const double* rho, double* out) {
     Axis& ax = axes_[a];
     const int n = ax.n, R = kStrongReach;
-    ghost_rows(ax, rho);
     const double* u = u_[a].data();
-    const long outers = ax.pencils / ax.stride, rows = outers * n;
-    const double inv_dx = 1.0 / ax.dx;
-    core::parallel_for(rows, static_cast<long>(size_) * diff_.width, [&](long k) {
-      const long outer = k / n;
-      const int j = static_cast<int>(k % n);
-      std::array<RowRef, 2 * kStrongReach + 1> refs;
-      for (int t = 0; t < taps_; ++t) refs[t] = row_ref(ax, outer, j + taps_at_[t], scale, rho, u);
-      const std::ptrdiff_t at = outer * ax.stride * n + j * ax.stride;
-      rates_of(taps_, refs, {rho + at, u + at, scale}, scale, ax.stride, out + at, 1, inv_dx);
-    });
-    if (ax.kind[0] == Boundary::kPeriodic) return;
-    // The outflow rate needs the point fluxes near the two ends only: the line of each pencil is filled there
-    // (rows -R .. R + 1 and n - R - 2 .. n + R - 1), the rest of it is not read.
     core::parallel_for(ax.pencils, ax.pencils * 8 * R, [&](long p) {
       double* buffer = buffers_[omp_get_thread_num()].data();
       double* r = buffer + R;
