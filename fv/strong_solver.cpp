@@ -1,6 +1,7 @@
 // StrongSolver: d rho_i / dt = -(u . grad_h rho)_i - rho_i (div_h u)_i (advective) or -(div_h (rho u))_i
-// (conservative) at the points, one stencil routine along an axis with a stride, ghosts per boundary kind,
-// the native Runge-Kutta or ARKODE integrator, CFL steps and NaN detection (LeVeque 2002, ch. 4 and 8).
+// (conservative) at the points, ghosts per boundary kind, the native Runge-Kutta or ARKODE integrator, CFL
+// steps and NaN detection (LeVeque 2002, ch. 4 and 8). The advective form goes over memory once a stage, x-row
+// by x-row (StrongOperator::advective_pass); the conservative form pencil by pencil along each axis.
 #include "fv/strong_solver.hpp"
 
 #include "core/grid_solver_state.hpp"
