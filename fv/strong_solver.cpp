@@ -374,7 +374,8 @@ class StrongOperator {
     }
   }
 
-  // The row of index j (-reach .. n + reach - 1) along a strided axis for outer index `outer`.
+  // The row of index j (-reach .. n + reach - 1, reach the difference's: open sides have no ghost row beyond
+  // it) along a strided axis for outer index `outer`.
   RowRef row_ref(const Axis& ax, long outer, int j, double scale, const double* rho, const double* u) const {
     const int n = ax.n;
     const std::ptrdiff_t s = ax.stride, first = outer * s * n;  // the outer index's first point
@@ -511,10 +512,11 @@ class StrongOperator {
   }
 
   // The outflow rate of every pencil of a strided axis with open sides: the point fluxes near the two ends
-  // only (the pencil's line filled at rows -R .. R + 1 and n - R - 2 .. n + R - 1, the rest not read).
+  // only (the pencil's line filled at rows -R .. R + 1 and n - R - 2 .. n + R - 1, the rest not read; zero
+  // beyond the difference's reach, as fill_ghosts() leaves it).
   void open_side_rates(int a, double scale, const double* rho, double* out) {
     Axis& ax = axes_[a];
-    const int n = ax.n, R = kStrongReach;
+    const int n = ax.n, R = kStrongReach, g = diff_.reach;
     const double* u = u_[a].data();
     core::parallel_for(ax.pencils, ax.pencils * 8 * R, [&](long p) {
       double* buffer = buffers_[omp_get_thread_num()].data();
@@ -524,6 +526,10 @@ class StrongOperator {
       for (int j = -R; j < n + R; ++j) {
         if (j > R + 1 && j < n - R - 2) {
           j = n - R - 3;
+          continue;
+        }
+        if (j < -g || j >= n + g) {  // no ghost row there
+          r[j] = v[j] = 0.0;
           continue;
         }
         const RowRef ref = row_ref(ax, outer, j, scale, rho, u);
