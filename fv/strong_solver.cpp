@@ -226,7 +226,7 @@ class StrongOperator {
     std::array<std::vector<double>, 2> ghost_u, face_u, ghost_rho;
     std::array<std::vector<char>, 2> inflow;
     std::vector<double> rate;  // per pencil: net outflow rate through its two boundary faces
-    // Open sides of a strided axis (strided_rates): the ghost rows, [k - 1][pencil].
+    // Open sides of a strided axis (advective_pass): the ghost rows, [k - 1][pencil].
     std::array<std::vector<double>, 2> ghost_row_rho, ghost_row_u;
     std::ptrdiff_t base(long p) const {
       return (p % stride) + (p / stride) * stride * static_cast<std::ptrdiff_t>(n);
