@@ -568,7 +568,7 @@ class StrongOperator {
 
   // The flux part of pencil p from its line r, v (ghosts filled; buffer as in line()): the conservative
   // form's difference F_{j+1/2} - F_{j-1/2} into out, and on open axes the net outflow rate of the pencil.
-  // ends_only: the advective form's outflow rate from a line filled near its ends only (strided_rates).
+  // ends_only: the advective form's outflow rate from a line filled near its ends only (open_side_rates).
   void fluxes(Axis& ax, long p, const double* r, const double* v, double* buffer, double* out,
               std::ptrdiff_t base, double inv_dx, bool ends_only = false) {
     const int n = ax.n, R = kStrongReach;
