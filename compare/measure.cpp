@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <exception>
 #include <limits>
 #include <numeric>
 #include <set>
@@ -15,6 +16,7 @@
 
 #include "compare/run_checkpoint.hpp"
 #include "core/errors.hpp"
+#include "core/parallel_for.hpp"
 #include "core/quadrature.hpp"
 #include "core/summation.hpp"
 
@@ -94,8 +96,22 @@ template <int D>
 Native<D> native_samples(const core::Solver<D>& s, const core::Case<D>& c, double t) {
   Native<D> n{s.samples(), s.exact_at_samples()};
   if (n.exact.empty()) {
-    n.exact.resize(n.samples.values.size());
-    for (std::size_t i = 0; i < n.exact.size(); ++i) n.exact[i] = c.exact(n.samples.positions[i], t);
+    // One exact value a sample, in parallel (an exact solution may be called from several threads; a traced
+    // one solves an ODE a point, so the chunks are handed out as threads finish): 16.7M strong-form points of
+    // blob_sparse_3d took a second on one thread.
+    const long count = static_cast<long>(n.samples.values.size());
+    n.exact.resize(count);
+    std::exception_ptr error;  // an exception must not leave the parallel region: the first one is rethrown
+#pragma omp parallel for schedule(dynamic, 4096) if (count >= core::kParallelMinimumWork)
+    for (long i = 0; i < count; ++i) {
+      try {
+        n.exact[i] = c.exact(n.samples.positions[i], t);
+      } catch (...) {
+#pragma omp critical(masslab_native_exact)
+        if (!error) error = std::current_exception();
+      }
+    }
+    if (error) std::rethrow_exception(error);
   }
   return n;
 }
@@ -282,19 +298,26 @@ SolverReport measure(const SolverEntry& entry, const core::Case<D>& c, const Mea
     if (solver->sample_kind() == core::SampleKind::kPointValues) r.native_norms = r.norms;
     if (o.reference) r.reference_norms = r.norms;
   } else {
-    const std::vector<double> grid_rho = at_end ? r.snapshots.back().grid_rho : solver->cell_averages(grid);
-    const std::vector<double> exact =
-        at_end ? r.snapshots.back().grid_exact : exact_averages(c, grid, t_final, o.reference);
+    // The snapshot at t_final's arrays by reference (a copy of each is 128 MiB at 256^3), else computed here.
+    std::vector<double> rho_now, exact_now;
+    if (!at_end) {
+      rho_now = solver->cell_averages(grid);
+      exact_now = exact_averages(c, grid, t_final, o.reference);
+    }
+    const std::vector<double>& grid_rho = at_end ? r.snapshots.back().grid_rho : rho_now;
+    const std::vector<double>& exact = at_end ? r.snapshots.back().grid_exact : exact_now;
     r.norms = error_norms(grid_rho, exact, grid.volume(), grid.domain_volume(), comm);
     if (solver->sample_kind() == core::SampleKind::kPointValues) {
       const auto n = native_samples(*solver, c, t_final);
       r.native_norms = weighted_error_norms(n.samples.values, n.exact, n.samples.volumes);
     }
     if (o.reference) {
-      const auto ref = at_end ? r.snapshots.back().ref_rho : solver->cell_averages(o.reference->grid);
+      std::vector<double> ref_now, ref_exact_now;
+      if (!at_end) ref_now = solver->cell_averages(o.reference->grid);
       const auto it = o.reference->exact.find(t_final);
-      const auto ref_exact =
-          it != o.reference->exact.end() ? it->second : exact_averages(c, o.reference->grid, t_final);
+      if (it == o.reference->exact.end()) ref_exact_now = exact_averages(c, o.reference->grid, t_final);
+      const std::vector<double>& ref = at_end ? r.snapshots.back().ref_rho : ref_now;
+      const std::vector<double>& ref_exact = it != o.reference->exact.end() ? it->second : ref_exact_now;
       r.reference_norms =
           error_norms(ref, ref_exact, o.reference->grid.volume(), o.reference->grid.domain_volume());
     }

@@ -2,8 +2,11 @@
 // sample positions (cell centres or particles), the density there, and the volume each sample stands for.
 #pragma once
 
+#include <span>
 #include <vector>
 
+#include "core/grid.hpp"
+#include "core/parallel_for.hpp"
 #include "core/vec.hpp"
 
 namespace masslab::core {
@@ -14,5 +17,34 @@ struct Samples {
   std::vector<double> values;
   std::vector<double> volumes;
 };
+
+// The interior cells of `grid` as samples, x fastest: centres, `values` (one per cell) and the cell volume.
+// Filled by x-rows in parallel, so the pages of a large grid's arrays are first touched by every thread (a
+// serial fill of 256^3 centres spent most of its second zeroing fresh pages).
+template <int D>
+Samples<D> cell_samples(const Grid<D>& grid, std::span<const double> values) {
+  Samples<D> s;
+  const long n = static_cast<long>(grid.interior_size()), nx = grid.cells(0), rows = n / nx;
+  s.positions.resize(n);  // Eigen vectors: not initialised, so resize touches no page
+  s.values.resize(n);
+  s.volumes.resize(n);
+  const double volume = grid.volume();
+  parallel_for(rows, n, [&](long r) {
+    Index<D> i{};
+    long rest = r;
+    for (int a = 1; a < D; ++a) {
+      i[a] = static_cast<int>(rest % grid.cells(a));
+      rest /= grid.cells(a);
+    }
+    for (long x = 0; x < nx; ++x) {
+      i[0] = static_cast<int>(x);
+      const long k = r * nx + x;
+      s.positions[k] = grid.center(i);
+      s.values[k] = values[k];
+      s.volumes[k] = volume;
+    }
+  });
+  return s;
+}
 
 }  // namespace masslab::core

@@ -259,12 +259,7 @@ double FvSolver<D>::mass() const {
 
 template <int D>
 core::Samples<D> FvSolver<D>::samples() const {
-  core::Samples<D> s;
-  s.positions.reserve(grid_.interior_size());
-  grid_.for_each_cell([&](const Index<D>& i) { s.positions.push_back(grid_.center(i)); });
-  s.values.assign(density().begin(), density().end());
-  s.volumes.assign(s.values.size(), grid_.volume());
-  return s;
+  return core::cell_samples(grid_, density());
 }
 
 template <int D>

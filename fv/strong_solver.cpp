@@ -253,12 +253,21 @@ class StrongOperator {
   void evaluate_velocities(double t) {
     if (evaluated_at_ && *evaluated_at_ == t) return;
     evaluated_at_ = t;
-    for (std::size_t i = 0; i < size_; ++i) {
-      const Vec<D> x = grid_.center(index_of(grid_, i));
-      const Vec<D> u = velocity_.u(x, t);
-      for (int a = 0; a < D; ++a) u_[a][i] = u[a];
-      if (analytic_div_) div_[i] = velocity_.div(x, t);
-    }
+    // By x-rows in parallel (velocity fields may be called from several threads; each point's value is the
+    // same on any thread count): serial, 256^3 points took a second, and a time-dependent field pays it every
+    // stage.
+    const long nx = grid_.cells(0), rows = static_cast<long>(size_) / nx;
+    core::parallel_for(rows, static_cast<long>(size_), [&](long r) {
+      Index<D> i = index_of(grid_, static_cast<std::size_t>(r * nx));
+      for (long x = 0; x < nx; ++x) {
+        i[0] = static_cast<int>(x);
+        const std::size_t k = static_cast<std::size_t>(r * nx + x);
+        const Vec<D> p = grid_.center(i);
+        const Vec<D> u = velocity_.u(p, t);
+        for (int a = 0; a < D; ++a) u_[a][k] = u[a];
+        if (analytic_div_) div_[k] = velocity_.div(p, t);
+      }
+    });
     for (int a = 0; a < D; ++a) {
       Axis& ax = axes_[a];
       for (int side = 0; side < 2; ++side) {
@@ -749,18 +758,12 @@ double StrongSolver<D>::history_mass() const {
 
 template <int D>
 double StrongSolver<D>::mass() const {
-  return core::order_independent_sum(std::vector<double>(density().begin(), density().end())) *
-         grid_.volume();
+  return core::order_independent_sum(density()) * grid_.volume();
 }
 
 template <int D>
 core::Samples<D> StrongSolver<D>::samples() const {
-  core::Samples<D> s;
-  s.positions.reserve(grid_.interior_size());
-  grid_.for_each_cell([&](const Index<D>& i) { s.positions.push_back(grid_.center(i)); });
-  s.values.assign(density().begin(), density().end());
-  s.volumes.assign(s.values.size(), grid_.volume());
-  return s;
+  return core::cell_samples(grid_, density());
 }
 
 namespace {

@@ -50,6 +50,7 @@ class StrongSolver final : public core::Solver<D> {
   double outflow() const override { return y_.back(); }
 
   core::Samples<D> samples() const override;
+  core::SampleRange sample_range() const override { return core::SampleRange::of(density()); }
   core::SampleKind sample_kind() const override { return core::SampleKind::kPointValues; }
   // Averages over the cells of any grid on the same box of the tensor-product cubic Lagrange interpolant
   // through the 4 nearest points per axis (wrapped on periodic axes, one-sided near the others), integrated
