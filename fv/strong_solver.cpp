@@ -833,6 +833,28 @@ std::vector<double> StrongSolver<D>::cell_averages(const core::Grid<D>& grid) co
   // same order on any number of threads.
   const int nx = grid.cells(0);
   const long rows = static_cast<long>(grid.interior_size()) / nx;
+  // Away from the ends of the row every target cell's x list is its neighbour's shifted by one point, term by
+  // term: cell x has the terms (x + shift_k, xw[k nx + x]), k = 0 .. L - 1, for x in [x_lo, x_hi). A row then
+  // adds term k to all those cells in one contiguous loop over x (that vectorises), in each cell's own order
+  // of terms. The cells outside (a few at each end: one-sided or wrapped lists) are summed one by one over
+  // their own lists.
+  const auto& middle = weights[0][nx / 2];
+  const std::size_t L = middle.size();
+  std::vector<std::ptrdiff_t> shift(L);
+  for (std::size_t k = 0; k < L; ++k) shift[k] = middle[k].first - nx / 2;
+  auto shifted = [&](int x) {
+    const auto& l = weights[0][x];
+    if (l.size() != L) return false;
+    for (std::size_t k = 0; k < L; ++k)
+      if (l[k].first != x + shift[k]) return false;
+    return true;
+  };
+  int x_lo = nx / 2, x_hi = nx / 2 + 1;
+  while (x_lo > 0 && shifted(x_lo - 1)) --x_lo;
+  while (x_hi < nx && shifted(x_hi)) ++x_hi;
+  std::vector<double> xw(L * nx, 0.0);
+  for (int x = x_lo; x < x_hi; ++x)
+    for (std::size_t k = 0; k < L; ++k) xw[k * nx + x] = weights[0][x][k].second;
   long terms = 1;
   for (int a = 0; a < D; ++a) terms *= static_cast<long>(weights[a].empty() ? 1 : weights[a][0].size());
   core::parallel_for(rows, static_cast<long>(grid.interior_size()) * terms, [&](long row) {
@@ -842,23 +864,34 @@ std::vector<double> StrongSolver<D>::cell_averages(const core::Grid<D>& grid) co
       c[a] = static_cast<int>(rest % grid.cells(a));
       rest /= grid.cells(a);
     }
-    for (int x = 0; x < nx; ++x) {
-      c[0] = x;
-      double sum = 0;
-      const auto& w0 = weights[0][x];
-      auto along_x = [&](std::ptrdiff_t offset, double w) {
-        for (const auto& [j, wj] : w0) sum += (w * wj) * rho[offset + j];
-      };
+    double* __restrict sum = out.data() + static_cast<std::size_t>(row) * nx;
+    // Every (y, z) term of the row in order, as the weight w and the offset of its x-row of points.
+    auto for_each_yz = [&](auto&& f) {
       if constexpr (D == 1) {
-        along_x(0, 1.0);
+        f(std::ptrdiff_t{0}, 1.0);
       } else if constexpr (D == 2) {
-        for (const auto& [j1, w1] : weights[1][c[1]]) along_x(j1 * stride[1], 1.0 * w1);
+        for (const auto& [j1, w1] : weights[1][c[1]]) f(j1 * stride[1], 1.0 * w1);
       } else {
         for (const auto& [j2, w2] : weights[2][c[2]])
-          for (const auto& [j1, w1] : weights[1][c[1]])
-            along_x(j2 * stride[2] + j1 * stride[1], (1.0 * w2) * w1);
+          for (const auto& [j1, w1] : weights[1][c[1]]) f(j2 * stride[2] + j1 * stride[1], (1.0 * w2) * w1);
       }
-      out[static_cast<std::size_t>(row) * nx + x] = sum;
+    };
+    std::fill(sum, sum + nx, 0.0);
+    for_each_yz([&](std::ptrdiff_t offset, double w) {
+      for (std::size_t k = 0; k < L; ++k) {
+        const double* __restrict r = rho.data() + offset + shift[k];
+        const double* __restrict wk = xw.data() + k * nx;
+        for (int x = x_lo; x < x_hi; ++x) sum[x] += (w * wk[x]) * r[x];
+      }
+    });
+    for (int x = 0; x < nx; ++x) {
+      if (x == x_lo) x = x_hi;
+      if (x >= nx) break;
+      double s = 0;
+      for_each_yz([&](std::ptrdiff_t offset, double w) {
+        for (const auto& [j, wj] : weights[0][x]) s += (w * wj) * rho[offset + j];
+      });
+      sum[x] = s;
     }
   });
   return out;
