@@ -4,19 +4,21 @@
 // by x-row (StrongOperator::advective_pass); the conservative form pencil by pencil along each axis.
 #include "fv/strong_solver.hpp"
 
-#include "core/grid_solver_state.hpp"
-
 #include <fmt/format.h>
 #include <omp.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <optional>
 #include <stdexcept>
 
 #include "core/butcher_tableau.hpp"
+#include "core/grid_solver_state.hpp"
 #include "core/make_time_integrator.hpp"
+#include "core/parallel_exact_sum.hpp"
 #include "core/parallel_for.hpp"
 #include "core/quadrature.hpp"
 #include "core/step_plan.hpp"
@@ -165,6 +167,13 @@ class StrongOperator {
       max_u_[a] = m;
       active_[a] = mode_ == Mode::kGeneral || m > 0;
     }
+    // Fields evaluated once whose u_a (or div u) is the same number at every point: the passes use that
+    // number instead of reading its array (the same bits; about a third of the memory traffic of a uniform
+    // flow).
+    if (mode_ != Mode::kGeneral) {
+      for (int a = 0; a < D; ++a) uniform_u_[a] = same_everywhere(u_[a]);
+      if (analytic_div_) uniform_div_ = same_everywhere(div_);
+    }
   }
 
   // sum over axes of max |u_a| / dx_a at time t.
@@ -238,6 +247,15 @@ class StrongOperator {
   }
 
   double velocity_scale(double t) const { return mode_ == Mode::kSeparable ? velocity_.time_factor(t) : 1.0; }
+
+  // The value of every entry of v, bit for bit (so -0 and +0 differ), or none.
+  static std::optional<double> same_everywhere(const std::vector<double>& v) {
+    if (v.empty()) return std::nullopt;
+    const auto bits = std::bit_cast<std::uint64_t>(v[0]);
+    for (double x : v)
+      if (std::bit_cast<std::uint64_t>(x) != bits) return std::nullopt;
+    return v[0];
+  }
 
   // Index along the axis of ghost k (1..reach) of a side: -k on the lo side, n - 1 + k on the hi side.
   static int ghost_index(const Axis& ax, int side, int k) { return side == 0 ? -k : ax.n - 1 + k; }
@@ -414,7 +432,8 @@ class StrongOperator {
   // points at offset taps_at_[t], v = factor u; centre the points themselves, v_j = scale u_j.
   template <int kTaps>
   void rates_of_taps(const std::array<RowRef, 2 * kStrongReach + 1>& rows, const RowRef& centre, double scale,
-                     long m, double* out, std::ptrdiff_t out_stride, double inv_dx) const {
+                     long m, double* out, std::ptrdiff_t out_stride, double inv_dx,
+                     std::optional<double> centre_u) const {
     std::array<const double*, kTaps> rp, up;
     std::array<double, kTaps> f, wp, wm;
     for (int t = 0; t < kTaps; ++t) {
@@ -423,6 +442,18 @@ class StrongOperator {
     }
     const double* rj = centre.rho;
     const double* uj = centre.u;
+    if (analytic_div_ && centre_u) {  // u_j the same at every point: v_j = scale u_j, one number
+      const double v = scale * *centre_u;
+      for (long i = 0; i < m; ++i) {
+        double dr_p = 0, dr_m = 0;
+        for (int t = 0; t < kTaps; ++t) {
+          dr_p += wp[t] * rp[t][i];
+          dr_m += wm[t] * rp[t][i];
+        }
+        out[i * out_stride] -= (v * (v >= 0 ? dr_p : dr_m)) * inv_dx;
+      }
+      return;
+    }
     if (analytic_div_) {
       for (long i = 0; i < m; ++i) {
         double dr_p = 0, dr_m = 0;
@@ -453,18 +484,19 @@ class StrongOperator {
   }
 
   void rates_of(int taps, const std::array<RowRef, 2 * kStrongReach + 1>& rows, const RowRef& centre,
-                double scale, long m, double* out, std::ptrdiff_t out_stride, double inv_dx) const {
+                double scale, long m, double* out, std::ptrdiff_t out_stride, double inv_dx,
+                std::optional<double> centre_u = std::nullopt) const {
     switch (taps) {
       case 1:
-        return rates_of_taps<1>(rows, centre, scale, m, out, out_stride, inv_dx);
+        return rates_of_taps<1>(rows, centre, scale, m, out, out_stride, inv_dx, centre_u);
       case 2:
-        return rates_of_taps<2>(rows, centre, scale, m, out, out_stride, inv_dx);
+        return rates_of_taps<2>(rows, centre, scale, m, out, out_stride, inv_dx, centre_u);
       case 3:
-        return rates_of_taps<3>(rows, centre, scale, m, out, out_stride, inv_dx);
+        return rates_of_taps<3>(rows, centre, scale, m, out, out_stride, inv_dx, centre_u);
       case 4:
-        return rates_of_taps<4>(rows, centre, scale, m, out, out_stride, inv_dx);
+        return rates_of_taps<4>(rows, centre, scale, m, out, out_stride, inv_dx, centre_u);
       default:
-        return rates_of_taps<5>(rows, centre, scale, m, out, out_stride, inv_dx);
+        return rates_of_taps<5>(rows, centre, scale, m, out, out_stride, inv_dx, centre_u);
     }
   }
 
@@ -487,9 +519,12 @@ class StrongOperator {
     core::parallel_for(rows, static_cast<long>(size_) * diff_.width * std::max(active, 1), [&](long row) {
       const std::ptrdiff_t base = row * nx;
       double* o = out + base;
-      if (analytic_div_)
+      if (analytic_div_ && uniform_div_) {
+        const double d = *uniform_div_;
+        for (int i = 0; i < nx; ++i) o[i] = -rho[base + i] * scale * d;
+      } else if (analytic_div_) {
         for (int i = 0; i < nx; ++i) o[i] = -rho[base + i] * scale * div_[base + i];
-      else
+      } else
         std::fill(o, o + nx, 0.0);
       if (active_[0]) line(0, row, scale, rho, out, buffers_[omp_get_thread_num()].data());
       std::array<int, D> c{};  // the row's index along each axis but x
@@ -513,7 +548,7 @@ class StrongOperator {
           refs[k] = row_ref(ax, outer, c[a] + taps_at_[k], scale, rho, u);
           refs[k].rho += inner, refs[k].u += inner;
         }
-        rates_of(taps_, refs, {rho + base, u + base, scale}, scale, nx, o, 1, 1.0 / ax.dx);
+        rates_of(taps_, refs, {rho + base, u + base, scale}, scale, nx, o, 1, 1.0 / ax.dx, uniform_u_[a]);
       }
     });
     for (int a = 1; a < D; ++a)
@@ -557,9 +592,14 @@ class StrongOperator {
     double* r = buffer + R;  // r[-R .. n + R)
     double* v = r + line_size_;
     const std::vector<double>& u = u_[a];
-    for (int j = 0; j < n; ++j) {
-      r[j] = rho[base + j * s];
-      v[j] = scale * u[base + j * s];
+    if (uniform_u_[a]) {
+      const double va = scale * *uniform_u_[a];
+      for (int j = 0; j < n; ++j) r[j] = rho[base + j * s], v[j] = va;
+    } else {
+      for (int j = 0; j < n; ++j) {
+        r[j] = rho[base + j * s];
+        v[j] = scale * u[base + j * s];
+      }
     }
     fill_ghosts(ax, p, scale, r, v);
     const double inv_dx = 1.0 / ax.dx;
@@ -638,6 +678,8 @@ class StrongOperator {
   std::array<Axis, D> axes_;
   std::array<std::vector<double>, D> u_;  // u_a at the points
   std::vector<double> div_;               // div u at the points (analytic divergence only)
+  std::array<std::optional<double>, D> uniform_u_{};  // u_a where it is one number at every point
+  std::optional<double> uniform_div_;                 // div u likewise
   std::array<double, D> max_u_{};
   std::array<bool, D> active_{};
   std::vector<std::vector<double>> extrapolation_;  // [ghost distance - 1][point from the side]
@@ -739,9 +781,19 @@ void StrongSolver<D>::advance_to(double t_end) {
 template <int D>
 void StrongSolver<D>::check_finite() const {
   const auto rho = density();
-  double s = 0.0;
-  for (double v : rho) s += v;
-  if (std::isfinite(s)) return;
+  // A value is not finite where its exponent bits are all set: an integer test that vectorises (a sum of the
+  // values, as before, could also overflow), over blocks on every thread.
+  constexpr long kBlock = 4096;
+  constexpr std::uint64_t kExponent = 0x7ff0000000000000ULL;
+  const long n = static_cast<long>(rho.size()), blocks = (n + kBlock - 1) / kBlock;
+  std::vector<char> finite(blocks);
+  core::parallel_for(blocks, n, [&](long b) {
+    std::uint64_t bad = 0;
+    for (long i = b * kBlock; i < std::min(n, (b + 1) * kBlock); ++i)
+      bad |= (std::bit_cast<std::uint64_t>(rho[i]) & kExponent) == kExponent;
+    finite[b] = bad == 0;
+  });
+  if (std::all_of(finite.begin(), finite.end(), [](char f) { return f != 0; })) return;
   std::size_t k = 0;
   while (k < rho.size() && std::isfinite(rho[k])) ++k;
   k = std::min(k, rho.size() - 1);
@@ -758,7 +810,14 @@ double StrongSolver<D>::history_mass() const {
 
 template <int D>
 double StrongSolver<D>::mass() const {
-  return core::order_independent_sum(density()) * grid_.volume();
+  // An exact sum, by x-rows over the threads: the bits of one thread's, on any number of threads.
+  const auto rho = density();
+  const long nx = grid_.cells(0), rows = static_cast<long>(rho.size()) / nx;
+  const auto sums =
+      core::parallel_exact_sums<1>(rows, static_cast<long>(rho.size()), [&](long r, const auto& streams) {
+        streams[0]->add(rho.subspan(static_cast<std::size_t>(r * nx), static_cast<std::size_t>(nx)));
+      });
+  return sums[0].value() * grid_.volume();
 }
 
 template <int D>
