@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "core/grid.hpp"
-#include "core/parallel_for.hpp"
+#include "core/parallel_cells.hpp"
 #include "core/vec.hpp"
 
 namespace masslab::core {
@@ -24,25 +24,15 @@ struct Samples {
 template <int D>
 Samples<D> cell_samples(const Grid<D>& grid, std::span<const double> values) {
   Samples<D> s;
-  const long n = static_cast<long>(grid.interior_size()), nx = grid.cells(0), rows = n / nx;
+  const std::size_t n = grid.interior_size();
   s.positions.resize(n);  // Eigen vectors: not initialised, so resize touches no page
   s.values.resize(n);
   s.volumes.resize(n);
   const double volume = grid.volume();
-  parallel_for(rows, n, [&](long r) {
-    Index<D> i{};
-    long rest = r;
-    for (int a = 1; a < D; ++a) {
-      i[a] = static_cast<int>(rest % grid.cells(a));
-      rest /= grid.cells(a);
-    }
-    for (long x = 0; x < nx; ++x) {
-      i[0] = static_cast<int>(x);
-      const long k = r * nx + x;
-      s.positions[k] = grid.center(i);
-      s.values[k] = values[k];
-      s.volumes[k] = volume;
-    }
+  parallel_for_cells(grid, [&](long k, const Index<D>& i) {
+    s.positions[k] = grid.center(i);
+    s.values[k] = values[k];
+    s.volumes[k] = volume;
   });
   return s;
 }

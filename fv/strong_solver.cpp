@@ -18,6 +18,7 @@
 #include "core/butcher_tableau.hpp"
 #include "core/grid_solver_state.hpp"
 #include "core/make_time_integrator.hpp"
+#include "core/parallel_cells.hpp"
 #include "core/parallel_exact_sum.hpp"
 #include "core/parallel_for.hpp"
 #include "core/quadrature.hpp"
@@ -274,17 +275,11 @@ class StrongOperator {
     // By x-rows in parallel (velocity fields may be called from several threads; each point's value is the
     // same on any thread count): serial, 256^3 points took a second, and a time-dependent field pays it every
     // stage.
-    const long nx = grid_.cells(0), rows = static_cast<long>(size_) / nx;
-    core::parallel_for(rows, static_cast<long>(size_), [&](long r) {
-      Index<D> i = index_of(grid_, static_cast<std::size_t>(r * nx));
-      for (long x = 0; x < nx; ++x) {
-        i[0] = static_cast<int>(x);
-        const std::size_t k = static_cast<std::size_t>(r * nx + x);
-        const Vec<D> p = grid_.center(i);
-        const Vec<D> u = velocity_.u(p, t);
-        for (int a = 0; a < D; ++a) u_[a][k] = u[a];
-        if (analytic_div_) div_[k] = velocity_.div(p, t);
-      }
+    core::parallel_for_cells(grid_, [&](long k, const Index<D>& i) {
+      const Vec<D> p = grid_.center(i);
+      const Vec<D> u = velocity_.u(p, t);
+      for (int a = 0; a < D; ++a) u_[a][k] = u[a];
+      if (analytic_div_) div_[k] = velocity_.div(p, t);
     });
     for (int a = 0; a < D; ++a) {
       Axis& ax = axes_[a];
@@ -703,9 +698,9 @@ StrongSolver<D>::StrongSolver(const core::Case<D>& c, const core::SolverOptions&
   stability_limit_ = check_cfl(settings_, options_, source_);
   op_ = std::make_unique<StrongOperator<D>>(c, grid_, settings_);
 
-  y_.reserve(grid_.interior_size() + 1);
-  grid_.for_each_cell([&](const Index<D>& i) { y_.push_back(c.rho0.value(grid_.center(i))); });
-  y_.push_back(0.0);  // accumulated outflow
+  // The point values of rho0 (profiles may be called from several threads), and the accumulated outflow.
+  y_.assign(grid_.interior_size() + 1, 0.0);
+  core::parallel_for_cells(grid_, [&](long k, const Index<D>& i) { y_[k] = c.rho0.value(grid_.center(i)); });
 
   core::IntegratorOptions io;
   io.rtol = settings_.rtol;
