@@ -12,6 +12,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "core/parallel_for.hpp"
 #include "core/quadrature.hpp"
 #include "sph/parallel.hpp"
 
@@ -212,12 +213,20 @@ std::vector<double> project_impl(const core::Box<D>& box, const core::Grid<D>& g
       }
     }
   }
+  // The chunks' grids added in chunk order, then scaled, cell by cell: blocks of cells on every thread
+  // (serial, eight 256^3 grids took about half a second), each cell's sum in the same order.
   std::vector<double> out(cells, 0.0);
-  for (const auto& p : part)
-    if (!p.empty())
-      for (std::size_t c = 0; c < cells; ++c) out[c] += p[c];
   const double inv_volume = 1.0 / grid.volume();
-  for (double& v : out) v *= inv_volume;
+  constexpr long kBlock = 4096;
+  const long blocks = (static_cast<long>(cells) + kBlock - 1) / kBlock;
+  core::parallel_for(blocks, static_cast<long>(cells), [&](long b) {
+    const std::size_t c0 = static_cast<std::size_t>(b * kBlock),
+                      c1 = std::min(cells, static_cast<std::size_t>((b + 1) * kBlock));
+    for (const auto& p : part)
+      if (!p.empty())
+        for (std::size_t c = c0; c < c1; ++c) out[c] += p[c];
+    for (std::size_t c = c0; c < c1; ++c) out[c] *= inv_volume;
+  });
   return out;
 }
 
