@@ -424,7 +424,8 @@ class StrongOperator {
   // dr = sum_o d[o] r_{j+o} with d = plus where v_j >= 0 and minus elsewhere (both formed, the one for the
   // sign taken, so that the points vectorise), over the offsets where plus or minus has a non-zero weight
   // (taps_at_): a zero weight adds +-0, which changes no finite sum (the sums start at +0). rows[t] holds the
-  // points at offset taps_at_[t], v = factor u; centre the points themselves, v_j = scale u_j.
+  // points at offset taps_at_[t], v = factor u; centre the points themselves, v_j = scale u_j; centre_u: u_j
+  // where it is one number at every point (centre.u is then not read; analytic divergence only).
   template <int kTaps>
   void rates_of_taps(const std::array<RowRef, 2 * kStrongReach + 1>& rows, const RowRef& centre, double scale,
                      long m, double* out, std::ptrdiff_t out_stride, double inv_dx,
