@@ -11,13 +11,16 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <numbers>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include "compare/measure.hpp"
 #include "core/butcher_tableau.hpp"
 #include "core/case.hpp"
+#include "core/grid_solver_state.hpp"
 #include "core/quadrature.hpp"
 #include "fv/strong_solver.hpp"
 #include "fv/strong_stability.hpp"
@@ -523,6 +526,34 @@ TEST_CASE("Strong form: a non-finite density is a NumericalError naming step, ti
     CHECK(e.step() > 0);
     CHECK(std::string(e.what()).find("point") != std::string::npos);
     CHECK(std::string(e.what()).find("non-finite") != std::string::npos);
+  }
+}
+
+TEST_CASE("Strong form: a non-finite point far along a long row is found and named", "[strong][unit]") {
+  // 20000 points: the finiteness check runs over blocks of 4096 (on every thread); a NaN put into the state
+  // at point 15000 lies in the fourth block. The case's difference reaches a few points upstream, so after
+  // one step of three stages the first non-finite point lies a few points before 15000.
+  const auto c = tests::load("compressible_sine_1d", {"strong.cells=[20000]"});
+  StrongSolver<1> s(c);
+  std::stringstream saved;
+  s.save_state(saved);
+  core::SegmentPlan segment;
+  auto state = core::GridSolverState::load(saved, "strong", 20001, "points", segment);
+  state.y[15000] = std::numeric_limits<double>::quiet_NaN();
+  std::stringstream changed;
+  state.save(changed, "strong", segment);
+  s.load_state(changed);
+  try {
+    s.advance_to(1e-4);
+    FAIL("no NumericalError");
+  } catch (const core::NumericalError& e) {
+    const std::string what = e.what();
+    INFO(what);
+    const auto at = what.find("point ");
+    REQUIRE(at != std::string::npos);
+    const long point = std::stol(what.substr(at + 6));
+    CHECK(point >= 14990);
+    CHECK(point <= 15000);
   }
 }
 
