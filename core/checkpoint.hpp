@@ -45,7 +45,8 @@ void expect_tag(std::istream& in, const std::string& tag);
 
 // What a checkpoint belongs to. A restart compares every field with the run it is asked to continue.
 struct CheckpointHeader {
-  static constexpr std::uint64_t kFormatVersion = 2;  // 2: grid solvers save their carried rounding
+  // 2: grid solvers save their carried rounding; 3: SPH its ln J at the last density evaluation.
+  static constexpr std::uint64_t kFormatVersion = 3;
   std::string solver;               // registry name: fv, strong, sph
   int dim = 0;
   std::vector<long> grid_cells;     // the solver's own grid, per axis

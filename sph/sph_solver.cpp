@@ -202,6 +202,7 @@ void SphSolver<D>::save_state(std::ostream& out) const {
   core::put_f64s(out, y_);
   core::put_f64s(out, integrator_->carried_rounding());  // the compensated update's carry (empty for ARKODE)
   core::put_f64s(out, h_);
+  core::put_f64s(out, ln_j_at_density_);
   core::put_f64s(out, rho_);
   core::put_f64s(out, rho_out_);
   core::put_f64(out, t_);
@@ -221,6 +222,7 @@ void SphSolver<D>::load_state(std::istream& in) {
   if (!carry.empty() && carry.size() != y_.size())
     throw core::CheckpointError(fmt::format("{} values of carried rounding for {} unknowns", carry.size(), y_.size()));
   std::vector<double> h = core::get_f64s(in, n_, "smoothing lengths");
+  std::vector<double> ln_j_at_density = core::get_f64s(in, variable_h_ ? n_ : 0, "ln J at the last density");
   std::vector<double> rho = core::get_f64s(in, n_, "densities");
   std::vector<double> rho_out = core::get_f64s(in, n_, "output densities");
   const double t = core::get_f64(in);
@@ -232,6 +234,7 @@ void SphSolver<D>::load_state(std::istream& in) {
   shape_steps_ = -1;  // other positions
   if (!carry.empty()) integrator_->set_carried_rounding(carry);
   h_ = std::move(h);
+  ln_j_at_density_ = std::move(ln_j_at_density);
   rho_ = std::move(rho);
   rho_out_ = std::move(rho_out);
   t_ = t;
@@ -503,6 +506,8 @@ void SphSolver<D>::advance_to(double t_end) {
         if (!std::isfinite(rho[i]))
           throw core::NumericalError(steps_, t_, fmt::format("particle {}", i), "non-finite continuity density");
     }
+    // The last pass's hooks see the density of t_end (its history row is the run's final mass).
+    if (plan.done()) compute_output_density();
     // The hooks of each step of the pass, in order, with its time (the state is already the pass's last).
     for (std::size_t q = 0; q < pass.size(); ++q) {
       const double t_after = q + 1 < pass.size() ? pass[q + 1].t : t_;
@@ -512,7 +517,7 @@ void SphSolver<D>::advance_to(double t_end) {
         options_.progress(t_after, steps_after);
     }
   }
-  compute_output_density();
+  if (!density_current_) compute_output_density();
 }
 
 template <int D>
@@ -554,6 +559,10 @@ void SphSolver<D>::compute_output_density() {
   unpack_positions(y_, x);
   const auto start = Clock::now();
   if (method_ == DensityMethod::kSummation) {
+    // The variable-h iteration starts from each h carried by its particle's volume change since the last
+    // summation (from the h of that summation, every particle of a spreading flow outgrew its search reach).
+    if (variable_h_ && !density_current_ && !ln_j_at_density_.empty())
+      for (std::size_t i = 0; i < n_; ++i) h_[i] = smoothing_length_now(i);
     summation(x);
   } else {
     const std::span<const double> rho(y_.data() + n_ * (D + 1), n_);
@@ -571,6 +580,9 @@ void SphSolver<D>::compute_output_density() {
     });
   }
   pair_seconds_ += seconds_since(start);
+  if (variable_h_)
+    ln_j_at_density_.assign(y_.begin() + static_cast<long>(n_ * D),
+                            y_.begin() + static_cast<long>(n_ * (D + 1)));
   density_current_ = true;
   check_finite();
 }
@@ -611,7 +623,7 @@ double SphSolver<D>::mass() const {
 #pragma omp parallel for schedule(dynamic, 256) if (worth_threads(n))
   for (long j = 0; j < n; ++j) {
     if (m_[j] == 0) continue;
-    const double h = variable_h_ ? h_[j] : h0_;
+    const double h = smoothing_length_now(static_cast<std::size_t>(j));
     std::array<std::array<double, 2>, D> distance;
     bool finite = std::isfinite(h) && h > 0;
     for (int a = 0; a < D; ++a) {
@@ -628,6 +640,16 @@ double SphSolver<D>::mass() const {
         "SPH mass: a particle has a non-finite position or a smoothing length not positive "
         "and finite");
   return m;
+}
+
+template <int D>
+double SphSolver<D>::smoothing_length_now(std::size_t j) const {
+  if (!variable_h_) return h0_;
+  if (density_current_) return h_[j];
+  if (method_ != DensityMethod::kSummation) return eta_ * std::pow(m_[j] / y_[n_ * (D + 1) + j], 1.0 / D);
+  // rho_j J_j is constant along the trajectory (the continuity equation), so h = eta (m / rho)^(1/D) follows
+  // J_j^(1/D) from its value at the last summation.
+  return h_[j] * std::exp((y_[n_ * D + j] - ln_j_at_density_[j]) / D);
 }
 
 template <int D>

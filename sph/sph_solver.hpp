@@ -125,6 +125,10 @@ class SphSolver final : public core::Solver<D> {
   void wrap_positions();
   void check_finite() const;
   double max_speed(double t);
+  // Particle j's smoothing length at the state's time: h_j where the density is current; between density
+  // evaluations (a mass-history row) with variable h, eta (m_j / rho_j)^(1/D) of the continuity density, or
+  // for summation density h_j carried by the particle's volume change since the last evaluation.
+  double smoothing_length_now(std::size_t j) const;
 
   core::CaseSource source_;  // where each setting was written, for errors after construction
   SphSettings sph_;
@@ -147,6 +151,7 @@ class SphSolver final : public core::Solver<D> {
   std::vector<Vec<D>> shape_;
   long shape_steps_ = -1;
   std::vector<double> h_scratch_;
+  std::vector<double> ln_j_at_density_;  // variable h: each particle's ln J at the last density evaluation
   std::vector<double> search_reach_;  // variable-h summation: each particle's list reach (summation())
   std::unique_ptr<NeighbourList<D>> list_;
   std::unique_ptr<CellList<D>> cells_;  // summation density with a fixed h

@@ -319,3 +319,49 @@ TEST_CASE("SPH steps under a separable field are those of the same field evaluat
   }
   CHECK(a.steps() > 30);
 }
+
+TEST_CASE("An open-box mass between density evaluations is that of a density evaluated there (variable h)",
+          "[unit][sph][solver]") {
+  // expansion_1d spreads the particles, so h grows. The mass of a history row, between density evaluations,
+  // is the interpolant's mass in the box with h carried from the last evaluation by each particle's volume
+  // change (summation) or taken from the continuity density; `truth` evaluates the density at every step
+  // (advance_to(time()) from the hook) before it reads the mass. The particles move the same in both runs.
+  // The hook of the last step sees the density of t_end: its row is the run's final mass.
+  for (const std::string density : {"summation", "continuity"}) {
+    INFO(density);
+    const auto c = tests::load<1>("expansion_1d", {"sph.density=\"" + density + "\""});
+    std::vector<double> rows, truth;
+    sph::SphSolver<1>* self = nullptr;
+    sph::SphRunOptions row_options, truth_options;
+    std::vector<double> hook_density;  // what the hook of the last step sees
+    row_options.on_step = [&](double) {
+      rows.push_back(self->mass());
+      if (self->time() == c.t_end) hook_density.assign(self->density().begin(), self->density().end());
+    };
+    truth_options.on_step = [&](double) {
+      self->advance_to(self->time());
+      truth.push_back(self->mass());
+    };
+    sph::SphSolver<1> a(c, row_options);
+    self = &a;
+    a.advance_to(c.t_end);
+    sph::SphSolver<1> b(c, truth_options);
+    self = &b;
+    b.advance_to(c.t_end);
+    REQUIRE(rows.size() == truth.size());
+    REQUIRE(rows.size() > 10);
+    double worst = 0;
+    for (std::size_t k = 0; k < rows.size(); ++k)
+      worst = std::max(worst, std::abs(rows[k] - truth[k]) / truth[k]);
+    INFO("worst relative difference " << worst << ", t_end row " << rows.back() << " against "
+                                      << truth.back());
+    CHECK(std::memcmp(&rows.back(), &truth.back(), sizeof(double)) == 0);  // the t_end row: its own density
+    if (density == "continuity")
+      CHECK(worst == 0);
+    else
+      CHECK(worst < 1e-6);
+    CHECK(a.mass() == rows.back());
+    REQUIRE(hook_density.size() == a.density().size());
+    CHECK(std::memcmp(hook_density.data(), a.density().data(), hook_density.size() * sizeof(double)) == 0);
+  }
+}
