@@ -8,7 +8,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
-#include <exception>
 #include <limits>
 #include <numeric>
 #include <set>
@@ -16,6 +15,7 @@
 
 #include "compare/run_checkpoint.hpp"
 #include "core/errors.hpp"
+#include "core/first_exception.hpp"
 #include "core/parallel_for.hpp"
 #include "core/quadrature.hpp"
 #include "core/summation.hpp"
@@ -101,17 +101,10 @@ Native<D> native_samples(const core::Solver<D>& s, const core::Case<D>& c, doubl
     // blob_sparse_3d took a second on one thread.
     const long count = static_cast<long>(n.samples.values.size());
     n.exact.resize(count);
-    std::exception_ptr error;  // an exception must not leave the parallel region: the first one is rethrown
+    core::FirstException error;
 #pragma omp parallel for schedule(dynamic, 4096) if (count >= core::kParallelMinimumWork)
-    for (long i = 0; i < count; ++i) {
-      try {
-        n.exact[i] = c.exact(n.samples.positions[i], t);
-      } catch (...) {
-#pragma omp critical(masslab_native_exact)
-        if (!error) error = std::current_exception();
-      }
-    }
-    if (error) std::rethrow_exception(error);
+    for (long i = 0; i < count; ++i) error.capture([&] { n.exact[i] = c.exact(n.samples.positions[i], t); });
+    error.rethrow();
   }
   return n;
 }

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <span>
 
+#include "core/first_exception.hpp"
+
 namespace masslab::core {
 
 template <int D>
@@ -166,19 +168,16 @@ std::vector<double> ExactSolution<D>::face_preimage_averages(const Grid<D>& grid
   const CharacteristicTracer<D> tracer(u_, box_, tight);
   constexpr long kBlock = 64;
   const long blocks = (n + 1 + kBlock - 1) / kBlock;
-  std::exception_ptr error;
+  FirstException error;
 #pragma omp parallel for schedule(dynamic) if (blocks > 1)
   for (long b = 0; b < blocks; ++b) {
     const long first = b * kBlock, count = std::min(kBlock, n + 1 - first);
-    try {
+    error.capture([&] {
       tracer.trace(std::span<const Vec<D>>(faces).subspan(first, count), t,
                    std::span<Vec<D>>(feet).subspan(first, count), {});
-    } catch (...) {
-#pragma omp critical(masslab_face_preimages)
-      if (!error) error = std::current_exception();
-    }
+    });
   }
-  if (error) std::rethrow_exception(error);
+  error.rethrow();
   // Mass of rho0 on [a, b] (b - a <= one period): split where the line wraps, each piece shifted by whole periods.
   auto rho0 = [&](double s) { return rho0_.value(Vec<D>::Constant(s)); };
   std::vector<std::pair<double, double>> pieces;

@@ -1,17 +1,17 @@
 // Gauss-Legendre tensor rules and GSL adaptive quadrature for cell averages.
 #include "core/quadrature.hpp"
-#include "core/separable.hpp"
-
-#include <algorithm>
-#include <cmath>
-#include <exception>
 
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_integration.h>
 
+#include <algorithm>
+#include <cmath>
 #include <memory>
 #include <stdexcept>
 #include <string>
+
+#include "core/first_exception.hpp"
+#include "core/separable.hpp"
 
 namespace masslab::core {
 
@@ -286,7 +286,7 @@ std::vector<double> cell_averages(const Grid<D>& grid, const PointBatch<D>& f, c
     const Cell<D> first_cell = cell_at(r * nx), last_cell = cell_at(r * nx + nx - 1);
     row_constant[r] = region.constant_on(first_cell.lo, last_cell.hi);
   }
-  std::exception_ptr error;
+  FirstException error;
   // Over blocks in parallel (f must be safe to call from several OpenMP threads: profiles, exact solutions and
   // expressions are).
 #pragma omp parallel for schedule(dynamic, 16) if (nodes >= 32768)
@@ -305,18 +305,15 @@ std::vector<double> cell_averages(const Grid<D>& grid, const PointBatch<D>& f, c
     Cell<D> cells_on_stack[kBlockCells];
     for (long k = 0; k < count; ++k) cells_on_stack[k] = cell_at(first + k);
     const std::span<const Cell<D>> cells(cells_on_stack, static_cast<std::size_t>(count));
-    try {
+    error.capture([&] {
       std::vector<char> flags(count, 0);
       block_averages<D>(cells, f, rules, spec.error_controlled, 0, std::span<double>(out).subspan(first, count),
                         &flags);
       if constexpr (D == 1)
         for (long k = 0; k < count; ++k) needs_adaptive[first + k] = flags[k];
-    } catch (...) {
-#pragma omp critical(masslab_cell_averages)
-      if (!error) error = std::current_exception();
-    }
+    });
   }
-  if (error) std::rethrow_exception(error);
+  error.rethrow();
   if constexpr (D == 1)
     for (long k = 0; k < n; ++k)
       if (needs_adaptive[k]) {
