@@ -163,10 +163,8 @@ class StrongOperator {
     line_size_ = longest + 2 * kStrongReach;
     evaluate_velocities(0.0);
     for (int a = 0; a < D; ++a) {
-      double m = 0;
-      for (double v : u_[a]) m = std::max(m, std::abs(v));
-      max_u_[a] = m;
-      active_[a] = mode_ == Mode::kGeneral || m > 0;
+      max_u_[a] = max_abs(u_[a]);
+      active_[a] = mode_ == Mode::kGeneral || max_u_[a] > 0;
     }
     // Fields evaluated once whose u_a (or div u) is the same number at every point: the passes use that
     // number instead of reading its array (the same bits; about a third of the memory traffic of a uniform
@@ -182,11 +180,7 @@ class StrongOperator {
     const double scale = std::abs(velocity_scale(t));
     if (mode_ == Mode::kGeneral) {
       evaluate_velocities(t);
-      for (int a = 0; a < D; ++a) {
-        double m = 0;
-        for (double v : u_[a]) m = std::max(m, std::abs(v));
-        max_u_[a] = m;
-      }
+      for (int a = 0; a < D; ++a) max_u_[a] = max_abs(u_[a]);
     }
     double rate = 0;
     for (int a = 0; a < D; ++a)
@@ -248,6 +242,15 @@ class StrongOperator {
   }
 
   double velocity_scale(double t) const { return mode_ == Mode::kSeparable ? velocity_.time_factor(t) : 1.0; }
+
+  // max |v_i| (0 for none), on every thread: a maximum does not depend on the order.
+  static double max_abs(const std::vector<double>& v) {
+    const long n = static_cast<long>(v.size());
+    double m = 0;
+#pragma omp parallel for schedule(static) reduction(max : m) if (n >= core::kParallelMinimumWork)
+    for (long i = 0; i < n; ++i) m = std::max(m, std::abs(v[i]));
+    return m;
+  }
 
   // The value of every entry of v, bit for bit (so -0 and +0 differ), or none.
   static std::optional<double> same_everywhere(const std::vector<double>& v) {
@@ -438,30 +441,23 @@ class StrongOperator {
     }
     const double* rj = centre.rho;
     const double* uj = centre.u;
+    // Analytic divergence: v_j d(rho) only, v_j from v_at(i).
+    auto advect = [&](auto v_at) {
+      for (long i = 0; i < m; ++i) {
+        double dr_p = 0, dr_m = 0;
+        for (int t = 0; t < kTaps; ++t) {
+          dr_p += wp[t] * rp[t][i];
+          dr_m += wm[t] * rp[t][i];
+        }
+        const double v = v_at(i);
+        out[i * out_stride] -= (v * (v >= 0 ? dr_p : dr_m)) * inv_dx;
+      }
+    };
     if (analytic_div_ && centre_u) {  // u_j the same at every point: v_j = scale u_j, one number
       const double v = scale * *centre_u;
-      for (long i = 0; i < m; ++i) {
-        double dr_p = 0, dr_m = 0;
-        for (int t = 0; t < kTaps; ++t) {
-          dr_p += wp[t] * rp[t][i];
-          dr_m += wm[t] * rp[t][i];
-        }
-        out[i * out_stride] -= (v * (v >= 0 ? dr_p : dr_m)) * inv_dx;
-      }
-      return;
+      return advect([v](long) { return v; });
     }
-    if (analytic_div_) {
-      for (long i = 0; i < m; ++i) {
-        double dr_p = 0, dr_m = 0;
-        for (int t = 0; t < kTaps; ++t) {
-          dr_p += wp[t] * rp[t][i];
-          dr_m += wm[t] * rp[t][i];
-        }
-        const double v = scale * uj[i];
-        out[i * out_stride] -= (v * (v >= 0 ? dr_p : dr_m)) * inv_dx;
-      }
-      return;
-    }
+    if (analytic_div_) return advect([uj, scale](long i) { return scale * uj[i]; });
     for (long i = 0; i < m; ++i) {
       double dr_p = 0, dr_m = 0, du_p = 0, du_m = 0;
       for (int t = 0; t < kTaps; ++t) {
