@@ -1,5 +1,6 @@
-// Core types: grid geometry and storage offsets, periodic wrap, compensated sums, quadrature exactness, and cell
-// averages of a user expression computed in parallel.
+// Core types: grid geometry and storage offsets, periodic wrap, compensated sums, quadrature exactness, and
+// cell averages of a user expression computed in parallel, and an exception inside a parallel loop reaching
+// the caller.
 #include <omp.h>
 
 #include <catch2/catch.hpp>
@@ -8,11 +9,14 @@
 #include <cstring>
 #include <limits>
 #include <numbers>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "core/box.hpp"
 #include "core/cell_field.hpp"
 #include "core/expression.hpp"
+#include "core/first_exception.hpp"
 #include "core/grid.hpp"
 #include "core/quadrature.hpp"
 #include "core/summation.hpp"
@@ -169,4 +173,34 @@ TEST_CASE("Cell averages of an expression are the same on one thread and on seve
   const Index<3> i{5, 7, 2};
   const std::size_t k = 5 + 24 * (7 + 20 * 2);
   CHECK(parallel[k] == Approx(cell_average<3>(f, g.cell_lo(i), g.cell_lo(i) + g.dx(), GaussLegendre(8))).epsilon(1e-9));
+}
+
+TEST_CASE("An exception thrown inside a parallel loop reaches the caller after the loop",
+          "[unit][quadrature]") {
+  // core::FirstException directly: the other iterations still run, and one of the thrown exceptions comes
+  // out.
+  const int before = omp_get_max_threads();
+  omp_set_num_threads(4);
+  std::vector<int> ran(1000, 0);
+  FirstException error;
+#pragma omp parallel for schedule(dynamic, 16)
+  for (long i = 0; i < 1000; ++i)
+    error.capture([&] {
+      ran[i] = 1;
+      if (i >= 500 && i < 600) throw std::runtime_error("iteration " + std::to_string(i));
+    });
+  long done = 0;
+  for (int r : ran) done += r;
+  CHECK(done == 1000);
+  CHECK_THROWS_WITH(error.rethrow(), Catch::Matchers::StartsWith("iteration 5"));
+  FirstException none;
+  CHECK_NOTHROW(none.rethrow());
+  // Through cell averages on the parallel path: a function that fails on part of the box.
+  const Grid<3> g(Vec<3>::Zero(), Vec<3>::Ones(), {24, 20, 18});
+  auto f = [](const Vec<3>& x) {
+    if (x[0] > 0.9) throw std::runtime_error("no value at x > 0.9");
+    return 1.0;
+  };
+  CHECK_THROWS_WITH(cell_averages<3>(g, f, QuadratureSpec{3}), "no value at x > 0.9");
+  omp_set_num_threads(before);
 }
