@@ -369,9 +369,10 @@ TEST_CASE("bench --throughput under mpirun reports per-rank figures and the meas
 TEST_CASE("SIGINT to the ranks stops every rank at the same step and keeps the outputs", "[mpi][stress]") {
   // Each rank may see the signal at another step; they agree on one (measure: the stop request is reduced
   // after each step) and write the state reached, rank 0 its files before any rank exits. Sent at the first
-  // progress line (1000 steps: the ranks are stepping). gaussian_3d, whose exact solution at the time reached
-  // is closed form (deformation_3d's would trace a characteristic per quadrature point). (Ctrl-C on mpirun
-  // itself: Open MPI passes it on to the ranks, measured by hand.)
+  // progress line (1000 of the 10800 steps: the ranks are stepping, and a signal a second late still finds them
+  // stepping; with 1080 steps it once came after the last on a loaded machine). gaussian_3d, whose exact
+  // solution at the time reached is closed form (deformation_3d's would trace a characteristic per quadrature
+  // point). (Ctrl-C on mpirun itself: Open MPI passes it on to the ranks, measured by hand.)
   const fs::path base = fresh_dir("sigint");
   const fs::path out = base / "out";
   {
@@ -380,7 +381,7 @@ TEST_CASE("SIGINT to the ranks stops every rank at the same step and keeps the o
         "export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 "
         "OMPI_MCA_rmaps_base_oversubscribe=1 "
         "OMP_NUM_THREADS=1\n"
-        "'{0}' -np 2 '{1}' run '{2}' --set fv.cells=[48,48,48] --set t_end=3 --set output.snapshots=[3.0] "
+        "'{0}' -np 2 '{1}' run '{2}' --set fv.cells=[48,48,48] --set t_end=30 --set output.snapshots=[30.0] "
         "--set output.pictures=false --progress --out '{3}' "
         "</dev/null >'{4}/stdout.txt' 2>'{4}/stderr.txt' &\n"
         "pid=$!\ni=0\nwhile [ ! -s '{4}/stderr.txt' ] && [ $i -lt 600 ]; do sleep 0.1; i=$((i+1)); done\n"
