@@ -171,6 +171,9 @@ TEST_CASE("A stopped SPH run restarted from its checkpoint ends bit for bit as t
     check_restart<1>("sph", "square_1d",
                      {"sph.particles=[100]", "sph.density=\"continuity\"", "sph.variable_h=true"}, 40, 123);
   }
+  SECTION("open box, variable-h summation: history rows carry h from the last density evaluation") {
+    check_restart<1>("sph", "expansion_1d", {"sph.particles=[100]"}, 10, 23);
+  }
   SECTION("3D") {
     check_restart<3>("sph", "gaussian_3d", {"sph.particles=[10,10,10]", "sph.grid=[10,10,10]"}, 5, 17);
   }
