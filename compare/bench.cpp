@@ -61,6 +61,9 @@ FvThroughput fv_throughput(const core::Case<D>& c, long steps, int repeats,
       t.faces[a] = comm->sum(t.faces[a]);
     if (t.face_rows[a] > 0) ++t.active_axes;
   }
+  t.forked_stages = solver.counters().forked_stages - counters0.forked_stages;
+  t.serial_stages = solver.counters().serial_stages - counters0.serial_stages;
+  if (comm) t.forked_stages = comm->sum(t.forked_stages), t.serial_stages = comm->sum(t.serial_stages);
   t.divisions_per_face = fv::scheme_info(t.scheme).divisions_per_face;
   double faces = 0;
   for (int a = 0; a < D; ++a) faces += static_cast<double>(t.faces[a]);
@@ -108,6 +111,7 @@ std::string throughput_json(const std::string& case_name, const FvThroughput& t,
       .field("cells", t.cells)
       .field("wall_s", t.wall_s);
   w.field("cell_stage_updates_per_s", t.cell_stage_updates_per_s);
+  w.field("forked_stages", t.forked_stages).field("serial_stages", t.serial_stages);
   if (t.ranks > 1) {
     w.field("ranks", t.ranks)
         .field("cell_stage_updates_per_s_per_rank", t.cell_stage_updates_per_s / t.ranks);

@@ -26,6 +26,9 @@ struct FvThroughput {
   double divisions_per_cell_stage = 0;
   std::array<long, 3> face_rows{}, skipped_rows{}, faces{};
   int active_axes = 0;
+  // Stages of the timed repeats swept by a team of threads and by one thread (fv/fork_choice.hpp: small grids
+  // fork only where timed trials find it faster).
+  long forked_stages = 0, serial_stages = 0;
   // A distributed run: ranks, and what one halo exchange (one stage) sends from the busiest rank, measured on
   // the decomposition used.
   int ranks = 1;

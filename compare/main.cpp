@@ -624,6 +624,11 @@ int cmd_bench(const Common& o, const BenchOptions& b) {
                 divider->threads, divider->threads == 1 ? "" : "s", divider->repeats,
                 divider->per_s / t.divisions_per_cell_stage);
           }
+          if (t.threads > 1 && t.serial_stages > 0)
+            fmt::print(
+                "  {} of {} stages on one thread: timed trials found it faster than {} threads at this "
+                "size\n",
+                t.serial_stages, t.serial_stages + t.forked_stages, t.threads);
           for (std::size_t a = 0; a < t.face_rows.size(); ++a)
             if (t.face_rows[a] || t.skipped_rows[a])
               fmt::print("  axis {}: {} face rows computed ({} faces), {} skipped as exactly zero\n", "xyz"[a],

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -27,13 +28,16 @@ constexpr int kMinChunk = 4;      // fewest, when a small grid is split further
 constexpr int kTargetUnits = 16;  // blocks enough for load balance on a few threads
 // Threads pay off once a stage's work outweighs the cost of its parallel region: with passive waiting each
 // sleep and wake-up of a thread costs some 10 to 30 us on this project's 2-vCPU VM, so a stage forks once and
-// has no barrier inside where its ghosts are few (kSerialGhostCells). A cell's work grows with the stencil, so
-// the threshold counts cells times (1 + 2 radius): donor runs threaded from 32^3 cells, PLM from 23^3, PPM and
-// WENO5 from 19^3. Measured, 2 threads against 1, SSPRK3: donor 1.39 at 32^3 (0.97 when barriers guarded the
-// ghost rows), WENO5-Z 1.46 at 20^3 and 1.57 at 24^3, PLM-MC 1.36 at 24^3; next to a busy process (bench
+// has no barrier inside where its ghosts are few (kSerialGhostCells). A cell's work grows with the stencil,
+// so the threshold counts cells times (1 + 2 radius): donor runs threaded from 32^3 cells, PLM from 23^3, PPM
+// and WENO5 from 19^3. Measured, 2 threads against 1, SSPRK3: donor 1.39 at 32^3 (0.97 when barriers guarded
+// the ghost rows), WENO5-Z 1.46 at 20^3 and 1.57 at 24^3, PLM-MC 1.36 at 24^3; next to a busy process (bench
 // --loaded, median of 5 rounds) 2 threads took 1.16 times as long as 1 for donor at 32^3, 1.05 for WENO5-Z at
-// 24^3.
+// 24^3. That was one host: on another (AMD Zen 5, the same VM size) donor lost at 32^3 (0.75x) and broke even
+// at 48^3. Between kThreadedWork and kTimedWork a stage forks or not as timed trials find faster
+// (ForkChoice); above it forking wins everywhere measured (donor 1.25x at 64^3 on the slower-forking host).
 constexpr long kThreadedWork = core::kParallelMinimumWork;
+constexpr long kTimedWork = 64 * kThreadedWork;
 // Sparse mode's span pass: most y and z ghost cells a stage fills on one thread before its parallel region (see
 // sweep; otherwise each block fills the ghost rows beside it).
 constexpr long kSerialGhostCells = 2 * 2 * kGhostLayers * 32 * 32;
@@ -104,7 +108,13 @@ FluxDivergence<D>::FluxDivergence(const core::Grid<D>& grid, const core::Box<D>&
   units_ = cx * cy * cz;
   zeros_.assign(nx + 1, 0.0);
   if (sparse_ && D >= 2) row_spans_.resize(layout_.flag_count());
-  threaded_ = units_ > 1 && static_cast<long>(grid.interior_size()) * (1 + 2 * scheme.radius) >= kThreadedWork;
+  const long work = static_cast<long>(grid.interior_size()) * (1 + 2 * scheme.radius);
+  using Mode = ForkChoice::Mode;
+  // A distributed stage waits for its halo inside the region: its time says little of the fork, which it
+  // keeps.
+  fork_ = ForkChoice(units_ <= 1 || work < kThreadedWork || omp_get_max_threads() == 1 ? Mode::kNever
+                     : halo_ || work >= kTimedWork                                     ? Mode::kAlways
+                                                                                       : Mode::kTimed);
   tallies_.resize(units_);
   if (halo_) {
     // A face reads the cells from 3 below to 2 above it (kGhostLayers): a unit whose first row is at least that far
@@ -495,6 +505,9 @@ void FluxDivergence<D>::sweep_rows_dense(int y0, int y1, int z0, int z1, double*
 
 template <int D>
 double FluxDivergence<D>::sweep(double t, double* q, unsigned char* row_nonzero, RowSink emit) {
+  const bool timed = fork_.mode() == ForkChoice::Mode::kTimed;
+  const auto start = timed ? std::chrono::steady_clock::now() : std::chrono::steady_clock::time_point{};
+  const bool threaded = fork_.fork();
   const int nx = grid_.cells(0);
   // Fx (nx + 1), two y face rows, L, and in 3D two blocks of z face rows.
   const std::size_t scratch = static_cast<std::size_t>(nx + 1 + 3 * nx + (D == 3 ? 2 * kChunk * nx : 0));
@@ -554,7 +567,7 @@ double FluxDivergence<D>::sweep(double t, double* q, unsigned char* row_nonzero,
     else
       ghost_cells += 2L * kGhostLayers * (D == 3 ? grid_.cells(3 - a) : 1) * nx;
   }
-  const bool ghosts_in_region = threaded_ && ghost_cells > kSerialGhostCells;
+  const bool ghosts_in_region = threaded && ghost_cells > kSerialGhostCells;
   auto fill_ghosts = [&] {
     for (int a = 1; a < D; ++a) {
       if (!faces_.active(a) || inflow_ghosts[a] || unit_ghosts_[a]) continue;
@@ -613,12 +626,14 @@ double FluxDivergence<D>::sweep(double t, double* q, unsigned char* row_nonzero,
 #pragma omp for schedule(static) nowait
     for (long k = 0; k < edge; ++k) unit(edge_units_[k]);
   };
-  if (threaded_) {
+  if (threaded) {
 #pragma omp parallel
     stage();
   } else {
     stage();  // orphaned worksharing loops run on this thread alone
   }
+  if (timed) fork_.record(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  ++(threaded ? counters_.forked_stages : counters_.serial_stages);
   core::NeumaierSum outflow;
   for (int a = 0; a < D; ++a) {
     core::NeumaierSum axis;

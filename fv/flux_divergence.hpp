@@ -23,6 +23,7 @@
 #include "core/grid.hpp"
 #include "core/velocity.hpp"
 #include "fv/face_velocities.hpp"
+#include "fv/fork_choice.hpp"
 #include "fv/ghost_fill.hpp"
 #include "fv/halo_exchange.hpp"
 #include "fv/row_layout.hpp"
@@ -35,6 +36,7 @@ struct SweepCounters {
   std::array<long, 3> skipped_rows{};  // face rows skipped as exactly zero (sparse mode)
   std::array<long, 3> faces{};         // face fluxes computed per axis (sparse mode: the parts of rows that may
                                        // be nonzero)
+  long forked_stages = 0, serial_stages = 0;  // stages swept by a team of threads, by this thread alone
 };
 
 template <int D>
@@ -119,7 +121,7 @@ class FluxDivergence {
   bool x_periodic_ = false;  // periodic x within this block: a row's x ghosts are copies of its own ends
   bool x_inflow_ = false;    // an x side may take inflow data (filled before the sweep: GhostFill::fill_axis)
   double zero_below_ = 0;  // set_zero_below
-  bool threaded_ = false;  // the sweep forks threads: enough work per stage (kThreadedWork)
+  ForkChoice fork_;        // whether a stage forks threads: never, always, or the faster in timed trials
   long units_ = 1;
   std::vector<int> x_bounds_;               // segment starts along x (1D only; else 0, nx)
   std::vector<int> y_bounds_, z_bounds_;    // block starts along y and z (units: y blocks fastest)

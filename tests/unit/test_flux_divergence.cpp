@@ -1,14 +1,16 @@
 // The weak-form operator: fluxes telescope (sum of dq/dt V is zero on a periodic grid), a constant density stays
 // constant under uniform flow, and a profile advected along x, y or z sees the same operator.
+#include <algorithm>
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <numeric>
+#include <vector>
 
 #include "core/quadrature.hpp"
 #include "core/summation.hpp"
 #include "core/velocity.hpp"
 #include "fv/flux_divergence.hpp"
+#include "fv/fork_choice.hpp"
 #include "fv/scheme.hpp"
 
 using namespace masslab;
@@ -134,4 +136,38 @@ TEST_CASE("Sparse mode's quiet blocks: one nonzero cell anywhere gives the dense
     CHECK(differing == 0);
     CHECK(nonzero > 0);
   }
+}
+
+TEST_CASE("A timed fork choice keeps the faster way and times both again every period",
+          "[unit][flux][threads]") {
+  using fv::ForkChoice;
+  CHECK_FALSE(ForkChoice(ForkChoice::Mode::kNever).fork());
+  CHECK(ForkChoice(ForkChoice::Mode::kAlways).fork());
+  // Calls that take `forked` seconds forked and `serial` on one thread; returns how the calls ran.
+  auto run = [](ForkChoice& f, long calls, double forked, double serial) {
+    std::vector<bool> ways;
+    for (long k = 0; k < calls; ++k) {
+      const bool fork = f.fork();
+      ways.push_back(fork);
+      f.record(fork ? forked : serial);
+    }
+    return ways;
+  };
+  ForkChoice f(ForkChoice::Mode::kTimed);
+  // The untimed first call forks; then a trial alternates, forked first.
+  auto ways = run(f, 1 + ForkChoice::kTrials, 2.0, 1.0);
+  CHECK(ways[0]);
+  for (long k = 0; k < ForkChoice::kTrials; ++k) CHECK(ways[1 + k] == (k % 2 == 0));
+  // One thread was faster: kept until the next trial.
+  ways = run(f, ForkChoice::kPeriod - ForkChoice::kTrials, 2.0, 1.0);
+  CHECK(std::count(ways.begin(), ways.end(), true) == 0);
+  // The machine changes: the next trial finds forking faster, and it is kept.
+  run(f, ForkChoice::kTrials, 0.5, 1.0);
+  ways = run(f, ForkChoice::kPeriod - ForkChoice::kTrials, 0.5, 1.0);
+  CHECK(std::count(ways.begin(), ways.end(), false) == 0);
+  // The fastest call of each way decides, not the last: one slow forked call among fast ones.
+  ForkChoice g(ForkChoice::Mode::kTimed);
+  g.record(9.0);  // the first call, untimed
+  for (long k = 0; k < ForkChoice::kTrials; ++k) g.record(k == 0 ? 5.0 : (k % 2 == 0 ? 0.9 : 1.0));
+  CHECK(g.fork());
 }

@@ -243,4 +243,9 @@ TEST_CASE("Results do not depend on the number of threads", "[verification][mult
   two.advance_to(c.t_end);
   omp_set_num_threads(before);
   CHECK(std::memcmp(one.density().data(), two.density().data(), one.density().size() * sizeof(double)) == 0);
+  // At 32^3 the 2-thread run times stages forked and on one thread (fv/fork_choice.hpp): both kinds are in
+  // it.
+  CHECK(two.counters().forked_stages > 0);
+  CHECK(two.counters().serial_stages >= fv::ForkChoice::kTrials / 2);
+  CHECK(one.counters().forked_stages == 0);
 }
