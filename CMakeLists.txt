@@ -32,6 +32,25 @@ endif()
 add_library(masslab_warnings INTERFACE)
 # -Wno-maybe-uninitialized: GCC 12 false positives inside its own AVX-512 intrinsics headers when Eigen inlines them.
 target_compile_options(masslab_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-maybe-uninitialized $<$<BOOL:${MASSLAB_WERROR}>:-Werror>)
+# GCC before 13 also says "'__Y' is used uninitialized" (-Wuninitialized) of the `__Y = __Y` placeholder of
+# its AVX-512 intrinsics (GCC bug 105593) when Eigen's AVX-512 complex packets are inlined at -O1 (the
+# sanitizer build); seen with -march=native on an AVX-512 host. Only there is the warning turned off.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  include(CheckCXXSourceCompiles)
+  if(MASSLAB_NATIVE)
+    set(CMAKE_REQUIRED_FLAGS "-march=native")
+  else()
+    set(CMAKE_REQUIRED_FLAGS "")
+  endif()
+  check_cxx_source_compiles("#ifndef __AVX512F__
+#error no AVX-512
+#endif
+int main() { return 0; }" MASSLAB_TARGET_AVX512)
+  unset(CMAKE_REQUIRED_FLAGS)
+  if(MASSLAB_TARGET_AVX512)
+    target_compile_options(masslab_warnings INTERFACE -Wno-uninitialized)
+  endif()
+endif()
 add_library(masslab_tuning INTERFACE)
 if(MASSLAB_NATIVE)
   target_compile_options(masslab_tuning INTERFACE -march=native)
