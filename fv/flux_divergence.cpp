@@ -505,7 +505,7 @@ void FluxDivergence<D>::sweep_rows_dense(int y0, int y1, int z0, int z1, double*
 
 template <int D>
 double FluxDivergence<D>::sweep(double t, double* q, unsigned char* row_nonzero, RowSink emit) {
-  const bool timed = fork_.mode() == ForkChoice::Mode::kTimed;
+  const bool counted = fork_.mode() == ForkChoice::Mode::kTimed, timed = fork_.timing();
   const auto start = timed ? std::chrono::steady_clock::now() : std::chrono::steady_clock::time_point{};
   const bool threaded = fork_.fork();
   const int nx = grid_.cells(0);
@@ -632,7 +632,9 @@ double FluxDivergence<D>::sweep(double t, double* q, unsigned char* row_nonzero,
   } else {
     stage();  // orphaned worksharing loops run on this thread alone
   }
-  if (timed) fork_.record(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  if (counted)
+    fork_.record(timed ? std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()
+                       : 0.0);
   ++(threaded ? counters_.forked_stages : counters_.serial_stages);
   core::NeumaierSum outflow;
   for (int a = 0; a < D; ++a) {

@@ -28,7 +28,10 @@ class ForkChoice {
     if (mode_ != Mode::kTimed) return mode_ == Mode::kAlways;
     return first_ || (calls_ < kTrials ? calls_ % 2 == 0 : forks_);
   }
-  // The seconds the call just made took (fork() told how it ran).
+  // Whether the next call's time is read (a trial's call): record() of any other call may pass 0, so that a
+  // call outside the trials reads no clock.
+  bool timing() const { return mode_ == Mode::kTimed && !first_ && calls_ < kTrials; }
+  // The seconds the call just made took (fork() told how it ran); called after every call in kTimed mode.
   void record(double seconds) {
     if (first_) {
       first_ = false;

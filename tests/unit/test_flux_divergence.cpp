@@ -144,16 +144,18 @@ TEST_CASE("A timed fork choice keeps the faster way and times both again every p
   CHECK_FALSE(ForkChoice(ForkChoice::Mode::kNever).fork());
   CHECK(ForkChoice(ForkChoice::Mode::kAlways).fork());
   // Calls that take `forked` seconds forked and `serial` on one thread; returns how the calls ran.
+  // Only the trials' calls read their time: every other call records 0 and must not change the choice.
   auto run = [](ForkChoice& f, long calls, double forked, double serial) {
     std::vector<bool> ways;
     for (long k = 0; k < calls; ++k) {
       const bool fork = f.fork();
       ways.push_back(fork);
-      f.record(fork ? forked : serial);
+      f.record(f.timing() ? (fork ? forked : serial) : 0.0);
     }
     return ways;
   };
   ForkChoice f(ForkChoice::Mode::kTimed);
+  CHECK_FALSE(f.timing());  // the first call
   // The untimed first call forks; then a trial alternates, forked first.
   auto ways = run(f, 1 + ForkChoice::kTrials, 2.0, 1.0);
   CHECK(ways[0]);
