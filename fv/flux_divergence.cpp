@@ -14,6 +14,7 @@
 #include <limits>
 
 #include "core/parallel_for.hpp"
+#include "core/prefetch.hpp"
 #include "core/summation.hpp"
 
 namespace masslab::fv {
@@ -26,6 +27,7 @@ namespace {
 constexpr int kChunk = 16;        // most rows per block along y and along z
 constexpr int kMinChunk = 4;      // fewest, when a small grid is split further
 constexpr int kTargetUnits = 16;  // blocks enough for load balance on a few threads
+constexpr int kAheadRows = 2;     // software prefetch distance of the dense sweep (core/prefetch.hpp)
 // Threads pay off once a stage's work outweighs the cost of its parallel region: with passive waiting each
 // sleep and wake-up of a thread costs some 10 to 30 us on this project's 2-vCPU VM, so a stage forks once and
 // has no barrier inside where its ghosts are few (kSerialGhostCells). A cell's work grows with the stencil,
@@ -447,6 +449,11 @@ void FluxDivergence<D>::sweep_rows_dense(int y0, int y1, int z0, int z1, double*
   const double ux = faces_.uniform_value(0), uy = D >= 2 ? faces_.uniform_value(Y) : 0.0,
                uz = D >= 3 ? faces_.uniform_value(Z) : 0.0;
   const int rows = y1 - y0, planes = z1 - z0;
+  // Two rows ahead, the row of cells its faces are the first to read (core/prefetch.hpp): in 3D the z
+  // stencil's leading plane, `radius` above (the plane after the block's last row is followed by the next
+  // plane's first), in 2D the y stencil's leading row. 1D rows are one stream. (Computed in the loop, not in
+  // a function: GCC deletes a call whose only effect is a prefetch.)
+  const int lead = scheme_.radius;
   // The outflow through open sides, summed in the order of sweep_unit's.
   if (az)
     for (int y = y0; y < y1; ++y) {
@@ -463,6 +470,13 @@ void FluxDivergence<D>::sweep_rows_dense(int y0, int y1, int z0, int z1, double*
     for (int y = y0; y < y1; ++y, row += sy) {
       const long r = y + static_cast<long>(ny) * z;
       int t = 0;
+      if constexpr (D >= 2) {
+        int ya = y + kAheadRows, za = z;
+        if (D == 3 && ya >= y1) ya = y0 + (ya - y1), ++za;
+        const Index<D> ahead = D == 3 ? cell(ya, std::min(za + lead, nz + kGhostLayers - 1))
+                                      : cell(std::min(ya + lead, ny + kGhostLayers - 1), z);
+        core::prefetch_row(q + grid_.offset(ahead) - kGhostLayers, nx + 2 * kGhostLayers);
+      }
       if (ax) {
         if (x_periodic_) {  // GhostFill::fill_x_row's periodic copy, inline (every row here is flagged)
           for (int k = 1; k <= kGhostLayers; ++k) row[-k] = row[nx - k], row[nx - 1 + k] = row[k - 1];

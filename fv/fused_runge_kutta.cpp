@@ -9,6 +9,7 @@
 
 #include "core/parallel_exact_sum.hpp"
 #include "core/parallel_for.hpp"
+#include "core/prefetch.hpp"
 #include "core/summation.hpp"
 
 namespace masslab::fv {
@@ -17,6 +18,9 @@ namespace {
 
 // Dormand-Prince, the longest tableau in the catalogue, has 7 stages.
 constexpr int kMaxFusedTerms = 7;
+// A row's update asks for the arrays of the row this many on (core/prefetch.hpp): the sweep's next rows in a
+// block but one, where the block's plane ends and a prefetch goes to the neighbouring block's row.
+constexpr int kAheadRows = 2;
 
 // dst = base + (w_0 k_0 + w_1 k_1 + ...): the increment is summed first and added to base once, in every
 // cell, as ExplicitRungeKutta does. One rounding at the size of the density per stage instead of one per term
@@ -167,6 +171,15 @@ void FusedRungeKutta<D>::combine_row(long r, int x0, int n, const double* L, dou
   }
   const double* base = y_.q.data() + o;
   double* dst = out.q.data() + o;
+  if (const std::ptrdiff_t ahead = next_row_offset(r); ahead >= 0) {
+    core::prefetch_row(base + (ahead - o), n);
+    for (int t : terms_) core::prefetch_row(k_[t].q.data() + ahead + x0, n);
+    if (keep) core::prefetch_row_for_write(keep->q.data() + ahead + x0, n);
+    if (last)
+      core::prefetch_row_for_write(carry_.data() + ahead + x0, n);
+    else
+      core::prefetch_row_for_write(out.q.data() + ahead + x0, n);  // the last stage's output is y
+  }
   if (sparse_) {
     bool any = y_.nonzero[f] || (L && w_last != 0.0);
     for (int t : terms_) any = any || k_[t].nonzero[f];
@@ -222,6 +235,12 @@ void FusedRungeKutta<D>::combine_row(long r, int x0, int n, const double* L, dou
 }
 
 template <int D>
+std::ptrdiff_t FusedRungeKutta<D>::next_row_offset(long r) const {
+  if (D == 1 || r + kAheadRows >= rhs_.rows()) return -1;  // 1D: one row, read as one stream
+  return rhs_.row_offset(r + kAheadRows);
+}
+
+template <int D>
 void FusedRungeKutta<D>::check_row(const double* row, int n) const {
   int bad = 0;  // an int OR reduction: the loop vectorises (a bool one did not)
 #pragma omp simd reduction(| : bad)
@@ -252,6 +271,13 @@ void FusedRungeKutta<D>::two_register_row(long r, int x0, int n, const double* L
   const double* q = in.q.data() + o;
   double* dst = out.q.data() + o;
   const bool with_y = alpha != 0.0;  // a row that stays zero never gets here (zero_row_stays_zero)
+  if (const std::ptrdiff_t ahead = next_row_offset(r); ahead >= 0) {
+    if (with_y) core::prefetch_row(y_.q.data() + ahead + x0, n);
+    if (last)
+      core::prefetch_row_for_write(carry_.data() + ahead + x0, n);
+    else
+      core::prefetch_row_for_write(out.q.data() + ahead + x0, n);  // the last stage's output is y
+  }
   // alpha y + beta v with alpha = 1 - beta is written y + beta (v - y): the two weights then add up to one
   // exactly, whatever the rounding of beta. As alpha y + beta v, 1/3 + 2/3 is 1 - 2^-54 in double and SSPRK3
   // lost that fraction of the mass at every step (-3e-12 after 50,000 steps). The update of the step is
