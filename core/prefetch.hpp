@@ -9,9 +9,19 @@
 // deletes the calls to it (the sweep's prefetches were all gone at -O1 while they sat in a lambda).
 #pragma once
 
+#include <cstddef>
+
 namespace masslab::core {
 
 inline constexpr int kDoublesPerLine = 64 / sizeof(double);
+
+// Where one field array (ghosts included) is smaller than this, a sweep's arrays stay in the caches from
+// stage to stage and the requests only cost instructions. Donor SSPRK3, 2 threads, with against without: 32^3
+// (0.44 MiB an array) -6 %, 48^3 (1.3 MiB) +6 %, 64^3 +8 %, 96^3 +12 %, 128^3 +50 %.
+inline constexpr std::size_t kPrefetchMinBytes = std::size_t{1} << 20;
+inline bool worth_prefetching(std::size_t array_bytes) {
+  return array_bytes >= kPrefetchMinBytes;
+}
 
 [[gnu::always_inline]] inline void prefetch_row(const double* p, int n) {
   for (int m = 0; m < n; m += kDoublesPerLine) __builtin_prefetch(p + m, 0, 3);

@@ -84,6 +84,7 @@ FluxDivergence<D>::FluxDivergence(const core::Grid<D>& grid, const core::Box<D>&
     update_faces(0.0);
   }
   x_inflow_ = ghosts_.needs_inflow(0);
+  prefetch_ = core::worth_prefetching(grid_.padded_size() * sizeof(double));
   x_periodic_ = box_.periodic(0) &&
                 !(decomposition_ && (decomposition_->exchanged(0, 0) || decomposition_->exchanged(0, 1)));
   // Blocks of at most kChunk rows along y and z; a small grid is split further (down to kMinChunk rows) until
@@ -470,7 +471,7 @@ void FluxDivergence<D>::sweep_rows_dense(int y0, int y1, int z0, int z1, double*
     for (int y = y0; y < y1; ++y, row += sy) {
       const long r = y + static_cast<long>(ny) * z;
       int t = 0;
-      if constexpr (D >= 2) {
+      if (D >= 2 && prefetch_) {
         int ya = y + kAheadRows, za = z;
         if (D == 3 && ya >= y1) ya = y0 + (ya - y1), ++za;
         const Index<D> ahead = D == 3 ? cell(ya, std::min(za + lead, nz + kGhostLayers - 1))

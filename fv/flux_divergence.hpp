@@ -121,6 +121,7 @@ class FluxDivergence {
   bool x_periodic_ = false;  // periodic x within this block: a row's x ghosts are copies of its own ends
   bool x_inflow_ = false;    // an x side may take inflow data (filled before the sweep: GhostFill::fill_axis)
   double zero_below_ = 0;  // set_zero_below
+  bool prefetch_ = false;  // the dense sweep prefetches rows ahead (core::worth_prefetching of a field array)
   ForkChoice fork_;        // whether a stage forks threads: never, always, or the faster in timed trials
   long units_ = 1;
   std::vector<int> x_bounds_;               // segment starts along x (1D only; else 0, nx)

@@ -76,7 +76,11 @@ void update_without_y(double* __restrict dst, const double* __restrict q, const 
 
 template <int D>
 FusedRungeKutta<D>::FusedRungeKutta(core::ButcherTableau tableau, FluxDivergence<D>& rhs)
-    : tableau_(std::move(tableau)), rhs_(rhs), sparse_(rhs.sparse()), nx_(rhs.grid().cells(0)) {
+    : tableau_(std::move(tableau)),
+      rhs_(rhs),
+      sparse_(rhs.sparse()),
+      prefetch_(core::worth_prefetching(rhs.grid().padded_size() * sizeof(double))),
+      nx_(rhs.grid().cells(0)) {
   const int s = tableau_.stages();
   allocate(y_);
   carry_.assign(rhs_.grid().padded_size(), 0.0);
@@ -236,7 +240,8 @@ void FusedRungeKutta<D>::combine_row(long r, int x0, int n, const double* L, dou
 
 template <int D>
 std::ptrdiff_t FusedRungeKutta<D>::next_row_offset(long r) const {
-  if (D == 1 || r + kAheadRows >= rhs_.rows()) return -1;  // 1D: one row, read as one stream
+  // 1D: one row, read as one stream; a small grid: its arrays stay in the caches (core::worth_prefetching)
+  if (D == 1 || !prefetch_ || r + kAheadRows >= rhs_.rows()) return -1;
   return rhs_.row_offset(r + kAheadRows);
 }
 

@@ -76,6 +76,7 @@ class FusedRungeKutta {
   core::ButcherTableau tableau_;
   FluxDivergence<D>& rhs_;
   bool sparse_;
+  bool prefetch_;  // row updates prefetch the rows ahead (core::worth_prefetching of a field array)
   int nx_;
   Field y_;
   std::vector<double> carry_;  // y_'s layout: what the last update of each cell dropped
