@@ -164,7 +164,7 @@ TEST_CASE("A stopped strong-form run restarted from its checkpoint ends bit for 
 TEST_CASE("A stopped SPH run restarted from its checkpoint ends bit for bit as the uninterrupted one",
           "[stress][restart]") {
   SECTION("summation density") { check_restart<1>("sph", "square_1d", {"sph.particles=[100]"}, 40, 123); }
-  SECTION("checkpoint on the last step, densities still to compute") {
+  SECTION("checkpoint on the last step (written after that step's densities)") {
     check_restart<1>("sph", "square_1d", {"sph.particles=[100]", "output.snapshots=[0.0,1.0,2.0]"}, 125, 0);
   }
   SECTION("continuity density, variable h") {
