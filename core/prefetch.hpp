@@ -17,7 +17,7 @@ inline constexpr int kDoublesPerLine = 64 / sizeof(double);
 
 // Where one field array (ghosts included) is smaller than this, a sweep's arrays stay in the caches from
 // stage to stage and the requests only cost instructions. Donor SSPRK3, 2 threads, with against without: 32^3
-// (0.44 MiB an array) -6 %, 48^3 (1.3 MiB) +6 %, 64^3 +8 %, 96^3 +12 %, 128^3 +50 %.
+// (0.44 MiB an array) -4 to -7 %, 48^3 (1.3 MiB) +6 %, 64^3 +7 to +9 %, 96^3 +11 to +17 %, 128^3 +50 %.
 inline constexpr std::size_t kPrefetchMinBytes = std::size_t{1} << 20;
 inline bool worth_prefetching(std::size_t array_bytes) {
   return array_bytes >= kPrefetchMinBytes;

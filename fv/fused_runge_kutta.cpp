@@ -18,8 +18,9 @@ namespace {
 
 // Dormand-Prince, the longest tableau in the catalogue, has 7 stages.
 constexpr int kMaxFusedTerms = 7;
-// A row's update asks for the arrays of the row this many on (core/prefetch.hpp): the sweep's next rows in a
-// block but one, where the block's plane ends and a prefetch goes to the neighbouring block's row.
+// A row's update asks for the arrays of the row this many on (core/prefetch.hpp). Rows are numbered y
+// fastest, the order a block of the sweep visits them, except at the end of a block's plane: there the row
+// two on belongs to the neighbouring block and the request is wasted (2 rows in 16).
 constexpr int kAheadRows = 2;
 
 // dst = base + (w_0 k_0 + w_1 k_1 + ...): the increment is summed first and added to base once, in every
