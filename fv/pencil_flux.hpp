@@ -15,6 +15,19 @@ namespace masslab::fv {
 using FaceRowFluxFn = void (*)(const double* p, std::ptrdiff_t s, int count, const double* u_face, double u_uniform,
                                double* flux);
 
+// flux[m] = face_flux(m) for m in [begin, end): two vector iterations at a time where the reconstruction asks
+// for it (R::kUnrollFaceLoop, fv/reconstruction.hpp), one otherwise.
+template <class R, class FaceFlux>
+[[gnu::always_inline]] inline void face_loop(int begin, int end, double* __restrict flux,
+                                             FaceFlux face_flux) {
+  if constexpr (requires { requires R::kUnrollFaceLoop; }) {
+#pragma GCC unroll 2
+    for (int m = begin; m < end; ++m) flux[m] = face_flux(m);
+  } else {
+    for (int m = begin; m < end; ++m) flux[m] = face_flux(m);
+  }
+}
+
 template <class R>
 void face_row_fluxes(const double* __restrict p, std::ptrdiff_t s, int count, const double* __restrict u_face,
                      double u_uniform, double* __restrict flux) {
@@ -22,11 +35,10 @@ void face_row_fluxes(const double* __restrict p, std::ptrdiff_t s, int count, co
   auto from_right = [p, s](int m) { return R::face(p[m + 2 * s], p[m + s], p[m], p[m - s], p[m - 2 * s]); };
   if (!u_face) {
     // Uniform velocity: the upwind side is the same at every face, so the loop has no branch and vectorises.
-    if (u_uniform >= 0) {
-      for (int m = 0; m < count; ++m) flux[m] = u_uniform * from_left(m);
-    } else {
-      for (int m = 0; m < count; ++m) flux[m] = u_uniform * from_right(m);
-    }
+    if (u_uniform >= 0)
+      face_loop<R>(0, count, flux, [&](int m) { return u_uniform * from_left(m); });
+    else
+      face_loop<R>(0, count, flux, [&](int m) { return u_uniform * from_right(m); });
     return;
   }
   // Face velocities: the row is cut into runs of one upwind side (the sign of u changes rarely along a row), each
@@ -35,11 +47,10 @@ void face_row_fluxes(const double* __restrict p, std::ptrdiff_t s, int count, co
     const bool left = u_face[m] >= 0;  // a NaN goes right, as in u >= 0 ? left : right
     int end = m + 1;
     while (end < count && (u_face[end] >= 0) == left) ++end;
-    if (left) {
-      for (int j = m; j < end; ++j) flux[j] = u_face[j] * from_left(j);
-    } else {
-      for (int j = m; j < end; ++j) flux[j] = u_face[j] * from_right(j);
-    }
+    if (left)
+      face_loop<R>(m, end, flux, [&](int j) { return u_face[j] * from_left(j); });
+    else
+      face_loop<R>(m, end, flux, [&](int j) { return u_face[j] * from_right(j); });
     m = end;
   }
 }

@@ -25,7 +25,11 @@
 //                         donor 0), none otherwise: the TVD CFL bound c_SSP / (1 + phi_max / 2);
 //   kDivisionsPerFace     the divisions face() takes at every face (a division by a constant such as 60 is
 //                         one: without -freciprocal-math it is not a multiplication), not counting those of
-//                         branches taken only at extrema (PPM's): the divider's roof of `bench --throughput`.
+//                         branches taken only at extrema (PPM's): the divider's roof of `bench --throughput`;
+//   kUnrollFaceLoop       (optional) true where a face row is faster swept two vectors an iteration
+//                         (fv/pencil_flux.hpp): PLM, whose limiter's selects then overlap the next vector's
+//                         loads (128^3, 2 threads: PLM-MC 7.6e8 to 8.0e8 -> 8.9e8 to 9.0e8 cell-stage/s, van
+//                         Leer +10 %); PPM lost 4 % and WENO5 gained nothing so.
 #pragma once
 
 #include <algorithm>
@@ -102,6 +106,7 @@ struct Plm {
   static constexpr int kExtrapolationDegree = 1;
   static constexpr std::optional<double> kTvdPhiMax = Limiter::kPhiMax;
   static constexpr int kDivisionsPerFace = Limiter::kDivisions;
+  static constexpr bool kUnrollFaceLoop = true;
   // Fromm's centred slope q_i + (q_{i+1} - q_{i-1}) / 4 for every limiter: MC and van Leer return it to first
   // order about r = 1; minmod and superbee have a kink there, of which this is the mean.
   static LinearFaceStencil linear_face() { return {-1, {-0.25, 1.0, 0.25}}; }
