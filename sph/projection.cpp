@@ -19,7 +19,9 @@
 namespace masslab::sph {
 namespace {
 
-constexpr std::size_t kLane = 4;  // doubles a SIMD register holds (AVX2); the lines of nodes are padded to it
+// Doubles a line of nodes is padded to and cut at: a whole AVX-512 register (with 4, the lines' AVX2 tails
+// cost 5 % of a 3D projection).
+constexpr std::size_t kLane = 8;
 
 template <class S, int D>
 std::vector<double> project_impl(const core::Box<D>& box, const core::Grid<D>& grid,
@@ -68,6 +70,7 @@ std::vector<double> project_impl(const core::Box<D>& box, const core::Grid<D>& g
     std::vector<std::vector<double>> node(D), weight(D);
     std::vector<std::vector<int>> cell_of(D);  // node -> virtual cell index along the axis
     std::vector<double> fraction, cuts, z2, w_last, lanes;
+    std::vector<std::size_t> segment;
     std::array<std::vector<long>, D> offset_of;
 #pragma omp for schedule(dynamic, 1)
     for (int chunk = 0; chunk < chunks; ++chunk) {
@@ -171,12 +174,20 @@ std::vector<double> project_impl(const core::Box<D>& box, const core::Grid<D>& g
                     static_cast<std::size_t>(cell_of[0][i0]) +
                         static_cast<std::size_t>(count[0]) * static_cast<std::size_t>(cell_of[1][i1]));
         }
+        // The last axis's nodes of one cell are consecutive: each line's nodes are summed cell by cell in a
+        // register, node by node in order (the sums of adding them one at a time into the cells' entries).
         fraction.assign(virtual_cells, 0.0);
-        const int* cell_last = cell_of[D - 1].data();
+        segment.clear();  // first node of each cell along the last axis, then nl
+        for (std::size_t i = 0; i < nl; ++i)
+          if (i == 0 || cell_of[D - 1][i] != cell_of[D - 1][i - 1]) segment.push_back(i);
+        segment.push_back(nl);
         for (std::size_t vc_outer = 0; vc_outer < last_stride; ++vc_outer) {
           const double* acc = lanes.data() + vc_outer * row;
-          for (std::size_t i = 0; i < nl; ++i)
-            fraction[vc_outer + last_stride * static_cast<std::size_t>(cell_last[i])] += acc[i];
+          for (std::size_t g = 0; g + 1 < segment.size(); ++g) {
+            double sum = 0.0;
+            for (std::size_t i = segment[g]; i < segment[g + 1]; ++i) sum += acc[i];
+            fraction[vc_outer + last_stride * static_cast<std::size_t>(cell_of[D - 1][segment[g]])] = sum;
+          }
         }
         double total = 0;
         for (double f : fraction) total += f;
