@@ -28,8 +28,8 @@
 //                         branches taken only at extrema (PPM's): the divider's roof of `bench --throughput`;
 //   kUnrollFaceLoop       (optional) true where a face row is faster swept two vectors an iteration
 //                         (fv/pencil_flux.hpp): PLM, whose limiter's selects then overlap the next vector's
-//                         loads (128^3, 2 threads: PLM-MC 7.6e8 to 8.0e8 -> 8.9e8 to 9.0e8 cell-stage/s, van
-//                         Leer +10 %); PPM lost 4 % and WENO5 gained nothing so.
+//                         loads (128^3, 2 threads, 3 interleaved rounds: PLM-MC 8.2e8 to 8.3e8 -> 9.4e8 to
+//                         9.8e8 cell-stage/s, van Leer +10 %); PPM lost 4 % and WENO5 gained nothing so.
 #pragma once
 
 #include <algorithm>
