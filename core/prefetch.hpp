@@ -14,6 +14,9 @@
 namespace masslab::core {
 
 inline constexpr int kDoublesPerLine = 64 / sizeof(double);
+// How many rows ahead a sweep asks for the rows it will touch (the sweep's cells and the row updates' arrays
+// alike): 1 and 3 were slower than 2 at 128^3.
+inline constexpr int kPrefetchRowsAhead = 2;
 
 // Where one field array (ghosts included) is smaller than this, a sweep's arrays stay in the caches from
 // stage to stage and the requests only cost instructions. Donor SSPRK3, 2 threads, with against without: 32^3

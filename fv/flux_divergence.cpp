@@ -27,7 +27,6 @@ namespace {
 constexpr int kChunk = 16;        // most rows per block along y and along z
 constexpr int kMinChunk = 4;      // fewest, when a small grid is split further
 constexpr int kTargetUnits = 16;  // blocks enough for load balance on a few threads
-constexpr int kAheadRows = 2;     // software prefetch distance of the dense sweep (core/prefetch.hpp)
 // Threads pay off once a stage's work outweighs the cost of its parallel region: with passive waiting each
 // sleep and wake-up of a thread costs some 10 to 30 us on this project's 2-vCPU VM, so a stage forks once and
 // has no barrier inside where its ghosts are few (kSerialGhostCells). A cell's work grows with the stencil,
@@ -472,7 +471,7 @@ void FluxDivergence<D>::sweep_rows_dense(int y0, int y1, int z0, int z1, double*
       const long r = y + static_cast<long>(ny) * z;
       int t = 0;
       if (D >= 2 && prefetch_) {
-        int ya = y + kAheadRows, za = z;
+        int ya = y + core::kPrefetchRowsAhead, za = z;
         if (D == 3 && ya >= y1) ya = y0 + (ya - y1), ++za;
         const Index<D> ahead = D == 3 ? cell(ya, std::min(za + lead, nz + kGhostLayers - 1))
                                       : cell(std::min(ya + lead, ny + kGhostLayers - 1), z);

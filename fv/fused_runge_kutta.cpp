@@ -18,10 +18,6 @@ namespace {
 
 // Dormand-Prince, the longest tableau in the catalogue, has 7 stages.
 constexpr int kMaxFusedTerms = 7;
-// A row's update asks for the arrays of the row this many on (core/prefetch.hpp). Rows are numbered y
-// fastest, the order a block of the sweep visits them, except at the end of a block's plane: there the row
-// two on belongs to the neighbouring block and the request is wasted (2 rows in 16).
-constexpr int kAheadRows = 2;
 
 // dst = base + (w_0 k_0 + w_1 k_1 + ...): the increment is summed first and added to base once, in every
 // cell, as ExplicitRungeKutta does. One rounding at the size of the density per stage instead of one per term
@@ -241,9 +237,12 @@ void FusedRungeKutta<D>::combine_row(long r, int x0, int n, const double* L, dou
 
 template <int D>
 std::ptrdiff_t FusedRungeKutta<D>::next_row_offset(long r) const {
-  // 1D: one row, read as one stream; a small grid: its arrays stay in the caches (core::worth_prefetching)
-  if (D == 1 || !prefetch_ || r + kAheadRows >= rhs_.rows()) return -1;
-  return rhs_.row_offset(r + kAheadRows);
+  // 1D: one row, read as one stream; a small grid: its arrays stay in the caches (core::worth_prefetching).
+  // Rows are numbered y fastest, the order a block of the sweep visits them, except at the end of a block's
+  // plane: there the row two on belongs to the neighbouring block and the request is wasted (2 rows in 16).
+  const long ahead = r + core::kPrefetchRowsAhead;
+  if (D == 1 || !prefetch_ || ahead >= rhs_.rows()) return -1;
+  return rhs_.row_offset(ahead);
 }
 
 template <int D>

@@ -69,8 +69,8 @@ class FusedRungeKutta {
   void step_butcher(double t, double dt);
   void step_two_register(double t, double dt);
   void check_row(const double* row, int n) const;
-  // The storage offset of the row whose update comes kAheadRows rows after row r's (its arrays are
-  // prefetched), or -1 where there is none.
+  // The storage offset of the row whose update comes core::kPrefetchRowsAhead rows after row r's (its arrays
+  // are prefetched), or -1 where there is none.
   std::ptrdiff_t next_row_offset(long r) const;
 
   core::ButcherTableau tableau_;
